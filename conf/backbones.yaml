@@ -1,0 +1,10 @@
+# weights: imagenet (torchvision's pretrained file; downloads where there is network), random (seeded init),
+# auto (imagenet where torchvision's cache has the file, else random). The features metrics say which was used.
+backbones:
+  resnet50: {weights: auto}
+  vgg16: {weights: auto}
+  vgg19: {weights: auto}
+  mobilenet_v2: {weights: auto}
+  densenet121: {weights: auto}
+  resnext50_32x4d: {weights: auto}
+  mnasnet1_0: {weights: auto}

@@ -1,0 +1,6 @@
+features:
+  layer: stride16      # final: the trunk's last map (7 x 7); stride16: the map before it (14 x 14)
+  batch_size: 32
+  precision: auto      # auto: bf16 where the CPU has native bf16 (avx512_bf16 / amx_bf16), else fp32
+  scale_images: 64     # images whose per-channel spread sets the scale before float16
+  compile: true        # torch.compile with frozen weights (about 3x eager; compiling costs 10-60 s per backbone and batch size)

@@ -1,0 +1,19 @@
+# @package _global_
+# The tests' profile: the whole pipeline in minutes. `dvc exp run -S profile=tiny`.
+profile: tiny
+demos:
+  guide_pick:
+    episodes: 8
+    shard_size: 20
+    workers: 2
+features:
+  scale_images: 8
+  compile: false       # compiling would cost more than it saves at this size
+train:
+  guide_pick:
+    guide_epochs: 3
+    pick_epochs: 3
+    patience: 2
+evaluate:
+  guide_pick:
+    trials_per_distance: 1

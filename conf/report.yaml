@@ -1,0 +1,2 @@
+report:
+  decimals: 1

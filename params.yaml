@@ -1,0 +1,85 @@
+seed: 0
+guide_pick:
+  objects:
+  - duck
+  - cube
+  - cylinder
+  - random_003
+  - random_009
+  camera:
+    forward: 0.24
+    height: 0.25
+    baseline: 0.12
+    pitch_deg: 25.0
+    fov_deg: 60.0
+    size: 224
+  step_length: 0.1
+  turn_deg: 10.0
+  move_seconds: 0.25
+  drift:
+    length: 0.1
+    heading_deg: 3.0
+    yaw_deg: 1.0
+  stop_band:
+    x_min: 0.47
+    x_max: 0.63
+    y_max: 0.08
+    turn_beyond: 0.8
+    turn_above_deg: 10.0
+  step_limit: 30
+demos:
+  guide_pick:
+    episodes: 400
+    distance_min: 0.5
+    distance_max: 1.5
+    bearing_deg: 25.0
+    noise_prob: 0.2
+    extra_stop_views: 2
+    shard_size: 500
+    workers: 2
+features:
+  layer: stride16
+  batch_size: 32
+  precision: auto
+  scale_images: 64
+  compile: true
+train:
+  guide_pick:
+    pick_head: projection
+    target_range: train
+    test_fraction: 0.2
+    batch_size: 64
+    lr: 0.001
+    weight_decay: 0.0001
+    guide_epochs: 30
+    pick_epochs: 60
+    patience: 6
+    grid_cell: 0.015
+    yaw_bins: 12
+evaluate:
+  seed: 1000
+  guide_pick:
+    distances:
+    - 0.5
+    - 1.0
+    - 1.5
+    trials_per_distance: 50
+    bearing_deg: 25.0
+report:
+  decimals: 1
+backbones:
+  resnet50:
+    weights: auto
+  vgg16:
+    weights: auto
+  vgg19:
+    weights: auto
+  mobilenet_v2:
+    weights: auto
+  densenet121:
+    weights: auto
+  resnext50_32x4d:
+    weights: auto
+  mnasnet1_0:
+    weights: auto
+profile: paper

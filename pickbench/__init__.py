@@ -1,0 +1,1 @@
+"""pickbench: vision-based picking in pybullet, as one reproducible pipeline."""

@@ -1,0 +1,158 @@
+"""The seven pretrained CNN backbones: registry, weights, preprocessing and batched trunk extraction.
+
+Weights come through torchvision's weights API, which reads TORCH_HOME's cache (hub/checkpoints/) and downloads
+where there is network. `auto` takes ImageNet weights where the cache has the file, else a seeded random init:
+nothing here can download, and every result says which weights it used.
+"""
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from pickbench import seeding
+from pickbench.config import BACKBONES, ParamsError
+
+IMAGENET_MEAN = (0.485, 0.456, 0.406)
+IMAGENET_STD = (0.229, 0.224, 0.225)
+
+
+def _resnet(model, layer):
+    parts = [model.conv1, model.bn1, model.relu, model.maxpool, model.layer1, model.layer2, model.layer3]
+    return parts + ([model.layer4] if layer == "final" else [])
+
+
+def _vgg(model, layer):
+    return list(model.features) if layer == "final" else list(model.features)[:-1]
+
+
+def _mobilenet(model, layer):
+    return list(model.features) if layer == "final" else list(model.features)[:14]
+
+
+def _densenet(model, layer):
+    return list(model.features) + [nn.ReLU()] if layer == "final" else list(model.features)[:9]
+
+
+def _mnasnet(model, layer):
+    return list(model.layers) if layer == "final" else list(model.layers)[:12]
+
+
+@dataclass(frozen=True)
+class Spec:
+    parts: object  # (model, layer) -> the trunk's modules, in order
+    channels: dict  # layer -> channels of that map
+
+
+# Adding a backbone: one entry here (torchvision's name) and one block under `backbones:` in conf/backbones.yaml.
+REGISTRY: dict[str, Spec] = {
+    "resnet50": Spec(_resnet, {"final": 2048, "stride16": 1024}),
+    "resnext50_32x4d": Spec(_resnet, {"final": 2048, "stride16": 1024}),
+    "vgg16": Spec(_vgg, {"final": 512, "stride16": 512}),
+    "vgg19": Spec(_vgg, {"final": 512, "stride16": 512}),
+    "mobilenet_v2": Spec(_mobilenet, {"final": 1280, "stride16": 96}),
+    "densenet121": Spec(_densenet, {"final": 1024, "stride16": 1024}),
+    "mnasnet1_0": Spec(_mnasnet, {"final": 1280, "stride16": 96}),
+}
+assert tuple(sorted(REGISTRY)) == tuple(sorted(BACKBONES)), "config.BACKBONES and REGISTRY must list the same names"
+STRIDES = {"final": 32, "stride16": 16}
+
+
+def cpu_has_bf16() -> bool:
+    """Native bf16 on this CPU (AVX-512 BF16 or AMX): decided from the CPU's flags, never from timings."""
+    try:
+        flags = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return False
+    return " avx512_bf16" in flags or " amx_bf16" in flags
+
+
+def resolve_precision(precision: str) -> str:
+    if precision == "auto":
+        return "bf16" if cpu_has_bf16() else "fp32"
+    return precision
+
+
+def cached_weights_file(name: str) -> Path:
+    """Where torchvision keeps the ImageNet file of a backbone (under TORCH_HOME)."""
+    from torchvision.models import get_model_weights
+
+    url = get_model_weights(name).DEFAULT.url
+    return Path(torch.hub.get_dir()) / "checkpoints" / Path(url).name
+
+
+def build(name: str, weights: str, seed: int) -> tuple[nn.Module, str]:
+    """The whole torchvision model and the weights it got ('imagenet' or 'random')."""
+    from torchvision.models import get_model, get_model_weights
+
+    if name not in REGISTRY:
+        raise ParamsError(f"unknown backbone {name!r}; valid backbones: {', '.join(REGISTRY)}")
+    if weights not in ("auto", "imagenet", "random"):
+        raise ParamsError(f"backbones.{name}.weights: {weights!r}; valid: auto, imagenet, random")
+    use_imagenet = weights == "imagenet" or (weights == "auto" and cached_weights_file(name).exists())
+    if use_imagenet:
+        try:
+            return get_model(name, weights=get_model_weights(name).DEFAULT), "imagenet"
+        except Exception as error:  # no network and no cached file, or a corrupt file
+            raise ParamsError(
+                f"backbones.{name}.weights is 'imagenet' but the ImageNet weights could not be loaded ({error}). "
+                f"Put the file at {cached_weights_file(name)} (TORCH_HOME), or use weights 'auto' or 'random'.") from None
+    with seeding.torch_init(seeding.torch_seed(seed, "backbone", name)):
+        return get_model(name, weights=None), "random"
+
+
+def fingerprint(module: nn.Module) -> str:
+    """A short hash of a module's weights: the evaluate stage checks it is running the trunk features used."""
+    h = hashlib.sha256()
+    for key, value in module.state_dict().items():
+        h.update(key.encode())
+        h.update(value.detach().to(torch.float32).contiguous().numpy().tobytes())
+    return h.hexdigest()[:16]
+
+
+class Trunk:
+    """A frozen convolutional trunk: uint8 RGB images in, float32 feature maps out, in batches."""
+
+    def __init__(self, name: str, weights: str, layer: str, precision: str, seed: int, compile: bool = False):
+        model, self.weights_used = build(name, weights, seed)
+        self.name, self.layer = name, layer
+        self.module = nn.Sequential(*REGISTRY[name].parts(model, layer)).eval()
+        for parameter in self.module.parameters():
+            parameter.requires_grad_(False)
+        self.fingerprint = fingerprint(self.module)
+        self.precision = resolve_precision(precision)
+        self.dtype = torch.bfloat16 if self.precision == "bf16" else torch.float32
+        self.module = self.module.to(dtype=self.dtype, memory_format=torch.channels_last)
+        self.compiled = compile
+        if compile:
+            # Inductor with frozen weights: about 3x eager bf16 on the AMX machine. Batches are padded to
+            # one size so that it compiles once; its on-disk cache pays the compilation once per shape.
+            import torch._inductor.config as inductor
+
+            inductor.freezing = True
+            self.module = torch.compile(self.module)
+        self.channels = REGISTRY[name].channels[layer]
+        self._mean = torch.tensor(IMAGENET_MEAN).view(1, 3, 1, 1)
+        self._std = torch.tensor(IMAGENET_STD).view(1, 3, 1, 1)
+
+    def preprocess(self, images: np.ndarray) -> torch.Tensor:
+        x = torch.from_numpy(np.ascontiguousarray(images)).permute(0, 3, 1, 2).float().div_(255.0)
+        x = (x - self._mean) / self._std
+        return x.to(self.dtype).contiguous(memory_format=torch.channels_last)
+
+    @torch.inference_mode()
+    def __call__(self, images: np.ndarray, batch_size: int = 32) -> torch.Tensor:
+        """(n, H, W, 3) uint8 -> (n, C, h, w) float32."""
+        out = []
+        for start in range(0, len(images), batch_size):
+            x = self.preprocess(images[start:start + batch_size])
+            n = len(x)
+            if self.compiled and n < batch_size:
+                x = torch.cat([x, x[-1:].expand(batch_size - n, *x.shape[1:])]).contiguous(
+                    memory_format=torch.channels_last)
+            out.append(self.module(x)[:n].float().contiguous())
+        return torch.cat(out)

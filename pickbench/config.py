@@ -1,0 +1,277 @@
+"""Typed settings from params.yaml: each stage loads only the sections it reads.
+
+A misspelt key, an unknown task, backbone or object, a value of the wrong type or out of range stops with a
+message that names the key and what would be valid (robomimic's locked config, without its 400 lines).
+The library never reads params.yaml itself: stages call `load` and hand the typed settings on.
+"""
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+TASKS = ("guide_pick", "cobot_grasp")
+BACKBONES = ("resnet50", "vgg16", "vgg19", "mobilenet_v2", "densenet121", "resnext50_32x4d", "mnasnet1_0")
+GUIDE_PICK_OBJECTS = ("duck", "cube", "cylinder", "random_003", "random_009")
+
+
+class ParamsError(ValueError):
+    """A params.yaml that cannot be used; the message says what is wrong and what would be valid."""
+
+
+def choice(*values, **kw):
+    return field(metadata={"choices": values}, **kw)
+
+
+def bounded(low=None, high=None, **kw):
+    return field(metadata={"min": low, "max": high}, **kw)
+
+
+# ---- the sections ------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Camera:
+    forward: float = bounded(0.0, 1.0)  # m ahead of the base centre
+    height: float = bounded(0.05, 2.0)  # m above the floor
+    baseline: float = bounded(0.0, 0.5)  # m between the two pinholes
+    pitch_deg: float = bounded(0.0, 89.0)  # tilt down
+    fov_deg: float = bounded(10.0, 170.0)
+    size: int = bounded(32, 1024)  # pixels, square
+
+
+@dataclass(frozen=True)
+class Drift:
+    length: float = bounded(0.0, 1.0)  # relative sd of a step's length
+    heading_deg: float = bounded(0.0, 90.0)  # sd of a step's direction
+    yaw_deg: float = bounded(0.0, 90.0)  # sd of the heading change per step
+
+
+@dataclass(frozen=True)
+class StopBand:
+    x_min: float = bounded(0.3, 0.9)
+    x_max: float = bounded(0.3, 0.9)
+    y_max: float = bounded(0.0, 0.3)
+    turn_beyond: float = bounded(0.0, 5.0)
+    turn_above_deg: float = bounded(0.0, 90.0)
+
+    def __post_init__(self):
+        if self.x_min >= self.x_max:
+            _fail("guide_pick.stop_band", f"x_min ({self.x_min}) must be below x_max ({self.x_max})")
+
+
+@dataclass(frozen=True)
+class GuidePickWorld:
+    objects: tuple[str, ...] = choice(*GUIDE_PICK_OBJECTS)
+    camera: Camera = field()
+    step_length: float = bounded(0.01, 0.5)  # m per translation command
+    turn_deg: float = bounded(1.0, 90.0)  # per turn command
+    move_seconds: float = bounded(0.05, 5.0)
+    drift: Drift = field()
+    stop_band: StopBand = field()
+    step_limit: int = bounded(1, 1000)  # motion commands before a trial is given up
+
+
+@dataclass(frozen=True)
+class GuidePickDemos:
+    episodes: int = bounded(1, 1_000_000)
+    distance_min: float = bounded(0.3, 5.0)
+    distance_max: float = bounded(0.3, 5.0)
+    bearing_deg: float = bounded(0.0, 90.0)
+    noise_prob: float = bounded(0.0, 1.0)  # chance of executing a random motion (the expert's is still the label)
+    extra_stop_views: int = bounded(0, 100)  # more stereo pairs from poses just off the stop pose
+    shard_size: int = bounded(1, 100_000)  # samples per shard
+    workers: int = bounded(1, 64)
+
+    def __post_init__(self):
+        if self.distance_min > self.distance_max:
+            _fail("demos.guide_pick", f"distance_min ({self.distance_min}) must not exceed distance_max "
+                                      f"({self.distance_max})")
+
+
+@dataclass(frozen=True)
+class Demos:
+    guide_pick: GuidePickDemos = field()
+
+
+@dataclass(frozen=True)
+class Features:
+    layer: str = choice("final", "stride16")
+    batch_size: int = bounded(1, 1024)
+    precision: str = choice("auto", "fp32", "bf16")  # auto: bf16 where the CPU has native bf16, else fp32
+    scale_images: int = bounded(1, 100_000)  # images whose channel statistics set the float16 scale
+    compile: bool = field()  # torch.compile with frozen weights
+
+
+@dataclass(frozen=True)
+class Backbone:
+    weights: str = choice("auto", "imagenet", "random")
+
+
+@dataclass(frozen=True)
+class GuidePickTrain:
+    pick_head: str = choice("paper", "projection")
+    target_range: str = choice("train", "limits")  # eq. 1's A_min, A_max: training targets' range or joint limits
+    test_fraction: float = bounded(0.05, 0.9)  # episodes held out for early stopping and the test metrics
+    batch_size: int = bounded(1, 4096)
+    lr: float = bounded(1e-7, 1.0)
+    weight_decay: float = bounded(0.0, 1.0)
+    guide_epochs: int = bounded(1, 10_000)
+    pick_epochs: int = bounded(1, 10_000)
+    patience: int = bounded(1, 10_000)  # epochs without improvement before early stopping
+    grid_cell: float = bounded(0.005, 0.05)  # projection head: m per floor cell
+    yaw_bins: int = bounded(1, 180)  # projection head: grasp yaw classes over half a turn
+
+
+@dataclass(frozen=True)
+class Train:
+    guide_pick: GuidePickTrain = field()
+
+
+@dataclass(frozen=True)
+class GuidePickEvaluate:
+    distances: tuple[float, ...] = bounded(0.3, 5.0)
+    trials_per_distance: int = bounded(1, 100_000)
+    bearing_deg: float = bounded(0.0, 90.0)
+
+
+@dataclass(frozen=True)
+class Evaluate:
+    seed: int = bounded(0, 2**31 - 1)  # seeds the trials; kept apart from the demonstrations' seeds
+    guide_pick: GuidePickEvaluate = field()
+
+
+@dataclass(frozen=True)
+class Report:
+    decimals: int = bounded(0, 4)
+
+
+SECTIONS = {
+    "seed": int,
+    "profile": str,
+    "guide_pick": GuidePickWorld,
+    "demos": Demos,
+    "features": Features,
+    "train": Train,
+    "evaluate": Evaluate,
+    "report": Report,
+    "backbones": dict,
+}
+
+
+# ---- parsing -----------------------------------------------------------------------------------------------
+
+def _fail(key: str, message: str) -> typing.NoReturn:
+    raise ParamsError(f"params: {key}: {message}")
+
+
+def _parse_value(kind, value, key: str, meta):
+    origin = typing.get_origin(kind)
+    if dataclasses.is_dataclass(kind):
+        return _parse_dataclass(kind, value, key)
+    if origin is tuple:
+        if not isinstance(value, list) or not value:
+            _fail(key, f"expected a non-empty list, got {value!r}")
+        item = typing.get_args(kind)[0]
+        return tuple(_parse_value(item, v, f"{key}[{i}]", meta) for i, v in enumerate(value))
+    if kind is bool:
+        if not isinstance(value, bool):
+            _fail(key, f"expected true or false, got {value!r}")
+        return value
+    if kind is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            _fail(key, f"expected a whole number, got {value!r}")
+    elif kind is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            _fail(key, f"expected a number, got {value!r}")
+        value = float(value)
+        if value != value:
+            _fail(key, "expected a number, got NaN")
+    elif kind is str:
+        if not isinstance(value, str):
+            _fail(key, f"expected a string, got {value!r}")
+    choices = meta.get("choices")
+    if choices and value not in choices:
+        _fail(key, f"{value!r} is not one of the valid choices: {', '.join(map(str, choices))}")
+    low, high = meta.get("min"), meta.get("max")
+    if low is not None and value < low or high is not None and value > high:
+        _fail(key, f"{value!r} is out of range; valid: {low} to {high}")
+    return value
+
+
+def _parse_dataclass(cls, data, key: str):
+    if not isinstance(data, dict):
+        _fail(key, f"expected a mapping of settings, got {data!r}")
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - set(fields))
+    if unknown:
+        _fail(f"{key}.{unknown[0]}", f"unknown key; valid keys of {key}: {', '.join(fields)}")
+    missing = [name for name in fields if name not in data]
+    if missing:
+        _fail(f"{key}.{missing[0]}", f"missing; {key} needs: {', '.join(fields)}")
+    values = {name: _parse_value(hints[name], data[name], f"{key}.{name}", fields[name].metadata)
+              for name in fields}
+    return cls(**values)
+
+
+def _parse_backbones(data, names) -> dict[str, Backbone]:
+    if not isinstance(data, dict):
+        _fail("backbones", f"expected a mapping from backbone name to settings, got {data!r}")
+    unknown = sorted(set(data) - set(BACKBONES))
+    if unknown:
+        _fail(f"backbones.{unknown[0]}", f"unknown backbone; valid: {', '.join(BACKBONES)}")
+    out = {}
+    for name in names:
+        if name not in data:
+            _fail(f"backbones.{name}", "missing settings for this backbone")
+        out[name] = _parse_dataclass(Backbone, data[name], f"backbones.{name}")
+    return out
+
+
+def check_task(task: str) -> str:
+    if task not in TASKS:
+        raise ParamsError(f"unknown task {task!r}; valid tasks: {', '.join(TASKS)}")
+    return task
+
+
+def check_backbone(backbone: str) -> str:
+    if backbone not in BACKBONES:
+        raise ParamsError(f"unknown backbone {backbone!r}; valid backbones: {', '.join(BACKBONES)}")
+    return backbone
+
+
+def read(path: str | Path = "params.yaml") -> dict:
+    path = Path(path)
+    if not path.exists():
+        raise ParamsError(f"{path} is missing: run 'make params' to compose it from conf/")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as error:
+        raise ParamsError(f"{path} is not valid YAML: {error}") from None
+    if not isinstance(data, dict):
+        raise ParamsError(f"{path} must be a mapping of sections; valid sections: {', '.join(SECTIONS)}")
+    unknown = sorted(set(data) - set(SECTIONS))
+    if unknown:
+        raise ParamsError(f"params: {unknown[0]}: unknown section; valid sections: {', '.join(SECTIONS)}")
+    return data
+
+
+def load(sections: list[str], path: str | Path = "params.yaml", backbones: tuple[str, ...] = ()) -> types.SimpleNamespace:
+    """The named sections of params.yaml, parsed and checked; `backbones` selects which backbone blocks to read."""
+    data = read(path)
+    out = {}
+    for name in sections:
+        if name not in data:
+            _fail(name, f"missing section; params.yaml has: {', '.join(data)}")
+        kind = SECTIONS[name]
+        if name == "backbones":
+            out[name] = _parse_backbones(data[name], backbones)
+        elif dataclasses.is_dataclass(kind):
+            out[name] = _parse_dataclass(kind, data[name], name)
+        else:
+            out[name] = _parse_value(kind, data[name], name, {"min": 0} if kind is int else {})
+    return types.SimpleNamespace(**out)

@@ -1,0 +1,1 @@
+"""Learning on cached features: imitation for guide_pick."""

@@ -1,0 +1,206 @@
+"""guide_pick by imitation of the scripted experts, on cached stereo features.
+
+Order, as the paper: the guiding head (cross-entropy) trains the shared part and its FC layers; the paper's
+picking head (sigmoid, MSE on eq. 1's targets) then trains its FC layers only, the shared part frozen. The
+projection picking head trains on the raw stereo maps of the stop poses. Held-out episodes (never samples of
+a training episode) give early stopping and the test metrics.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from pickbench import seeding, store
+from pickbench.heads import GuidePickNet, ProjectionPickHead, SharedPart
+from pickbench.learn.loop import fit
+from pickbench.policy import (HEIGHT_SCALE, GuidePickPolicy, decode_projection, denormalise, floor_grid,
+                              yaw_bin)
+from pickbench.sim import xarm
+from pickbench.sim.mobile import ARM_MOUNT, MOTIONS
+
+STAGE, TASK = "train", "guide_pick"
+
+
+@dataclass
+class Data:
+    pooled: torch.Tensor  # (n, 2C, h/2, w/2) float32: the max-pooled stereo maps of every sample
+    motion: torch.Tensor  # (n,) the expert's motion
+    episode: np.ndarray  # (n,)
+    stop_maps: torch.Tensor  # (s, 2C, h, w) float16: raw maps of the stop poses whose expert pick succeeded
+    stop_episode: np.ndarray
+    angles: np.ndarray  # (s, 6) the expert's joint angles
+    grasp: np.ndarray  # (s, 4) the expert's grasp: link 7 x, y, z and yaw in the robot frame
+
+
+def load(demos_dir: Path, features_dir: Path) -> Data:
+    """Labels from the demo shards and maps from the feature shards, shard by shard (bounded memory)."""
+    demos = store.read_manifest(demos_dir)
+    feats = store.read_manifest(features_dir)
+    if feats.get("demos_samples") != demos["samples"] or len(feats["shards"]) != len(demos["shards"]):
+        raise store.DataError(f"{features_dir} was made from other demos ({feats.get('demos_samples')} samples, "
+                              f"{demos_dir} has {demos['samples']}); rerun the features stage")
+    pooled, stop_maps, labels = [], [], []
+    keys = ["motion", "episode", "is_stop", "pick_success", "pick_angles", "pick_grasp"]
+    for d_entry, f_entry in zip(demos["shards"], feats["shards"]):
+        label = store.read_shard(demos_dir, d_entry, keys)
+        maps = torch.from_numpy(store.read_shard(features_dir, f_entry, ["features"])["features"])
+        pooled.append(SharedPart.pool(maps.float()))
+        keep = label["is_stop"] & label["pick_success"]
+        stop_maps.append(maps[torch.from_numpy(keep)])
+        labels.append({k: v[keep] if k.startswith("pick") else v for k, v in label.items()} | {"keep": keep})
+    cat = {k: np.concatenate([lab[k] for lab in labels]) for k in labels[0]}
+    return Data(torch.cat(pooled), torch.from_numpy(cat["motion"].astype(np.int64)), cat["episode"],
+                torch.cat(stop_maps), cat["episode"][cat["keep"]], cat["pick_angles"].astype(np.float64),
+                cat["pick_grasp"].astype(np.float64))
+
+
+def split_episodes(episodes: np.ndarray, fraction: float, seed: int) -> np.ndarray:
+    """The held-out episodes: a seeded draw of `fraction` of them (at least one)."""
+    unique = np.unique(episodes)
+    order = seeding.rng(seed, STAGE, TASK, 0).permutation(unique)
+    return np.sort(order[: max(1, int(round(fraction * len(unique))))])
+
+
+def joint_ranges(angles: np.ndarray, mode: str, kinematics: xarm.Kinematics) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. 1's A_min, A_max for (gripper, joint 1..6). 'train': the training targets' range with a 10 % margin
+    (three xArm joints span 4 pi, so their limits make 0.01 worth 7 degrees); 'limits': the joint limits."""
+    if mode == "limits":
+        low, high = kinematics.lower, kinematics.upper
+    else:
+        low, high = angles.min(0), angles.max(0)
+        margin = np.maximum(0.1 * (high - low), math.radians(2.0))
+        low, high = low - margin, high + margin
+    return np.r_[xarm.GRIPPER_OPEN, low], np.r_[xarm.GRIPPER_CLOSED, high]
+
+
+def _wrap(angle):
+    return (np.asarray(angle) + math.pi) % (2 * math.pi) - math.pi
+
+
+def _pick_errors(angles_pred: np.ndarray, angles_true: np.ndarray, kinematics: xarm.Kinematics) -> dict:
+    """Joint error (degrees) and where link 7 lands against the expert's grasp (cm)."""
+    joint = np.degrees(np.abs(_wrap(angles_pred - angles_true)))
+    position = [np.linalg.norm(kinematics.forward(p)[0] - kinematics.forward(t)[0])
+                for p, t in zip(angles_pred, angles_true)]
+    return {"joint_mae_deg": float(joint.mean()), "position_error_cm": float(100 * np.mean(position)),
+            "position_error_cm_median": float(100 * np.median(position))}
+
+
+def train(demos_dir, features_dir, settings, camera, seed: int, meta: dict) -> tuple[dict, dict]:
+    """Train the guiding head and both picking heads; returns (checkpoint, metrics)."""
+    data = load(Path(demos_dir), Path(features_dir))
+    test_episodes = split_episodes(data.episode, settings.test_fraction, seed)
+    is_test = np.isin(data.episode, test_episodes)
+    stop_test = np.isin(data.stop_episode, test_episodes)
+    if is_test.all() or not is_test.any() or stop_test.all() or not stop_test.any():
+        raise store.DataError(f"{len(np.unique(data.episode))} episodes with {len(data.angles)} successful picks "
+                              f"cannot be split into training and held-out parts; record more episodes")
+    train_idx, test_idx = torch.from_numpy(np.flatnonzero(~is_test)), torch.from_numpy(np.flatnonzero(is_test))
+    channels, pooled_size = data.pooled.shape[1], tuple(data.pooled.shape[2:])
+    kinematics = xarm.Kinematics(ARM_MOUNT)
+    common = dict(batch_size=settings.batch_size, lr=settings.lr, weight_decay=settings.weight_decay,
+                  patience=settings.patience)
+    generator = seeding.torch_generator(seed, STAGE, TASK, 1)
+    with seeding.torch_init(seeding.torch_seed(seed, STAGE, TASK, 2)):
+        net = GuidePickNet(channels, pooled_size)
+        x = data.pooled
+
+        def guide_loss(idx):
+            return F.cross_entropy(net.motion_logits(x[idx]), data.motion[idx])
+
+        def guide_held_out():
+            return guide_loss(test_idx)
+
+        guide_run = fit(net, list(net.shared.parameters()) + list(net.guide.parameters()),
+                        lambda b: guide_loss(train_idx[b]), guide_held_out, len(train_idx),
+                        epochs=settings.guide_epochs, desc="train guiding head", generator=generator, **common)
+        with torch.no_grad():
+            predicted = net.motion_logits(x[test_idx]).argmax(1)
+        guide_accuracy = float((predicted == data.motion[test_idx]).float().mean())
+        confusion = np.zeros((len(MOTIONS), len(MOTIONS)), int)
+        np.add.at(confusion, (data.motion[test_idx].numpy(), predicted.numpy()), 1)
+
+        # The paper's picking head: FC layers only, the shared part frozen (as trained for guiding).
+        low, high = joint_ranges(data.angles[~stop_test], settings.target_range, kinematics)
+        full = np.c_[np.full(len(data.angles), xarm.GRIPPER_CLOSED), data.angles]
+        targets = torch.from_numpy((full - low) / (high - low)).float()
+        stop_pooled = SharedPart.pool(data.stop_maps.float())
+        with torch.no_grad():
+            shared = net.shared(stop_pooled)
+        s_train = torch.from_numpy(np.flatnonzero(~stop_test))
+        s_test = torch.from_numpy(np.flatnonzero(stop_test))
+
+        def paper_loss(idx):
+            return F.mse_loss(torch.sigmoid(net.pick(shared[idx])), targets[idx])
+
+        paper_run = fit(net, net.pick.parameters(), lambda b: paper_loss(s_train[b]), lambda: paper_loss(s_test),
+                        len(s_train), epochs=settings.pick_epochs, desc="train picking head (paper)",
+                        generator=generator, **common)
+        with torch.no_grad():
+            pick_mse = float(paper_loss(s_test))
+
+        # The projection picking head on the raw maps.
+        xs, ys, grid_left, grid_right = floor_grid(camera, settings.grid_cell)
+        head = ProjectionPickHead(channels // 2, grid_left, grid_right, settings.yaw_bins)
+        cell_i = np.clip(np.rint((data.grasp[:, 0] - xs[0]) / settings.grid_cell), 0, len(xs) - 1).astype(int)
+        cell_j = np.clip(np.rint((data.grasp[:, 1] - ys[0]) / settings.grid_cell), 0, len(ys) - 1).astype(int)
+        # A soft target around the true grasp (sd one cell), so that near misses cost less than far ones.
+        d2 = ((xs[None, :, None] - data.grasp[:, 0, None, None]) ** 2
+              + (ys[None, None, :] - data.grasp[:, 1, None, None]) ** 2)
+        soft = np.exp(-d2 / (2 * settings.grid_cell ** 2))
+        soft = torch.from_numpy(soft / soft.sum((1, 2), keepdims=True)).float()
+        yaw_target = torch.from_numpy(yaw_bin(data.grasp[:, 3], settings.yaw_bins))
+        height_target = torch.from_numpy((data.grasp[:, 2] - xarm.FINGERTIP_DEPTH) * HEIGHT_SCALE).float()
+        ci, cj = torch.from_numpy(cell_i), torch.from_numpy(cell_j)
+
+        def projection_loss(idx):
+            logits, attributes = head(data.stop_maps[idx].float())
+            position = -(soft[idx] * torch.log_softmax(logits.reshape(len(idx), -1), 1).reshape_as(logits)).sum((1, 2))
+            at = attributes[torch.arange(len(idx)), :, ci[idx], cj[idx]]
+            yaw = F.cross_entropy(at[:, : settings.yaw_bins], yaw_target[idx], reduction="none")
+            height = (at[:, -1] - height_target[idx]) ** 2
+            return (position + yaw + height).mean()
+
+        projection_run = fit(head, head.parameters(), lambda b: projection_loss(s_train[b]),
+                             lambda: projection_loss(s_test), len(s_train), epochs=settings.pick_epochs,
+                             desc="train picking head (projection)", generator=generator, **common)
+
+    checkpoint = {
+        **meta, "channels": int(channels), "pooled_size": list(pooled_size), "primary": settings.pick_head,
+        "guide_net": net.state_dict(), "projection": head.state_dict(), "range_low": low.tolist(),
+        "range_high": high.tolist(), "cells_x": xs.tolist(), "cells_y": ys.tolist(), "yaw_bins": settings.yaw_bins,
+    }
+    policy = GuidePickPolicy(checkpoint, kinematics)
+    truth = data.angles[s_test.numpy()]
+    with torch.no_grad():
+        paper_angles = denormalise(net.pick_targets(stop_pooled[s_test]).numpy(), low, high)[:, 1:]
+        logits, attributes = head(data.stop_maps[s_test].float())
+    grasps = decode_projection(logits, attributes, xs, ys, settings.yaw_bins)
+    projection_angles = np.array([kinematics.inverse(g[:3], xarm.top_down(g[3]), seed=policy.tuck).angles
+                                  for g in grasps])
+    by_head = {"paper": _pick_errors(paper_angles, truth, kinematics),
+               "projection": _pick_errors(projection_angles, truth, kinematics)}
+    yaw_error = np.degrees(np.abs((grasps[:, 3] - data.grasp[s_test.numpy(), 3] + math.pi / 2) % math.pi - math.pi / 2))
+    by_head["projection"]["yaw_error_deg"] = float(yaw_error.mean())
+    kinematics.close()
+    metrics = {
+        "guide_accuracy": guide_accuracy,
+        "pick_joint_mae_deg": by_head[settings.pick_head]["joint_mae_deg"],
+        "pick_mse": pick_mse,
+        "epoch_seconds": guide_run["epoch_seconds"],
+        "pick_head": settings.pick_head,
+        "by_pick_head": by_head,
+        "guide_confusion": {"labels": list(MOTIONS), "matrix": confusion.tolist()},
+        "samples": {"train": int(len(train_idx)), "test": int(len(test_idx)), "pick_train": int(len(s_train)),
+                    "pick_test": int(len(s_test))},
+        "epochs": {"guide": guide_run["epochs"], "pick_paper": paper_run["epochs"],
+                   "pick_projection": projection_run["epochs"]},
+        "history": {"guide": guide_run["history"], "pick_paper": paper_run["history"],
+                    "pick_projection": projection_run["history"]},
+    }
+    return checkpoint, metrics

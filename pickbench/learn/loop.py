@@ -1,0 +1,50 @@
+"""One training loop for every head: Adam, shuffled mini-batches, early stopping on held-out data."""
+from __future__ import annotations
+
+import copy
+import math
+import time
+
+import torch
+from tqdm import tqdm
+
+
+class TrainingError(FloatingPointError):
+    """A loss that became NaN or exploded; the message says where and what to try."""
+
+
+def fit(model: torch.nn.Module, parameters, batch_loss, held_out_loss, n_train: int, *, epochs: int, patience: int,
+        batch_size: int, lr: float, weight_decay: float, generator: torch.Generator, desc: str) -> dict:
+    """Train `parameters` of `model` on batch_loss(indices); keep the weights with the lowest held_out_loss()."""
+    optimiser = torch.optim.Adam(parameters, lr=lr, weight_decay=weight_decay)
+    best, best_state, stale, seconds = math.inf, copy.deepcopy(model.state_dict()), 0, []
+    history = []
+    bar = tqdm(range(epochs), desc=desc, unit="epoch")
+    for epoch in bar:
+        model.train()
+        start = time.perf_counter()
+        total = 0.0
+        for batch in torch.randperm(n_train, generator=generator).split(batch_size):
+            loss = batch_loss(batch)
+            if not torch.isfinite(loss) or loss.item() > 1e6:
+                raise TrainingError(f"{desc}: the loss became {loss.item()} in epoch {epoch + 1}; "
+                                    f"lower train.*.lr (now {lr}) or check the features for NaN")
+            optimiser.zero_grad()
+            loss.backward()
+            optimiser.step()
+            total += loss.item() * len(batch)
+        seconds.append(time.perf_counter() - start)
+        model.eval()
+        with torch.no_grad():
+            held = float(held_out_loss())
+        history.append({"epoch": epoch + 1, "train_loss": total / n_train, "held_out_loss": held})
+        bar.set_postfix(train=f"{total / n_train:.4f}", held_out=f"{held:.4f}")
+        if held < best - 1e-7:
+            best, best_state, stale = held, copy.deepcopy(model.state_dict()), 0
+        else:
+            stale += 1
+            if stale >= patience:
+                break
+    model.load_state_dict(best_state)
+    return {"epochs": len(history), "best_held_out_loss": best, "epoch_seconds": sum(seconds) / len(seconds),
+            "history": history}

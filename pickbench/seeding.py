@@ -1,0 +1,41 @@
+"""Every random draw comes from a generator seeded from (seed, stage, task, index): never global state.
+
+The stage and task names enter the seed as fixed numbers (a CRC of the name), so the evaluation's trials can
+never draw the same stream as a demonstration, whatever the seeds in params.
+"""
+from __future__ import annotations
+
+import contextlib
+import zlib
+
+import numpy as np
+import torch
+
+
+def _code(name: str) -> int:
+    return zlib.crc32(name.encode())
+
+
+def sequence(seed: int, stage: str, task: str, index: int = 0) -> np.random.SeedSequence:
+    return np.random.SeedSequence([int(seed), _code(stage), _code(task), int(index)])
+
+
+def rng(seed: int, stage: str, task: str, index: int = 0) -> np.random.Generator:
+    """The generator for one episode (or one trial, or one model) of a stage."""
+    return np.random.default_rng(sequence(seed, stage, task, index))
+
+
+def torch_seed(seed: int, stage: str, task: str, index: int = 0) -> int:
+    return int(sequence(seed, stage, task, index).generate_state(1, dtype=np.uint32)[0])
+
+
+def torch_generator(seed: int, stage: str, task: str, index: int = 0) -> torch.Generator:
+    return torch.Generator().manual_seed(torch_seed(seed, stage, task, index))
+
+
+@contextlib.contextmanager
+def torch_init(seed: int):
+    """Seed torch's global generator for code that only draws from it (module constructors), then restore it."""
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(seed)
+        yield

@@ -1,0 +1,92 @@
+"""A stereo pair of pinhole cameras fixed to a robot's frame, rendered with pybullet's TinyRenderer."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as p
+
+NEAR, FAR = 0.02, 6.0
+
+
+@dataclass(frozen=True)
+class Pinhole:
+    """One camera: eye in the robot's frame, looking along the robot's x axis, pitched down."""
+
+    eye: tuple[float, float, float]
+    pitch_deg: float
+    fov_deg: float
+    size: int
+
+    def view(self, base_position, base_yaw: float) -> np.ndarray:
+        """The 4x4 world-to-camera (OpenGL) matrix for the robot at a planar pose."""
+        c, s = math.cos(base_yaw), math.sin(base_yaw)
+        rot = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+        eye = np.asarray(base_position, dtype=float) + rot @ np.asarray(self.eye)
+        pitch = math.radians(self.pitch_deg)
+        forward = rot @ np.array([math.cos(pitch), 0.0, -math.sin(pitch)])
+        up = rot @ np.array([math.sin(pitch), 0.0, math.cos(pitch)])
+        flat = p.computeViewMatrix(eye.tolist(), (eye + forward).tolist(), up.tolist())
+        return np.array(flat).reshape(4, 4, order="F")
+
+    def projection(self) -> np.ndarray:
+        flat = p.computeProjectionMatrixFOV(self.fov_deg, 1.0, NEAR, FAR)
+        return np.array(flat).reshape(4, 4, order="F")
+
+    def project(self, points, base_position, base_yaw: float) -> np.ndarray:
+        """Pixel coordinates (column, row; may lie outside the image) of world points, shape (n, 2).
+
+        Points behind the camera get NaN.
+        """
+        points = np.atleast_2d(np.asarray(points, dtype=float))
+        homogeneous = np.c_[points, np.ones(len(points))]
+        clip = (self.projection() @ self.view(base_position, base_yaw) @ homogeneous.T).T
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ndc = clip[:, :2] / clip[:, 3:4]
+        pixels = np.c_[(ndc[:, 0] + 1) / 2 * self.size, (1 - ndc[:, 1]) / 2 * self.size]
+        pixels[clip[:, 3] <= 0] = np.nan
+        return pixels
+
+    def render(self, client: int, base_position, base_yaw: float) -> np.ndarray:
+        """An RGB image, uint8 (size, size, 3)."""
+        _, _, rgba, _, _ = p.getCameraImage(
+            self.size, self.size,
+            viewMatrix=self.view(base_position, base_yaw).flatten(order="F").tolist(),
+            projectionMatrix=self.projection().flatten(order="F").tolist(),
+            renderer=p.ER_TINY_RENDERER, flags=p.ER_NO_SEGMENTATION_MASK, physicsClientId=client)
+        return np.asarray(rgba, dtype=np.uint8).reshape(self.size, self.size, 4)[:, :, :3]
+
+
+@dataclass(frozen=True)
+class StereoCamera:
+    """Two pinholes a baseline apart along the robot's y axis (left at +y), like the paper's ZED."""
+
+    centre: tuple[float, float, float]
+    baseline: float
+    pitch_deg: float
+    fov_deg: float
+    size: int
+
+    @property
+    def left(self) -> Pinhole:
+        x, y, z = self.centre
+        return Pinhole((x, y + self.baseline / 2, z), self.pitch_deg, self.fov_deg, self.size)
+
+    @property
+    def right(self) -> Pinhole:
+        x, y, z = self.centre
+        return Pinhole((x, y - self.baseline / 2, z), self.pitch_deg, self.fov_deg, self.size)
+
+    def render(self, client: int, base_position, base_yaw: float) -> np.ndarray:
+        """The stereo pair, uint8 (2, size, size, 3): left then right."""
+        return np.stack([self.left.render(client, base_position, base_yaw),
+                         self.right.render(client, base_position, base_yaw)])
+
+    def in_view(self, point, base_position, base_yaw: float, margin: float = 0.0) -> bool:
+        """Whether a world point projects inside both images (margin in pixels)."""
+        for cam in (self.left, self.right):
+            u, v = cam.project(point, base_position, base_yaw)[0]
+            if not (margin <= u <= self.size - margin and margin <= v <= self.size - margin):
+                return False
+        return True

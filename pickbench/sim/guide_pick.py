@@ -1,0 +1,147 @@
+"""The guide_pick world: a floor, the mobile manipulator and one object; episodes, motions and picks."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as p
+
+from pickbench.sim import experts, objects, xarm
+from pickbench.sim.camera import StereoCamera
+from pickbench.sim.mobile import ARM_MOUNT, MobileManipulator, to_base
+from pickbench.sim.world import connect, data_path, disconnect
+
+LIFT_HEIGHT = 0.15  # how far the gripper rises after closing
+PREGRASP_HEIGHT = 0.10
+SUCCESS_RISE = 0.05  # the object must be this much above where it rested, held by both fingers, 1 s later
+IK_TOLERANCE = 0.005
+SETTLE_SECONDS = 1.0
+
+
+@dataclass(frozen=True)
+class WorldSettings:
+    objects: tuple[str, ...]
+    camera: StereoCamera
+    step_length: float
+    turn_deg: float
+    move_seconds: float
+    drift: tuple[float, float, float]  # relative length sd, heading sd (deg), yaw sd (deg)
+    band: experts.StopBand
+    step_limit: int
+
+
+@dataclass
+class PickOutcome:
+    success: bool
+    reason: str  # "success", "unreachable", "missed", "dropped"
+    rise: float
+
+
+class GuidePickScene:
+    """One physics client holding the world; reset for every episode."""
+
+    def __init__(self, settings: WorldSettings):
+        self.settings = settings
+        self.client = connect()
+        self.kinematics = xarm.Kinematics(ARM_MOUNT)
+        p.loadURDF(data_path("plane.urdf"), physicsClientId=self.client)
+        self.robot = MobileManipulator(self.client, settings.camera, self.kinematics)
+        self.object = None
+        self.object_name = None
+        self.collided = False
+
+    def close(self) -> None:
+        self.kinematics.close()
+        disconnect(self.client)
+
+    # episode set-up ------------------------------------------------------------------------------------------
+    def reset(self, rng: np.random.Generator, distance: float, max_bearing_deg: float) -> dict:
+        """A new episode: the robot at a random heading, one object at `distance` (m) from the base centre, at a
+        bearing within max_bearing_deg and in view of both cameras. Returns what was drawn."""
+        if self.object is not None:
+            p.removeBody(self.object, physicsClientId=self.client)
+        name = self.settings.objects[int(rng.integers(len(self.settings.objects)))]
+        base_yaw = float(rng.uniform(-math.pi, math.pi))
+        self.robot.place((0.0, 0.0), base_yaw)
+        for _ in range(100):
+            bearing = math.radians(float(rng.uniform(-max_bearing_deg, max_bearing_deg)))
+            xy = (distance * math.cos(base_yaw + bearing), distance * math.sin(base_yaw + bearing))
+            if self.settings.camera.in_view((xy[0], xy[1], 0.03), (0.0, 0.0, 0.0), base_yaw, margin=8):
+                break
+        else:
+            raise RuntimeError(f"no bearing within {max_bearing_deg} deg puts an object at {distance} m in view")
+        yaw = float(rng.uniform(-math.pi, math.pi))
+        colour = rng.uniform(0.15, 1.0, size=3)
+        self.object = objects.spawn(self.client, name, xy, yaw, colour)
+        self.object_name = name
+        self.collided = False
+        self.robot.arm.hold(SETTLE_SECONDS)
+        self.rest_height = float(objects.centre(self.client, self.object)[2])
+        return {"object": name, "distance": distance, "bearing_deg": math.degrees(bearing), "yaw": yaw}
+
+    # what the robot sees and does ----------------------------------------------------------------------------
+    def observe(self) -> np.ndarray:
+        return self.robot.observe()
+
+    def drive(self, motion: str, rng: np.random.Generator) -> None:
+        s = self.settings
+        drift = (s.drift[0], math.radians(s.drift[1]), math.radians(s.drift[2]))
+        self.robot.drive(motion, s.step_length, math.radians(s.turn_deg), s.move_seconds, drift, rng)
+        self.collided = self.collided or self.robot.touching(self.object)
+
+    def pick(self, grasp_angles) -> PickOutcome:
+        """Execute a grasp given as six arm joint angles: pre-grasp above, down, close, lift, hold; judged by physics."""
+        kin, arm = self.kinematics, self.robot.arm
+        position, orientation = kin.forward(grasp_angles)
+        above = kin.inverse(position + [0, 0, PREGRASP_HEIGHT], orientation, seed=grasp_angles)
+        lifted = kin.inverse(position + [0, 0, LIFT_HEIGHT], orientation, seed=grasp_angles)
+        if above.error > IK_TOLERANCE or lifted.error > IK_TOLERANCE:
+            return PickOutcome(False, "unreachable", 0.0)
+        arm.move(above.angles, xarm.GRIPPER_OPEN, 1.0)
+        arm.move(grasp_angles, xarm.GRIPPER_OPEN, 0.75)
+        arm.move(grasp_angles, xarm.GRIPPER_CLOSED, 1.0)
+        arm.hold(0.25)
+        touched = bool(arm.touching(self.object))
+        arm.move(lifted.angles, xarm.GRIPPER_CLOSED, 1.0)
+        arm.hold(1.0)
+        rise = float(objects.centre(self.client, self.object)[2]) - self.rest_height
+        held = arm.touching(self.object) == set(xarm.FINGERS)
+        if rise >= SUCCESS_RISE and held:
+            return PickOutcome(True, "success", rise)
+        return PickOutcome(False, "dropped" if touched else "missed", rise)
+
+    # the simulator's state: for the experts and for naming failures, never for the policy -------------------
+    def object_in_base(self) -> np.ndarray:
+        centre = objects.centre(self.client, self.object)
+        return to_base(self.robot.xy, self.robot.yaw, centre)
+
+    def object_in_view(self) -> bool:
+        centre = objects.centre(self.client, self.object)
+        return self.settings.camera.in_view(centre, (*self.robot.xy, 0.0), self.robot.yaw)
+
+    def expert_motion(self) -> str:
+        return experts.motion(self.object_in_base(), self.settings.band)
+
+    def expert_grasp(self) -> experts.Grasp:
+        narrow = objects.narrow_axis_yaw(self.client, self.object, self.object_name) - self.robot.yaw
+        symmetry = objects.CATALOGUE[self.object_name].symmetry
+        return experts.grasp(self.object_in_base(), narrow, symmetry, xarm.FINGERTIP_DEPTH)
+
+    def grasp_angles(self, grasp: experts.Grasp):
+        """IK for a top-down grasp in the robot frame: (six joint angles, position error in m)."""
+        result = self.kinematics.inverse(grasp.position, xarm.top_down(grasp.yaw), seed=self.robot.tuck)
+        return result.angles, result.error
+
+
+def world_settings(world) -> WorldSettings:
+    """The sim's settings from the typed `guide_pick` params section (config.GuidePickWorld)."""
+    cam = world.camera
+    band = world.stop_band
+    return WorldSettings(
+        objects=world.objects,
+        camera=StereoCamera((cam.forward, 0.0, cam.height), cam.baseline, cam.pitch_deg, cam.fov_deg, cam.size),
+        step_length=world.step_length, turn_deg=world.turn_deg, move_seconds=world.move_seconds,
+        drift=(world.drift.length, world.drift.heading_deg, world.drift.yaw_deg),
+        band=experts.StopBand(band.x_min, band.x_max, band.y_max, band.turn_beyond, band.turn_above_deg),
+        step_limit=world.step_limit)

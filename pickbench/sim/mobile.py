@@ -1,0 +1,108 @@
+"""The omnidirectional mobile manipulator: a holonomic base carrying the xArm and a stereo camera.
+
+The base is kinematic (a mass-0 body moved every physics step, the arm's fixed base moved with it: joint
+error under 5e-5 rad, GUIDE §8); the arm, the gripper and the objects are simulated by physics.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pybullet as p
+
+from pickbench.sim import xarm
+from pickbench.sim.camera import StereoCamera
+from pickbench.sim.world import seconds_to_steps
+
+MOTIONS = ("forward", "backward", "left", "right", "turn_left", "turn_right", "stop")
+# Unit displacement of each motion in the base frame: (forward, left, turn).
+_DIRECTIONS = {
+    "forward": (1, 0, 0), "backward": (-1, 0, 0), "left": (0, 1, 0), "right": (0, -1, 0),
+    "turn_left": (0, 0, 1), "turn_right": (0, 0, -1), "stop": (0, 0, 0),
+}
+BASE_HALF_EXTENTS = (0.22, 0.18, 0.10)
+BASE_TOP = 0.25
+ARM_MOUNT = (0.12, 0.0, BASE_TOP)  # the arm's base in the robot frame
+# The arm folded up and back while driving, clear of the camera's view (solved once by IK, see tuck_angles).
+TUCK_TARGET = (0.02, 0.0, 0.62)
+
+
+def tuck_angles(kinematics: xarm.Kinematics) -> np.ndarray:
+    """The arm's driving pose: folded up and back, out of the camera's view."""
+    return kinematics.inverse(TUCK_TARGET, xarm.top_down(0.0), seed=np.zeros(6)).angles
+
+
+def to_world(base_xy, base_yaw: float, local) -> np.ndarray:
+    """A point of the robot frame in world coordinates."""
+    c, s = math.cos(base_yaw), math.sin(base_yaw)
+    local = np.asarray(local, dtype=float)
+    return np.array([base_xy[0] + c * local[0] - s * local[1], base_xy[1] + s * local[0] + c * local[1],
+                     local[2] if len(local) > 2 else 0.0])
+
+
+def to_base(base_xy, base_yaw: float, point) -> np.ndarray:
+    """A world point in the robot frame."""
+    c, s = math.cos(base_yaw), math.sin(base_yaw)
+    dx, dy = point[0] - base_xy[0], point[1] - base_xy[1]
+    return np.array([c * dx + s * dy, -s * dx + c * dy, point[2]])
+
+
+class MobileManipulator:
+    def __init__(self, client: int, camera: StereoCamera, kinematics: xarm.Kinematics):
+        self.client = client
+        self.camera = camera
+        self.kinematics = kinematics
+        shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=BASE_HALF_EXTENTS, physicsClientId=client)
+        visual = p.createVisualShape(p.GEOM_BOX, halfExtents=BASE_HALF_EXTENTS,
+                                     rgbaColor=(0.25, 0.25, 0.3, 1), physicsClientId=client)
+        self.base = p.createMultiBody(0, shape, visual, [0, 0, BASE_TOP - BASE_HALF_EXTENTS[2]],
+                                      physicsClientId=client)
+        self.xy = np.zeros(2)
+        self.yaw = 0.0
+        self._pose_xy = self.xy.copy()  # where the kinematic bodies are this physics step
+        self._pose_yaw = 0.0
+        self.arm = xarm.Arm(client, xarm.load(client, list(ARM_MOUNT)), on_step=self._place_bodies)
+        self.tuck = tuck_angles(kinematics)
+
+    def _place_bodies(self) -> None:
+        yaw = self._pose_yaw
+        orientation = p.getQuaternionFromEuler((0, 0, yaw))
+        base_centre = to_world(self._pose_xy, yaw, (0, 0, BASE_TOP - BASE_HALF_EXTENTS[2]))
+        p.resetBasePositionAndOrientation(self.base, base_centre.tolist(), orientation, physicsClientId=self.client)
+        p.resetBasePositionAndOrientation(self.arm.id, to_world(self._pose_xy, yaw, ARM_MOUNT).tolist(),
+                                          orientation, physicsClientId=self.client)
+
+    def place(self, xy, yaw: float) -> None:
+        """Put the robot at a planar pose with the arm tucked (no physics: for the start of an episode)."""
+        self.xy, self.yaw = np.asarray(xy, dtype=float), float(yaw)
+        self._pose_xy, self._pose_yaw = self.xy.copy(), self.yaw
+        self._place_bodies()
+        self.arm.reset_arm(self.tuck)
+
+    def drive(self, motion: str, step_length: float, turn: float, seconds: float, drift, rng) -> None:
+        """Execute one motion command: a fixed step, with wheel drift on its length, heading and yaw.
+
+        drift: (relative length sd, heading sd in radians, yaw sd in radians), drawn from rng.
+        """
+        forward, left, spin = _DIRECTIONS[motion]
+        length_sd, heading_sd, yaw_sd = drift
+        length = step_length * max(0.0, 1.0 + rng.normal(0.0, length_sd)) if (forward or left) else 0.0
+        heading = math.atan2(left, forward) + rng.normal(0.0, heading_sd) if (forward or left) else 0.0
+        dyaw = spin * turn * max(0.0, 1.0 + rng.normal(0.0, length_sd)) + rng.normal(0.0, yaw_sd)
+        start_xy, start_yaw = self.xy.copy(), self.yaw
+        delta_world = to_world((0, 0), start_yaw, (length * math.cos(heading), length * math.sin(heading)))[:2]
+        steps = seconds_to_steps(seconds)
+        for i in range(1, steps + 1):
+            s = i / steps
+            s = s * s * (3 - 2 * s)
+            self._pose_xy = start_xy + s * delta_world
+            self._pose_yaw = start_yaw + s * dyaw
+            self.arm.step()
+        self.xy, self.yaw = self._pose_xy.copy(), self._pose_yaw
+
+    def observe(self) -> np.ndarray:
+        """The stereo pair the policy sees, uint8 (2, H, W, 3)."""
+        return self.camera.render(self.client, (*self.xy, 0.0), self.yaw)
+
+    def touching(self, body: int) -> bool:
+        return bool(p.getContactPoints(self.base, body, physicsClientId=self.client))

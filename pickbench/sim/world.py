@@ -1,0 +1,34 @@
+"""A pybullet physics client in DIRECT mode with the settings every task uses."""
+from __future__ import annotations
+
+import pybullet as p
+import pybullet_data
+
+TIME_STEP = 1.0 / 240.0
+SOLVER_ITERATIONS = 80
+
+
+def data_path(name: str) -> str:
+    """Path of a file in pybullet_data (robots, the duck, the table, random_urdfs)."""
+    import os
+
+    return os.path.join(pybullet_data.getDataPath(), name)
+
+
+def connect() -> int:
+    """A new headless physics client with gravity, the time step and solver settings set."""
+    client = p.connect(p.DIRECT)
+    p.resetSimulation(physicsClientId=client)
+    p.setGravity(0, 0, -9.81, physicsClientId=client)
+    p.setTimeStep(TIME_STEP, physicsClientId=client)
+    p.setPhysicsEngineParameter(numSolverIterations=SOLVER_ITERATIONS, physicsClientId=client)
+    return client
+
+
+def disconnect(client: int) -> None:
+    if p.isConnected(client):
+        p.disconnect(client)
+
+
+def seconds_to_steps(seconds: float) -> int:
+    return max(1, int(round(seconds / TIME_STEP)))

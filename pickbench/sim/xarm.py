@@ -1,0 +1,171 @@
+"""The xArm6 with its two-finger gripper: loading, a software mimic for the gripper linkage, IK, motion.
+
+Facts this file rests on (GUIDE §8, measured in pybullet 3.2.7): joint 0 is fixed, the arm joints are 1-6,
+link 7 is the gripper base (the end effector), joints 8 and 11 drive the fingers and 9, 10, 12, 13 follow
+them. pybullet ignores the URDF's mimic tags, so the followers are commanded to the drives' angles before
+every physics step; the knuckle links get no collisions so that the open linkage cannot jam.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as p
+
+from pickbench.sim.world import data_path, seconds_to_steps
+
+URDF = "xarm/xarm6_with_gripper.urdf"
+ARM_JOINTS = (1, 2, 3, 4, 5, 6)
+EE_LINK = 7
+DRIVES = (8, 11)
+FOLLOWERS = {9: 8, 10: 8, 12: 11, 13: 11}
+KNUCKLES = (8, 10, 11, 13)
+FINGERS = (9, 12)
+GRIPPER_OPEN = 0.0
+GRIPPER_CLOSED = 0.85
+# Fingertips hang this far below link 7 (0.165 m open, 0.178 m closed): where a grasp puts link 7.
+FINGERTIP_DEPTH = 0.170
+ARM_FORCE = 150.0
+GRIPPER_FORCE = 20.0
+TOP_DOWN_ROLL = math.pi  # euler (pi, 0, yaw): the gripper points down, fingers close along yaw + 90 deg
+
+
+def top_down(yaw: float) -> tuple[float, float, float, float]:
+    return p.getQuaternionFromEuler((TOP_DOWN_ROLL, 0.0, yaw))
+
+
+def load(client: int, position, orientation=(0, 0, 0, 1)) -> int:
+    """Load the arm on a fixed base, with the gripper set up as measured to grasp."""
+    arm = p.loadURDF(data_path(URDF), position, orientation, useFixedBase=True,
+                     flags=p.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT, physicsClientId=client)
+    for link in KNUCKLES:
+        p.setCollisionFilterGroupMask(arm, link, 0, 0, physicsClientId=client)
+    for link in FINGERS:
+        p.changeDynamics(arm, link, lateralFriction=3.0, frictionAnchor=1, physicsClientId=client)
+    return arm
+
+
+def movable_joints(client: int, arm: int) -> list[int]:
+    return [j for j in range(p.getNumJoints(arm, physicsClientId=client))
+            if p.getJointInfo(arm, j, physicsClientId=client)[2] != p.JOINT_FIXED]
+
+
+class Arm:
+    """One xArm in a physics world: joint motion and the gripper, stepped by physics."""
+
+    def __init__(self, client: int, arm: int, on_step=None):
+        self.client = client
+        self.id = arm
+        # Called before every physics step (the mobile base moves its kinematic body there).
+        self.on_step = on_step
+
+    def arm_angles(self) -> np.ndarray:
+        return np.array([p.getJointState(self.id, j, physicsClientId=self.client)[0] for j in ARM_JOINTS])
+
+    def reset_arm(self, angles) -> None:
+        for j, a in zip(ARM_JOINTS, angles):
+            p.resetJointState(self.id, j, float(a), physicsClientId=self.client)
+        for j in DRIVES + tuple(FOLLOWERS):
+            p.resetJointState(self.id, j, GRIPPER_OPEN, physicsClientId=self.client)
+        self._command(angles, GRIPPER_OPEN)
+
+    def _command(self, angles, gripper: float) -> None:
+        p.setJointMotorControlArray(self.id, ARM_JOINTS, p.POSITION_CONTROL, targetPositions=list(angles),
+                                    forces=[ARM_FORCE] * 6, physicsClientId=self.client)
+        p.setJointMotorControlArray(self.id, DRIVES, p.POSITION_CONTROL, targetPositions=[gripper] * 2,
+                                    forces=[GRIPPER_FORCE] * 2, physicsClientId=self.client)
+
+    def step(self) -> None:
+        """One physics step, with the gripper's followers commanded to their drives' angles first."""
+        if self.on_step is not None:
+            self.on_step()
+        drive = {j: p.getJointState(self.id, j, physicsClientId=self.client)[0] for j in DRIVES}
+        followers = list(FOLLOWERS)
+        p.setJointMotorControlArray(self.id, followers, p.POSITION_CONTROL,
+                                    targetPositions=[drive[FOLLOWERS[j]] for j in followers],
+                                    forces=[GRIPPER_FORCE] * len(followers), physicsClientId=self.client)
+        p.stepSimulation(physicsClientId=self.client)
+
+    def hold(self, seconds: float) -> None:
+        for _ in range(seconds_to_steps(seconds)):
+            self.step()
+
+    def move(self, angles, gripper: float, seconds: float) -> None:
+        """Move the arm joints and the gripper drive along a smooth joint-space path, by physics."""
+        start = self.arm_angles()
+        start_grip = p.getJointState(self.id, DRIVES[0], physicsClientId=self.client)[0]
+        angles = np.asarray(angles, dtype=float)
+        steps = seconds_to_steps(seconds)
+        for i in range(1, steps + 1):
+            s = i / steps
+            s = s * s * (3 - 2 * s)
+            self._command(start + s * (angles - start), start_grip + s * (gripper - start_grip))
+            self.step()
+
+    def touching(self, body: int) -> set[int]:
+        """The finger links (9, 12) in contact with a body."""
+        return {link for link in FINGERS
+                if p.getContactPoints(self.id, body, linkIndexA=link, physicsClientId=self.client)}
+
+
+@dataclass
+class IKResult:
+    angles: np.ndarray  # the six arm joints
+    error: float  # metres between the reached and the asked link-7 position
+    angle_error: float  # radians between the reached and the asked orientation
+
+
+class Kinematics:
+    """A kinematic copy of the arm in its own DIRECT client, for IK and forward kinematics.
+
+    The copy stands where the arm stands in its robot's frame, so targets are given in that frame.
+    """
+
+    def __init__(self, base_position, base_orientation=(0, 0, 0, 1)):
+        self.client = p.connect(p.DIRECT)
+        self.id = p.loadURDF(data_path(URDF), base_position, base_orientation, useFixedBase=True,
+                             physicsClientId=self.client)
+        self.joints = movable_joints(self.client, self.id)
+        self.lower = np.array([p.getJointInfo(self.id, j, physicsClientId=self.client)[8] for j in ARM_JOINTS])
+        self.upper = np.array([p.getJointInfo(self.id, j, physicsClientId=self.client)[9] for j in ARM_JOINTS])
+
+    def close(self) -> None:
+        if p.isConnected(self.client):
+            p.disconnect(self.client)
+
+    def _set(self, angles) -> None:
+        for j, a in zip(ARM_JOINTS, angles):
+            p.resetJointState(self.id, j, float(a), physicsClientId=self.client)
+
+    def forward(self, angles) -> tuple[np.ndarray, np.ndarray]:
+        """Link 7's position and orientation (quaternion) for six arm joint angles."""
+        self._set(angles)
+        state = p.getLinkState(self.id, EE_LINK, computeForwardKinematics=True, physicsClientId=self.client)
+        return np.array(state[4]), np.array(state[5])
+
+    def inverse(self, position, orientation, seed, max_solves: int = 40, tolerance: float = 1e-4) -> IKResult:
+        """Joint angles that put link 7 at a pose: re-solved from the previous answer until it converges.
+
+        One call of pybullet's solver leaves centimetres of error; re-solving from its own answer a few times
+        (up to 40 for large wrist turns) brings it under 0.1 mm (GUIDE §8).
+        """
+        position = np.asarray(position, dtype=float)
+        angles = np.asarray(seed, dtype=float)
+        best = None
+        for _ in range(max_solves):
+            self._set(angles)
+            solution = p.calculateInverseKinematics(self.id, EE_LINK, position.tolist(), list(orientation),
+                                                    maxNumIterations=200, residualThreshold=1e-6,
+                                                    physicsClientId=self.client)
+            by_joint = dict(zip(self.joints, solution))
+            angles = np.clip(np.array([by_joint[j] for j in ARM_JOINTS]), self.lower, self.upper)
+            reached, reached_orn = self.forward(angles)
+            error = float(np.linalg.norm(reached - position))
+            dot = abs(float(np.dot(reached_orn, np.asarray(orientation))))
+            angle_error = 2.0 * math.acos(min(1.0, dot))
+            if best is None or error < best.error:
+                best = IKResult(angles.copy(), error, angle_error)
+            if error < tolerance:
+                break
+        return best

@@ -1,0 +1,164 @@
+"""Outputs on disk, written atomically: a temporary path in the same folder, renamed when complete.
+
+Arrays live in a few shards per folder (DVC is slow with many small files), listed in manifest.json with
+their sample counts and sha256, which the next stage checks before it trusts a shard.
+"""
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+MANIFEST = "manifest.json"
+
+
+class DataError(RuntimeError):
+    """A missing, truncated or corrupt input; the message says which file and what to run."""
+
+
+@contextlib.contextmanager
+def atomic_dir(path: str | Path):
+    """Yield a temporary folder beside `path`; when the block ends without error it replaces `path`."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.tmp-", dir=path.parent))
+    os.chmod(tmp, 0o755)
+    try:
+        yield tmp
+        if path.exists():
+            shutil.rmtree(path) if path.is_dir() else path.unlink()
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+def atomic_write_bytes(path: str | Path, data: bytes) -> None:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.tmp-", dir=path.parent)
+    os.chmod(tmp, 0o644)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def write_json(path: str | Path, data) -> None:
+    atomic_write_bytes(path, (json.dumps(data, indent=2, sort_keys=True) + "\n").encode())
+
+
+def read_json(path: str | Path, what: str = "file"):
+    path = Path(path)
+    if not path.exists():
+        raise DataError(f"{path} is missing ({what}); run the stage that writes it (dvc repro)")
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError as error:
+        raise DataError(f"{path} is not valid JSON ({error}); rerun the stage that writes it") from None
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 22), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+class ShardWriter:
+    """Writes arrays of equal length as numbered .npz shards into a folder, then the manifest."""
+
+    def __init__(self, folder: Path, meta: dict | None = None):
+        self.folder = Path(folder)
+        self.meta = dict(meta or {})
+        self.shards: list[dict] = []
+
+    def write(self, arrays: dict[str, np.ndarray]) -> None:
+        lengths = {len(a) for a in arrays.values()}
+        if len(lengths) != 1:
+            raise ValueError(f"shard arrays differ in length: { {k: len(v) for k, v in arrays.items()} }")
+        name = f"shard-{len(self.shards):04d}.npz"
+        path = self.folder / name
+        np.savez(path, **arrays)
+        self.shards.append({"file": name, "samples": lengths.pop(), "sha256": _sha256(path)})
+
+    def close(self) -> dict:
+        manifest = {**self.meta, "shards": self.shards, "samples": sum(s["samples"] for s in self.shards)}
+        write_json(self.folder / MANIFEST, manifest)
+        return manifest
+
+
+def read_manifest(folder: str | Path) -> dict:
+    folder = Path(folder)
+    manifest = read_json(folder / MANIFEST, "the shard manifest")
+    if "shards" not in manifest:
+        raise DataError(f"{folder / MANIFEST} lists no shards; rerun the stage that writes {folder}")
+    return manifest
+
+
+def read_shard(folder: str | Path, entry: dict, keys: list[str] | None = None) -> dict[str, np.ndarray]:
+    """One shard's arrays, after checking its checksum and length against the manifest."""
+    path = Path(folder) / entry["file"]
+    if not path.exists():
+        raise DataError(f"{path} is missing; rerun the stage that writes {folder}")
+    if _sha256(path) != entry["sha256"]:
+        raise DataError(f"{path} is truncated or corrupt (checksum differs from {MANIFEST}); "
+                        f"rerun the stage that writes {folder}")
+    with np.load(path) as data:
+        out = {k: data[k] for k in (keys or data.files)}
+    for k, a in out.items():
+        if len(a) != entry["samples"]:
+            raise DataError(f"{path}: {k} has {len(a)} samples, the manifest says {entry['samples']}")
+    return out
+
+
+def read_all(folder: str | Path, keys: list[str] | None = None) -> dict[str, np.ndarray]:
+    """All shards of a folder, concatenated per key, in order."""
+    manifest = read_manifest(folder)
+    parts = [read_shard(folder, entry, keys) for entry in manifest["shards"]]
+    if not parts:
+        raise DataError(f"{folder} holds no samples; check the stage's params")
+    return {k: np.concatenate([part[k] for part in parts]) for k in parts[0]}
+
+
+def save_torch(path: str | Path, obj) -> None:
+    """A checkpoint of tensors and plain values, written atomically."""
+    import io
+
+    import torch
+
+    buffer = io.BytesIO()
+    torch.save(obj, buffer)
+    atomic_write_bytes(path, buffer.getvalue())
+
+
+def load_torch(path: str | Path):
+    """A checkpoint, loaded with weights_only=True (no code runs from the file)."""
+    import torch
+
+    path = Path(path)
+    if not path.exists():
+        raise DataError(f"{path} is missing; run the train stage that writes it (dvc repro)")
+    try:
+        return torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as error:
+        raise DataError(f"{path} does not load as a safe checkpoint (weights_only=True): {error}; "
+                        f"rerun the train stage that writes it") from None
+
+
+def write_csv(path: str | Path, rows: list[dict]) -> None:
+    import pandas as pd
+
+    atomic_write_bytes(path, pd.DataFrame(rows).to_csv(index=False, lineterminator="\n").encode())

@@ -1,0 +1,22 @@
+"""report: reports/README.md, figures and summary tables from the metrics alone."""
+import sys
+from pathlib import Path
+
+from pickbench import config, report
+from pickbench.config import ParamsError
+from pickbench.store import DataError
+
+
+def main() -> None:
+    params = config.load(["profile", "report"])
+    report.write(Path.cwd(), params.report, params.profile)
+    print("report: reports/README.md written")
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 1:
+        sys.exit("usage: python -m stages.report")
+    try:
+        main()
+    except (ParamsError, DataError) as error:
+        sys.exit(f"error: {error}")

@@ -1,0 +1,69 @@
+"""Backbones: the ImageNet path through torchvision's weights API (offline, with a planted checkpoint), and a
+seeded random init that is the same in every stage."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from pickbench import backbones
+from pickbench.backbones import Trunk
+
+
+@pytest.fixture()
+def torch_home(tmp_path, monkeypatch):
+    monkeypatch.setenv("TORCH_HOME", str(tmp_path))
+    return tmp_path
+
+
+def test_auto_takes_imagenet_weights_from_torch_home(torch_home):
+    from torchvision.models import mobilenet_v2
+
+    torch.manual_seed(123)
+    planted = mobilenet_v2().state_dict()
+    path = backbones.cached_weights_file("mobilenet_v2")
+    assert str(path).startswith(str(torch_home))
+    path.parent.mkdir(parents=True)
+    torch.save(planted, path)
+    trunk = Trunk("mobilenet_v2", "auto", "final", "fp32", seed=0)
+    assert trunk.weights_used == "imagenet"
+    first_conv = trunk.module[0][0].weight
+    assert torch.equal(first_conv, planted["features.0.0.weight"])
+
+
+def test_auto_without_the_file_is_a_seeded_random_init(torch_home):
+    a = Trunk("mobilenet_v2", "auto", "stride16", "fp32", seed=0)
+    b = Trunk("mobilenet_v2", "random", "stride16", "fp32", seed=0)
+    c = Trunk("mobilenet_v2", "random", "stride16", "fp32", seed=1)
+    assert a.weights_used == b.weights_used == "random"
+    assert a.fingerprint == b.fingerprint != c.fingerprint
+
+
+@pytest.mark.parametrize("name, layer, shape", [
+    ("resnet50", "stride16", (1024, 14, 14)), ("resnet50", "final", (2048, 7, 7)),
+    ("vgg16", "stride16", (512, 14, 14)), ("vgg19", "final", (512, 7, 7)),
+    ("mobilenet_v2", "stride16", (96, 14, 14)), ("densenet121", "final", (1024, 7, 7)),
+    ("resnext50_32x4d", "stride16", (1024, 14, 14)), ("mnasnet1_0", "stride16", (96, 14, 14)),
+])
+def test_every_backbone_gives_the_map_it_promises(torch_home, name, layer, shape):
+    trunk = Trunk(name, "random", layer, "fp32", seed=0)
+    images = np.random.default_rng(0).integers(0, 256, (2, 224, 224, 3), dtype=np.uint8)
+    out = trunk(images)
+    assert tuple(out.shape) == (2, *shape)
+    assert trunk.channels == shape[0]
+    assert torch.isfinite(out).all()
+
+
+def test_bf16_features_agree_with_fp32(torch_home):
+    images = np.random.default_rng(1).integers(0, 256, (4, 224, 224, 3), dtype=np.uint8)
+    fp32 = Trunk("resnet50", "random", "stride16", "fp32", seed=0)(images)
+    bf16 = Trunk("resnet50", "random", "stride16", "bf16", seed=0)(images)
+    cosine = torch.nn.functional.cosine_similarity(fp32.flatten(1), bf16.flatten(1)).min()
+    assert cosine > 0.99
+
+
+def test_imagenet_without_the_file_or_network_says_where_to_put_it(torch_home):
+    from pickbench.config import ParamsError
+
+    with pytest.raises(ParamsError, match="Put the file at .*mobilenet_v2-7ebf99e0.pth"):
+        backbones.build("mobilenet_v2", "imagenet", seed=0)

@@ -1,0 +1,79 @@
+"""The params contract: params.yaml is what conf/ composes, and bad params stop with a clear message."""
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+import yaml
+
+from pickbench import config
+from pickbench.config import ParamsError
+
+
+def test_committed_params_are_what_conf_composes(root, paper_params):
+    committed = yaml.safe_load((root / "params.yaml").read_text())
+    assert committed == yaml.safe_load(paper_params.read_text()), \
+        "params.yaml differs from conf/: run 'make params' and commit it"
+    assert committed["profile"] == "paper"
+
+
+def test_tiny_profile_overrides_counts(root, tmp_path):
+    from pickbench.params import compose
+
+    compose(root, ["profile=tiny"], tmp_path / "params.yaml")
+    tiny = yaml.safe_load((tmp_path / "params.yaml").read_text())
+    assert tiny["profile"] == "tiny"
+    assert tiny["demos"]["guide_pick"]["episodes"] < 50
+
+
+def test_every_section_parses(paper_params):
+    params = config.load(list(config.SECTIONS), paper_params, backbones=config.BACKBONES)
+    assert params.train.guide_pick.pick_head in ("paper", "projection")
+    assert set(params.backbones) == set(config.BACKBONES)
+
+
+def _edited(paper_params, tmp_path, edit):
+    data = yaml.safe_load(paper_params.read_text())
+    edit(data)
+    path = tmp_path / "params.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+@pytest.mark.parametrize("edit, sections, words", [
+    (lambda d: d["train"]["guide_pick"].update(lrr=0.1), ["train"], ["train.guide_pick.lrr", "unknown key", "lr"]),
+    (lambda d: d["train"]["guide_pick"].update(lr="fast"), ["train"], ["train.guide_pick.lr", "number"]),
+    (lambda d: d["demos"]["guide_pick"].update(episodes=-3), ["demos"], ["demos.guide_pick.episodes", "range"]),
+    (lambda d: d["demos"]["guide_pick"].update(noise_prob=1.5), ["demos"], ["noise_prob", "range"]),
+    (lambda d: d["features"].update(layer="middle"), ["features"], ["features.layer", "final", "stride16"]),
+    (lambda d: d["guide_pick"].update(objects=["duck", "teapot"]), ["guide_pick"], ["teapot", "duck"]),
+    (lambda d: d["guide_pick"].update(objects=[]), ["guide_pick"], ["guide_pick.objects", "non-empty"]),
+    (lambda d: d.update(trian={}), ["train"], ["trian", "unknown section"]),
+    (lambda d: d["demos"]["guide_pick"].pop("workers"), ["demos"], ["demos.guide_pick.workers", "missing"]),
+])
+def test_bad_params_are_refused_with_the_key_and_what_is_valid(paper_params, tmp_path, edit, sections, words):
+    path = _edited(paper_params, tmp_path, edit)
+    with pytest.raises(ParamsError) as error:
+        config.load(sections, path)
+    for word in words:
+        assert word in str(error.value)
+
+
+def test_unknown_backbone_in_params_is_refused(paper_params, tmp_path):
+    path = _edited(paper_params, tmp_path, lambda d: d["backbones"].update(alexnet={"weights": "auto"}))
+    with pytest.raises(ParamsError, match="alexnet.*valid: resnet50"):
+        config.load(["backbones"], path, backbones=("vgg19",))
+
+
+@pytest.mark.parametrize("args, words", [
+    (["stages.features", "guide_pick", "alexnet"], ["unknown backbone 'alexnet'", "vgg19"]),
+    (["stages.demos", "pick_guide"], ["unknown task 'pick_guide'", "guide_pick", "cobot_grasp"]),
+    (["stages.train", "guide_pick"], ["usage"]),
+])
+def test_stage_refuses_unknown_names_without_a_traceback(root, args, words):
+    done = subprocess.run([sys.executable, "-m", *args], cwd=root, capture_output=True, text=True)
+    assert done.returncode != 0
+    for word in words:
+        assert word in done.stderr
+    assert "Traceback" not in done.stderr

@@ -1,0 +1,71 @@
+"""The heads learn what they should on toy problems where the answer is known."""
+from __future__ import annotations
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from pickbench.heads import GuidePickNet, ProjectionPickHead
+from pickbench.learn.loop import TrainingError, fit
+from pickbench.policy import decode_projection, floor_grid
+
+import pytest
+
+
+def _fit(model, params, loss, held_out, n, epochs=30):
+    return fit(model, params, loss, held_out, n, epochs=epochs, patience=epochs, batch_size=32, lr=3e-3,
+               weight_decay=0.0, generator=torch.Generator().manual_seed(0), desc="toy")
+
+
+def test_guiding_head_learns_a_separable_toy_set():
+    g = torch.Generator().manual_seed(0)
+    n, channels = 400, 16
+    labels = torch.randint(0, 7, (n,), generator=g)
+    x = 0.1 * torch.randn(n, channels, 7, 7, generator=g)
+    x[torch.arange(n), labels, 3, 3] += 3.0  # the class is which channel lights up
+    torch.manual_seed(0)
+    net = GuidePickNet(channels, (7, 7))
+    train, test = torch.arange(300), torch.arange(300, 400)
+    _fit(net, net.parameters(), lambda b: F.cross_entropy(net.motion_logits(x[train[b]]), labels[train[b]]),
+         lambda: F.cross_entropy(net.motion_logits(x[test]), labels[test]), len(train))
+    accuracy = (net.motion_logits(x[test]).argmax(1) == labels[test]).float().mean()
+    assert accuracy > 0.9
+    # The untrained head is at chance: the check above can fail.
+    assert (GuidePickNet(channels, (7, 7)).motion_logits(x[test]).argmax(1) == labels[test]).float().mean() < 0.5
+
+
+def test_projection_head_finds_an_object_seen_by_both_cameras(world):
+    """Maps with a blob where a random floor cell projects into each camera: the head must point to that cell."""
+    cell = 0.03
+    xs, ys, grid_left, grid_right = floor_grid(world.camera, cell)
+    g = torch.Generator().manual_seed(0)
+    n, channels, size = 240, 4, 14
+    i = torch.randint(4, len(xs) - 1, (n,), generator=g)
+    j = torch.randint(1, len(ys) - 1, (n,), generator=g)
+    maps = 0.05 * torch.randn(n, 2 * channels, size, size, generator=g)
+    for k in range(n):
+        for side, grid in ((0, grid_left), (1, grid_right)):
+            u, v = ((grid[i[k], j[k]] + 1) / 2 * size).long().clamp(0, size - 1)
+            maps[k, side * channels, v, u] += 3.0
+    torch.manual_seed(0)
+    head = ProjectionPickHead(channels, grid_left, grid_right, yaw_bins=4, width=16)
+    target = i * len(ys) + j
+
+    def loss(idx):
+        logits, _ = head(maps[idx])
+        return F.cross_entropy(logits.reshape(len(idx), -1), target[idx])
+
+    train, test = torch.arange(200), torch.arange(200, 240)
+    _fit(head, head.parameters(), lambda b: loss(train[b]), lambda: loss(test), len(train), epochs=40)
+    with torch.no_grad():
+        logits, attributes = head(maps[test])
+    grasps = decode_projection(logits, attributes, xs, ys, 4)
+    error = np.hypot(grasps[:, 0] - xs[i[test]], grasps[:, 1] - ys[j[test]])
+    assert np.mean(error < 2 * cell) > 0.8
+
+
+def test_a_nan_loss_stops_training_with_a_message():
+    model = torch.nn.Linear(2, 1)
+    with pytest.raises(TrainingError, match="loss became nan.*lr"):
+        _fit(model, model.parameters(), lambda b: model(torch.full((len(b), 2), float("nan"))).mean(),
+             lambda: 0.0, 8, epochs=1)

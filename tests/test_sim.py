@@ -1,0 +1,83 @@
+"""The guide_pick world: the experts pick, and failures are named for what happened."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from pickbench import seeding
+from pickbench.sim import experts, xarm
+
+
+def _drive_expert(scene, rng, limit=30):
+    for _ in range(limit):
+        motion = scene.expert_motion()
+        if motion == "stop":
+            return True
+        scene.drive(motion, rng)
+    return False
+
+
+def test_expert_drives_to_the_object_and_picks_it(scene):
+    picked = 0
+    for index, distance in enumerate((0.5, 1.0, 1.5)):
+        rng = seeding.rng(0, "test", "guide_pick", index)
+        scene.reset(rng, distance, 20.0)
+        assert _drive_expert(scene, rng), f"expert did not reach the stop band from {distance} m"
+        x, y, _ = scene.object_in_base()
+        band = scene.settings.band
+        assert band.x_min <= x <= band.x_max and abs(y) <= band.y_max
+        angles, error = scene.grasp_angles(scene.expert_grasp())
+        assert error < 1e-3
+        outcome = scene.pick(angles)
+        picked += outcome.success
+        if outcome.success:
+            assert outcome.rise >= 0.05
+    assert picked == 3
+
+
+def test_a_grasp_beside_the_object_misses(scene):
+    rng = seeding.rng(0, "test", "guide_pick", 10)
+    scene.reset(rng, 0.55, 0.0)
+    grasp = scene.expert_grasp()
+    beside = experts.Grasp(grasp.position + np.array([0.0, 0.12, 0.0]), grasp.yaw)
+    angles, _ = scene.grasp_angles(beside)
+    outcome = scene.pick(angles)
+    assert not outcome.success and outcome.reason == "missed"
+
+
+def test_driving_into_the_object_is_a_collision(scene):
+    rng = seeding.rng(0, "test", "guide_pick", 11)
+    scene.reset(rng, 0.5, 0.0)
+    for _ in range(6):
+        scene.drive("forward", rng)
+    assert scene.collided
+
+
+def test_turning_away_loses_the_object_from_view(scene):
+    rng = seeding.rng(0, "test", "guide_pick", 12)
+    scene.reset(rng, 1.0, 0.0)
+    assert scene.object_in_view()
+    for _ in range(9):
+        scene.drive("turn_left", rng)
+    assert not scene.object_in_view()
+
+
+def test_grasp_yaw_folds_by_symmetry():
+    assert experts.fold(math.radians(100), math.pi) == math.radians(100) - math.pi
+    assert abs(experts.fold(math.radians(50), math.pi / 2) - math.radians(-40)) < 1e-9
+    assert experts.fold(1.234, 0.0) == 0.0
+
+
+def test_ik_reaches_a_top_down_pose():
+    from pickbench.sim.mobile import ARM_MOUNT
+
+    kin = xarm.Kinematics(ARM_MOUNT)
+    try:
+        target = np.array([0.55, 0.05, 0.20])
+        result = kin.inverse(target, xarm.top_down(0.7), seed=np.zeros(6))
+        assert result.error < 1e-3
+        reached, _ = kin.forward(result.angles)
+        assert np.linalg.norm(reached - target) < 1e-3
+    finally:
+        kin.close()

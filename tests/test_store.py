@@ -1,0 +1,66 @@
+"""Outputs appear only when complete, and a damaged shard is refused with a message naming it."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pickbench import store
+
+
+def test_atomic_dir_leaves_nothing_when_interrupted(tmp_path):
+    out = tmp_path / "out"
+    with pytest.raises(KeyboardInterrupt):
+        with store.atomic_dir(out) as tmp:
+            (tmp / "half.npz").write_bytes(b"x")
+            raise KeyboardInterrupt
+    assert not out.exists()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_atomic_dir_replaces_the_old_output_when_complete(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "old").write_text("old")
+    with store.atomic_dir(out) as tmp:
+        (tmp / "new").write_text("new")
+    assert sorted(p.name for p in out.iterdir()) == ["new"]
+
+
+def _write(folder):
+    with store.atomic_dir(folder) as tmp:
+        writer = store.ShardWriter(tmp)
+        writer.write({"a": np.arange(10), "b": np.ones((10, 3))})
+        writer.write({"a": np.arange(4), "b": np.zeros((4, 3))})
+        writer.close()
+
+
+def test_shards_round_trip(tmp_path):
+    _write(tmp_path / "s")
+    data = store.read_all(tmp_path / "s")
+    assert data["a"].tolist() == list(range(10)) + list(range(4))
+    assert data["b"].shape == (14, 3)
+
+
+def test_a_truncated_shard_is_refused(tmp_path):
+    _write(tmp_path / "s")
+    shard = tmp_path / "s" / "shard-0001.npz"
+    shard.write_bytes(shard.read_bytes()[:-20])
+    with pytest.raises(store.DataError, match="shard-0001.npz is truncated or corrupt"):
+        store.read_all(tmp_path / "s")
+
+
+def test_a_missing_manifest_says_what_to_run(tmp_path):
+    with pytest.raises(store.DataError, match="missing.*dvc repro"):
+        store.read_manifest(tmp_path / "nothing")
+
+
+def test_a_checkpoint_that_needs_code_to_load_is_refused(tmp_path):
+    import torch
+
+    class Custom:
+        pass
+
+    path = tmp_path / "model.pt"
+    torch.save({"object": Custom()}, path)
+    with pytest.raises(store.DataError, match="weights_only=True"):
+        store.load_torch(path)
