@@ -9,6 +9,8 @@ stages:
       - stages/demos.py
       - pickbench/demos.py
       - pickbench/sim
+      - pickbench/seeding.py
+      - pickbench/store.py
     params:
       - seed
       - ${item.task}
@@ -28,6 +30,8 @@ stages:
       - stages/features.py
       - pickbench/features.py
       - pickbench/backbones.py
+      - pickbench/seeding.py
+      - pickbench/store.py
       - data/demos/${item.task}
     params:
       - seed
@@ -49,6 +53,9 @@ stages:
       - pickbench/learn
       - pickbench/heads.py
       - pickbench/policy.py
+      - pickbench/sim
+      - pickbench/seeding.py
+      - pickbench/store.py
       - data/demos/${item.task}
       - data/features/${item.task}/${item.backbone}
     params:
@@ -85,6 +92,10 @@ stages:
       - pickbench/policy.py
       - pickbench/heads.py
       - pickbench/sim
+      - pickbench/features.py
+      - pickbench/backbones.py
+      - pickbench/seeding.py
+      - pickbench/stats.py
       - data/features/${item.task}/${item.backbone}/scale.npy
       - data/models/${item.task}/${item.backbone}.pt
     params:
@@ -106,6 +117,7 @@ stages:
     deps:
       - stages/report.py
       - pickbench/report.py
+      - pickbench/store.py
       - reports/metrics/demos/guide_pick.json
       - reports/metrics/features/guide_pick-resnet50.json
       - reports/metrics/features/guide_pick-vgg16.json

@@ -47,7 +47,8 @@ train:
   guide_pick:
     pick_head: projection
     target_range: train
-    test_fraction: 0.2
+    test_fraction: 0.15
+    val_fraction: 0.15
     batch_size: 64
     lr: 0.001
     weight_decay: 0.0001

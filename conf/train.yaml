@@ -2,7 +2,8 @@ train:
   guide_pick:
     pick_head: projection  # paper: joint angles by FC + sigmoid; projection: floor-cell map through the calibrated cameras, then IK
     target_range: train    # eq. 1's A_min / A_max: the training targets' range (train) or the joint limits
-    test_fraction: 0.2     # episodes held out (early stopping and the test metrics)
+    test_fraction: 0.15    # episodes held out for the offline test metrics
+    val_fraction: 0.15     # episodes held out for early stopping
     batch_size: 64
     lr: 0.001
     weight_decay: 0.0001

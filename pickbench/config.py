@@ -78,8 +78,9 @@ class GuidePickWorld:
 @dataclass(frozen=True)
 class GuidePickDemos:
     episodes: int = bounded(1, 1_000_000)
-    distance_min: float = bounded(0.3, 5.0)
-    distance_max: float = bounded(0.3, 5.0)
+    # From the base centre; nearer than 0.45 m the object is below the camera's view.
+    distance_min: float = bounded(0.45, 3.0)
+    distance_max: float = bounded(0.45, 3.0)
     bearing_deg: float = bounded(0.0, 90.0)
     noise_prob: float = bounded(0.0, 1.0)  # chance of executing a random motion (the expert's is still the label)
     extra_stop_views: int = bounded(0, 100)  # more stereo pairs from poses just off the stop pose
@@ -115,7 +116,8 @@ class Backbone:
 class GuidePickTrain:
     pick_head: str = choice("paper", "projection")
     target_range: str = choice("train", "limits")  # eq. 1's A_min, A_max: training targets' range or joint limits
-    test_fraction: float = bounded(0.05, 0.9)  # episodes held out for early stopping and the test metrics
+    test_fraction: float = bounded(0.05, 0.5)  # episodes held out for the test metrics
+    val_fraction: float = bounded(0.05, 0.5)  # episodes held out for early stopping
     batch_size: int = bounded(1, 4096)
     lr: float = bounded(1e-7, 1.0)
     weight_decay: float = bounded(0.0, 1.0)
@@ -133,7 +135,7 @@ class Train:
 
 @dataclass(frozen=True)
 class GuidePickEvaluate:
-    distances: tuple[float, ...] = bounded(0.3, 5.0)
+    distances: tuple[float, ...] = bounded(0.45, 3.0)
     trials_per_distance: int = bounded(1, 100_000)
     bearing_deg: float = bounded(0.0, 90.0)
 

@@ -45,7 +45,7 @@ def record_episode(scene: GuidePickScene, demos, seed: int, index: int) -> dict:
     rng = seeding.rng(seed, STAGE, TASK, index)
     distance = float(rng.uniform(demos.distance_min, demos.distance_max))
     drawn = scene.reset(rng, distance, demos.bearing_deg)
-    images, labels, angles, grasps = [], [], [], []
+    images, labels, angles, grasps, reached = [], [], [], [], []
 
     def record_view() -> str:
         images.append(scene.observe())
@@ -53,11 +53,14 @@ def record_episode(scene: GuidePickScene, demos, seed: int, index: int) -> dict:
         labels.append(MOTIONS.index(label))
         if label == "stop":
             grasp = scene.expert_grasp()
-            angles.append(scene.grasp_angles(grasp)[0].astype(np.float32))
+            ik = scene.grasp_angles(grasp)
+            angles.append(ik.angles.astype(np.float32))
             grasps.append(np.array([*grasp.position, grasp.yaw], np.float32))
+            reached.append(ik.ok)
         else:
             angles.append(NO_PICK)
             grasps.append(np.full(4, np.nan, np.float32))
+            reached.append(False)
         return label
 
     end = "step_limit"
@@ -69,7 +72,7 @@ def record_episode(scene: GuidePickScene, demos, seed: int, index: int) -> dict:
                 _jitter(scene, rng, stop_xy, stop_yaw, JITTER_M, math.radians(JITTER_DEG))
                 record_view()
             scene.robot.place(stop_xy, stop_yaw)
-            end = scene.pick(angles[step]).reason
+            end = scene.pick(angles[step]).reason if reached[step] else "unreachable"
             break
         if step == scene.settings.step_limit:
             break
@@ -88,11 +91,13 @@ def record_episode(scene: GuidePickScene, demos, seed: int, index: int) -> dict:
         "episode": np.full(n, index, np.int32),
         "step": np.arange(n, dtype=np.int16),
         "distance": np.full(n, distance, np.float32),
+        "object": np.full(n, scene.settings.objects.index(drawn["object"]), np.int8),
         "is_stop": is_stop,
         "pick_angles": np.stack(angles),
         "pick_grasp": np.stack(grasps),
-        # The expert's grasps of this episode are trusted as picking targets when its own pick succeeded.
-        "pick_success": is_stop & (end == "success"),
+        # The expert's grasps of an episode are trusted as picking targets when its own pick succeeded and
+        # IK reached each of them (the extra views' grasps are not executed, only solved).
+        "pick_success": is_stop & (end == "success") & np.array(reached),
         "_end": end,
         "_object": drawn["object"],
     }

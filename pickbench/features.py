@@ -47,7 +47,8 @@ def extract(demos_dir, out_dir, trunk: Trunk, batch_size: int, scale_images: int
     compute = 0.0
     encoder = None
     with store.atomic_dir(out_dir) as tmp, tqdm(total=total, desc=f"features {trunk.name}", unit="pair") as bar:
-        writer = store.ShardWriter(tmp, {**meta, "demos_samples": total})
+        writer = store.ShardWriter(tmp, {**meta, "demos_samples": total,
+                                         "demos_shards": [entry["sha256"] for entry in manifest["shards"]]})
         for entry in manifest["shards"]:
             pairs = store.read_shard(demos_dir, entry, ["images"])["images"]
             t0 = time.perf_counter()
@@ -61,7 +62,8 @@ def extract(demos_dir, out_dir, trunk: Trunk, batch_size: int, scale_images: int
             images += 2 * len(pairs)
             half = maps.to(torch.float16)
             if not torch.isfinite(half).all():
-                raise FloatingPointError(f"{trunk.name}: features overflow float16 after scaling; check the scale")
+                raise store.DataError(f"{trunk.name}: features overflow float16 after scaling; raise "
+                                      f"features.scale_images (now {scale_images}) for steadier channel statistics")
             writer.write({"features": half.numpy()})
             bar.update(len(pairs))
         out = writer.close()
@@ -80,8 +82,15 @@ def extract(demos_dir, out_dir, trunk: Trunk, batch_size: int, scale_images: int
     }
 
 
-def load_scale(features_dir) -> np.ndarray:
+def load_scale(features_dir, channels: int) -> np.ndarray:
     path = Path(features_dir) / SCALE
     if not path.exists():
         raise store.DataError(f"{path} is missing; rerun the features stage")
-    return np.load(path)
+    try:
+        scale = np.load(path)
+    except ValueError as error:
+        raise store.DataError(f"{path} is corrupt ({error}); rerun the features stage") from None
+    if scale.shape != (channels,) or not np.isfinite(scale).all():
+        raise store.DataError(f"{path} holds {scale.shape} values, the trunk has {channels} channels (or they are "
+                              f"not finite); rerun the features stage")
+    return scale

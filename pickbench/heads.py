@@ -73,8 +73,10 @@ class ProjectionPickHead(nn.Module):
         super().__init__()
         self.channels = channels_per_image
         self.yaw_bins = yaw_bins
-        self.register_buffer("grid_left", grid_left.float().unsqueeze(0))
-        self.register_buffer("grid_right", grid_right.float().unsqueeze(0))
+        # Copies: two views of one tensor would share storage, and loading weights would overwrite one grid
+        # with the other.
+        self.register_buffer("grid_left", grid_left.float().unsqueeze(0).clone())
+        self.register_buffer("grid_right", grid_right.float().unsqueeze(0).clone())
         self.reduce = nn.Sequential(nn.Conv2d(channels_per_image, width, 1), nn.ReLU())
         self.body = nn.Sequential(nn.Conv2d(2 * width, width, 3, padding=1), nn.ReLU(),
                                   nn.Conv2d(width, width, 3, padding=1), nn.ReLU())

@@ -13,20 +13,18 @@ import torch
 from pickbench.heads import GuidePickNet, ProjectionPickHead, SharedPart
 from pickbench.sim import xarm
 from pickbench.sim.camera import StereoCamera
-from pickbench.sim.mobile import MOTIONS, tuck_angles
+from pickbench.sim.mobile import MOTIONS, REACH_X, REACH_Y, tuck_angles
 
-# The floor grid of the projection head: where the arm reaches top-down (GUIDE §8: x 0.35-0.78 m ahead).
-GRID_X = (0.36, 0.78)
-GRID_Y = 0.20
 CELL_HEIGHT = 0.03  # m: the height at which cell centres are projected (typical object centre)
 HEIGHT_SCALE = 10.0  # fingertip height is learned in decimetres, near the scale of the other outputs
 PICK_HEADS = ("paper", "projection")
 
 
 def floor_grid(camera: StereoCamera, cell: float):
-    """Cell centres (xs ahead, ys to the left, m) and where they project in each image, for grid_sample."""
-    xs = np.arange(GRID_X[0], GRID_X[1] + 1e-9, cell)
-    ys = np.arange(-GRID_Y, GRID_Y + 1e-9, cell)
+    """Cell centres (xs ahead, ys to the left, m) over the arm's reach, and where they project in each image,
+    for grid_sample."""
+    xs = np.arange(REACH_X[0], REACH_X[1] + 1e-9, cell)
+    ys = np.arange(-REACH_Y, REACH_Y + 1e-9, cell)
     gx, gy = np.meshgrid(xs, ys, indexing="ij")
     points = np.stack([gx, gy, np.full_like(gx, CELL_HEIGHT)], -1).reshape(-1, 3)
     grids = []
@@ -92,12 +90,13 @@ class GuidePickPolicy:
         return MOTIONS[int(self.net.motion_logits(SharedPart.pool(maps)).argmax(dim=1)[0])]
 
     @torch.no_grad()
-    def grasp_angles(self, maps: torch.Tensor, head: str) -> tuple[np.ndarray, float]:
-        """Six arm joint angles of the grasp from one head, and the IK error (0 for the paper's head)."""
+    def grasp_angles(self, maps: torch.Tensor, head: str) -> tuple[np.ndarray, bool]:
+        """Six arm joint angles of the grasp from one head, and whether IK reached the head's grasp (the
+        paper's head gives joint angles directly: always True)."""
         if head == "paper":
             normalised = self.net.pick_targets(SharedPart.pool(maps)).numpy()
-            return denormalise(normalised, self.low, self.high)[0, 1:], 0.0
+            return denormalise(normalised, self.low, self.high)[0, 1:], True
         logits, attributes = self.projection(maps)
         grasp = decode_projection(logits, attributes, self.cells_x, self.cells_y, self.checkpoint["yaw_bins"])[0]
         result = self.kinematics.inverse(grasp[:3], xarm.top_down(grasp[3]), seed=self.tuck)
-        return result.angles, result.error
+        return result.angles, result.ok

@@ -49,9 +49,9 @@ def load_metrics(root: Path, task: str, backbones) -> dict:
 
 def success_figure(metrics: dict, path: Path) -> None:
     """Success by initial distance per backbone, with Wilson 95 % bars, beside the paper's real robot."""
-    distances = list(PAPER_GUIDE_PICK["by_distance"])
     groups = [(f"{b} ({metrics['features'][b]['weights']})", metrics["evaluate"][b]["by_distance"])
               for b in metrics["evaluate"]]
+    distances = list(groups[0][1])
     paper = {d: {"success_rate": w / n} for d, (w, n) in PAPER_GUIDE_PICK["by_distance"].items()}
     fig, ax = plt.subplots(figsize=(7.5, 4))
     width = 0.8 / (len(groups) + 1)
@@ -62,8 +62,8 @@ def success_figure(metrics: dict, path: Path) -> None:
                   [100 * (by[d]["ci95"][1] - by[d]["success_rate"]) for d in distances]]
         ax.bar(xs, rates, width, yerr=errors, capsize=3, label=label)
     xs = [i + (len(groups) / 2) * width for i in range(len(distances))]
-    ax.bar(xs, [100 * paper[d]["success_rate"] for d in distances], width, color="lightgrey", hatch="//",
-           label="paper 1, real robot (VGG19)")
+    ax.bar(xs, [100 * paper[d]["success_rate"] if d in paper else 0.0 for d in distances], width,
+           color="lightgrey", hatch="//", label="paper 1, real robot (VGG19)")
     ax.set_xticks(range(len(distances)), [f"{d} m" for d in distances])
     ax.set_ylabel("guide-and-pick success (%)")
     ax.set_ylim(0, 105)
@@ -85,9 +85,11 @@ def guide_pick_section(metrics: dict, decimals: int) -> tuple[list[str], list[di
     lines += [f"Closed loop, {next(iter(ev.values()))['trials']} trials per backbone with fresh seeds; the policy sees "
               f"only the stereo pair; success only when physics says the object was lifted and held. Picking head: "
               f"{HEAD_NAMES[primary]}. Brackets: 95 % Wilson interval.", ""]
-    lines += ["| backbone | weights | 0.5 m | 1.0 m | 1.5 m | total |", "|---|---|---|---|---|---|"]
-    rows = []
     ranked = sorted(ev, key=lambda b: -ev[b]["success_rate"])
+    distances = list(ev[ranked[0]]["by_distance"])
+    lines += ["| backbone | weights | " + " | ".join(f"{d} m" for d in distances) + " | total |",
+              "|---|---|" + "---|" * (len(distances) + 1)]
+    rows = []
     for b in ranked:
         by = ev[b]["by_distance"]
         lines.append(f"| {b} | {feats[b]['weights']} | " + " | ".join(_cell(by[d], decimals) for d in by)
@@ -95,7 +97,9 @@ def guide_pick_section(metrics: dict, decimals: int) -> tuple[list[str], list[di
         rows += [{"backbone": b, "weights": feats[b]["weights"], "distance": d, **{k: by[d][k] for k in
                   ("success_rate", "trials")}, "ci_low": by[d]["ci95"][0], "ci_high": by[d]["ci95"][1]} for d in by]
     p = PAPER_GUIDE_PICK
-    paper_cells = " | ".join(f"{w}/{n} = {_pct(w / n, decimals)}" for w, n in p["by_distance"].values())
+    paper_cells = " | ".join(f"{p['by_distance'][d][0]}/{p['by_distance'][d][1]} = "
+                             f"{_pct(p['by_distance'][d][0] / p['by_distance'][d][1], decimals)}"
+                             if d in p["by_distance"] else "" for d in distances)
     lines.append(f"| *paper 1, real robot* | ImageNet VGG19 | {paper_cells} | "
                  f"{p['total'][0]}/{p['total'][1]} = {_pct(p['total'][0] / p['total'][1], decimals)} |")
     lines += ["", f"![success by distance](figures/guide_pick_success_by_distance.png)", ""]
@@ -114,6 +118,14 @@ def guide_pick_section(metrics: dict, decimals: int) -> tuple[list[str], list[di
             failures = ev[b]["by_pick_head"][h]["failures"]
             cells.append(", ".join(f"{k} {v}" for k, v in failures.items()) or "none")
         lines.append(f"| {b} | " + " | ".join(cells) + " |")
+
+    objects = sorted({o for b in ranked for o in ev[b].get("by_object", {})})
+    if objects:
+        lines += ["", f"### Success by object ({primary} head)", "",
+                  "| backbone | " + " | ".join(objects) + " |", "|---|" + "---|" * len(objects)]
+        for b in ranked:
+            by = ev[b]["by_object"]
+            lines.append(f"| {b} | " + " | ".join(_cell(by[o], decimals) if o in by else "" for o in objects) + " |")
 
     lines += ["", "### Offline: held-out episodes", "",
               "| backbone | guiding accuracy | joint error, paper head (deg) | joint error, projection head (deg) | "

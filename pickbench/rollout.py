@@ -14,7 +14,7 @@ from tqdm import tqdm
 from pickbench import seeding, stats
 from pickbench.features import StereoEncoder
 from pickbench.policy import PICK_HEADS, GuidePickPolicy
-from pickbench.sim.guide_pick import IK_TOLERANCE, GuidePickScene, WorldSettings
+from pickbench.sim.guide_pick import GuidePickScene, WorldSettings
 
 STAGE, TASK = "evaluate", "guide_pick"
 
@@ -22,7 +22,7 @@ STAGE, TASK = "evaluate", "guide_pick"
 def run_trial(scene: GuidePickScene, policy: GuidePickPolicy, encoder: StereoEncoder, rng, distance: float,
               bearing_deg: float, heads: tuple[str, ...]) -> dict:
     """One trial from `distance`; returns the drawn set-up, the steps and each head's outcome ('success' or a
-    failure reason: collision, lost_view, step_limit, unreachable, missed, dropped)."""
+    failure reason: collision, lost_view, step_limit, stopped_out_of_reach, unreachable, missed, dropped)."""
     drawn = scene.reset(rng, distance, bearing_deg)
     steps = 0
     while True:
@@ -37,14 +37,22 @@ def run_trial(scene: GuidePickScene, policy: GuidePickPolicy, encoder: StereoEnc
         steps += 1
         if scene.collided:
             return {**drawn, "steps": steps, "outcomes": {h: "collision" for h in heads}}
+    if not scene.object_in_reach():
+        return {**drawn, "steps": steps, "outcomes": {h: "stopped_out_of_reach" for h in heads}}
     outcomes = {}
     state = p.saveState(physicsClientId=scene.client)
     for head in heads:
+        # Restored before every head, the first included, so that no head starts from a fresher state.
         p.restoreState(state, physicsClientId=scene.client)
-        angles, ik_error = policy.grasp_angles(maps, head)
-        outcomes[head] = "unreachable" if ik_error > IK_TOLERANCE else scene.pick(angles).reason
+        angles, reached = policy.grasp_angles(maps, head)
+        outcomes[head] = scene.pick(angles).reason if reached else "unreachable"
     p.removeState(state, physicsClientId=scene.client)
     return {**drawn, "steps": steps, "outcomes": outcomes}
+
+
+def distance_key(distance: float) -> str:
+    """The metrics' key of an initial distance: "0.5", "1.0", "0.75"."""
+    return repr(float(distance))
 
 
 def _summary(rows: list[dict], head: str, distances) -> dict:
@@ -56,9 +64,13 @@ def _summary(rows: list[dict], head: str, distances) -> dict:
     by_distance = {}
     for d in distances:
         at = [r["outcomes"][head] == "success" for r in rows if r["distance"] == d]
-        by_distance[f"{d:.1f}"] = stats.rate(sum(at), len(at))
+        by_distance[distance_key(d)] = stats.rate(sum(at), len(at))
+    by_object = {}
+    for name in sorted({r["object"] for r in rows}):
+        at = [r["outcomes"][head] == "success" for r in rows if r["object"] == name]
+        by_object[name] = stats.rate(sum(at), len(at))
     return {**stats.rate(outcomes.count("success"), len(outcomes)), "failures": dict(sorted(failures.items())),
-            "by_distance": by_distance}
+            "by_distance": by_distance, "by_object": by_object}
 
 
 def evaluate(world: WorldSettings, policy: GuidePickPolicy, encoder: StereoEncoder, settings, seed: int,

@@ -117,6 +117,10 @@ def read_shard(folder: str | Path, entry: dict, keys: list[str] | None = None) -
         raise DataError(f"{path} is truncated or corrupt (checksum differs from {MANIFEST}); "
                         f"rerun the stage that writes {folder}")
     with np.load(path) as data:
+        missing = sorted(set(keys or ()) - set(data.files))
+        if missing:
+            raise DataError(f"{path} has no {', '.join(missing)} (written by an older version?); rerun the stage "
+                            f"that writes {folder}")
         out = {k: data[k] for k in (keys or data.files)}
     for k, a in out.items():
         if len(a) != entry["samples"]:

@@ -4,6 +4,7 @@ from __future__ import annotations
 import sys
 
 from pickbench.config import ParamsError, check_backbone, check_task
+from pickbench.learn.loop import TrainingError
 from pickbench.store import DataError
 
 
@@ -17,5 +18,5 @@ def run(main, usage: str, with_backbone: bool) -> None:
         if with_backbone:
             check_backbone(args[1])
         main(*args)
-    except (ParamsError, DataError) as error:
+    except (ParamsError, DataError, TrainingError) as error:
         sys.exit(f"error: {error}")

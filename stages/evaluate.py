@@ -16,12 +16,14 @@ def main(task: str, backbone: str) -> None:
     f = params.features
     checkpoint = store.load_torch(f"data/models/{task}/{backbone}.pt")
     trunk = Trunk(backbone, params.backbones[backbone].weights, f.layer, f.precision, params.seed, f.compile)
-    if trunk.fingerprint != checkpoint["fingerprint"]:
-        raise store.DataError(f"the {backbone} trunk here ({trunk.weights_used} weights, {trunk.fingerprint}) is not "
-                              f"the one the model was trained on ({checkpoint['weights']}, "
-                              f"{checkpoint['fingerprint']}); rerun features and train")
+    if (trunk.fingerprint, trunk.precision, f.layer) != (checkpoint["fingerprint"], checkpoint["precision"],
+                                                         checkpoint["layer"]):
+        raise store.DataError(f"the {backbone} trunk here ({trunk.weights_used} weights {trunk.fingerprint}, "
+                              f"{trunk.precision}, layer {f.layer}) is not the one the model was trained on "
+                              f"({checkpoint['weights']} {checkpoint['fingerprint']}, {checkpoint['precision']}, "
+                              f"layer {checkpoint['layer']}); rerun features and train")
     # One stereo pair per step: batches of 2, so a compiled trunk is compiled for that size.
-    encoder = StereoEncoder(trunk, load_scale(f"data/features/{task}/{backbone}"), batch_size=2)
+    encoder = StereoEncoder(trunk, load_scale(f"data/features/{task}/{backbone}", trunk.channels), batch_size=2)
     kinematics = xarm.Kinematics(ARM_MOUNT)
     policy = GuidePickPolicy(checkpoint, kinematics)
     metrics, rows = rollout.evaluate(world_settings(params.guide_pick), policy, encoder, params.evaluate.guide_pick,

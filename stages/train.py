@@ -12,7 +12,8 @@ def main(task: str, backbone: str) -> None:
     features_dir = f"data/features/{task}/{backbone}"
     meta = {k: v for k, v in store.read_manifest(features_dir).items() if k != "shards"}
     checkpoint, metrics = imitation.train(f"data/demos/{task}", features_dir, params.train.guide_pick,
-                                          world_settings(params.guide_pick).camera, params.seed, meta)
+                                          world_settings(params.guide_pick).camera, params.guide_pick.objects,
+                                          params.seed, meta)
     history = metrics.pop("history")
     store.save_torch(f"data/models/{task}/{backbone}.pt", checkpoint)
     store.write_json(f"reports/metrics/train/{task}-{backbone}.json", metrics)

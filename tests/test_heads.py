@@ -69,3 +69,20 @@ def test_a_nan_loss_stops_training_with_a_message():
     with pytest.raises(TrainingError, match="loss became nan.*lr"):
         _fit(model, model.parameters(), lambda b: model(torch.full((len(b), 2), float("nan"))).mean(),
              lambda: 0.0, 8, epochs=1)
+
+
+def test_projection_head_survives_a_checkpoint_round_trip(world, tmp_path):
+    """Saved and loaded as the policy loads it, the head gives the same scores (each grid keeps its own values)."""
+    from pickbench import store
+
+    xs, ys, grid_left, grid_right = floor_grid(world.camera, 0.03)
+    torch.manual_seed(0)
+    head = ProjectionPickHead(4, grid_left, grid_right, yaw_bins=4, width=8)
+    store.save_torch(tmp_path / "head.pt", head.state_dict())
+    blank = torch.zeros_like(grid_left)
+    loaded = ProjectionPickHead(4, blank, blank, yaw_bins=4, width=8)
+    loaded.load_state_dict(store.load_torch(tmp_path / "head.pt"))
+    assert not torch.equal(loaded.grid_left, loaded.grid_right)
+    maps = torch.randn(3, 8, 14, 14)
+    with torch.no_grad():
+        assert torch.allclose(head(maps)[0], loaded(maps)[0])

@@ -62,7 +62,7 @@ def test_demos_metrics(reproduced):
     demos = _metrics(reproduced, "demos", "guide_pick")
     for key in ("episodes", "samples", "expert_success_rate", "seconds"):
         assert key in demos
-    assert demos["episodes"] == 8 and demos["samples"] > demos["episodes"]
+    assert demos["episodes"] == 10 and demos["samples"] > demos["episodes"]
     assert demos["expert_success_rate"] >= 0.75
 
 

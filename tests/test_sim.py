@@ -4,6 +4,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from pickbench import seeding
 from pickbench.sim import experts, xarm
@@ -27,9 +28,9 @@ def test_expert_drives_to_the_object_and_picks_it(scene):
         x, y, _ = scene.object_in_base()
         band = scene.settings.band
         assert band.x_min <= x <= band.x_max and abs(y) <= band.y_max
-        angles, error = scene.grasp_angles(scene.expert_grasp())
-        assert error < 1e-3
-        outcome = scene.pick(angles)
+        ik = scene.grasp_angles(scene.expert_grasp())
+        assert ik.ok and ik.error < 1e-3
+        outcome = scene.pick(ik.angles)
         picked += outcome.success
         if outcome.success:
             assert outcome.rise >= 0.05
@@ -41,17 +42,24 @@ def test_a_grasp_beside_the_object_misses(scene):
     scene.reset(rng, 0.55, 0.0)
     grasp = scene.expert_grasp()
     beside = experts.Grasp(grasp.position + np.array([0.0, 0.12, 0.0]), grasp.yaw)
-    angles, _ = scene.grasp_angles(beside)
-    outcome = scene.pick(angles)
+    outcome = scene.pick(scene.grasp_angles(beside).angles)
     assert not outcome.success and outcome.reason == "missed"
 
 
-def test_driving_into_the_object_is_a_collision(scene):
-    rng = seeding.rng(0, "test", "guide_pick", 11)
-    scene.reset(rng, 0.5, 0.0)
-    for _ in range(6):
-        scene.drive("forward", rng)
-    assert scene.collided
+def test_driving_into_even_the_flattest_object_is_a_collision(world):
+    import dataclasses
+
+    from pickbench.sim.guide_pick import GuidePickScene
+
+    scene = GuidePickScene(dataclasses.replace(world, objects=("random_009",)))  # 3.7 cm tall
+    try:
+        rng = seeding.rng(0, "test", "guide_pick", 11)
+        scene.reset(rng, 0.5, 0.0)
+        for _ in range(6):
+            scene.drive("forward", rng)
+        assert scene.collided
+    finally:
+        scene.close()
 
 
 def test_turning_away_loses_the_object_from_view(scene):
@@ -64,8 +72,8 @@ def test_turning_away_loses_the_object_from_view(scene):
 
 
 def test_grasp_yaw_folds_by_symmetry():
-    assert experts.fold(math.radians(100), math.pi) == math.radians(100) - math.pi
-    assert abs(experts.fold(math.radians(50), math.pi / 2) - math.radians(-40)) < 1e-9
+    assert experts.fold(math.radians(100), math.pi) == pytest.approx(math.radians(-80))
+    assert experts.fold(math.radians(50), math.pi / 2) == pytest.approx(math.radians(-40))
     assert experts.fold(1.234, 0.0) == 0.0
 
 

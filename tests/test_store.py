@@ -55,12 +55,11 @@ def test_a_missing_manifest_says_what_to_run(tmp_path):
 
 
 def test_a_checkpoint_that_needs_code_to_load_is_refused(tmp_path):
+    import argparse
+
     import torch
 
-    class Custom:
-        pass
-
     path = tmp_path / "model.pt"
-    torch.save({"object": Custom()}, path)
+    torch.save({"object": argparse.Namespace(code="would run on load")}, path)
     with pytest.raises(store.DataError, match="weights_only=True"):
         store.load_torch(path)

@@ -3,7 +3,7 @@
 profile: tiny
 demos:
   guide_pick:
-    episodes: 8
+    episodes: 10
     shard_size: 20
     workers: 2
 features:

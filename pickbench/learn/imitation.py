@@ -22,6 +22,7 @@ from pickbench.policy import (HEIGHT_SCALE, GuidePickPolicy, decode_projection, 
                               yaw_bin)
 from pickbench.sim import xarm
 from pickbench.sim.mobile import ARM_MOUNT, MOTIONS
+from pickbench.sim.objects import CATALOGUE
 
 STAGE, TASK = "train", "guide_pick"
 
@@ -35,35 +36,40 @@ class Data:
     stop_episode: np.ndarray
     angles: np.ndarray  # (s, 6) the expert's joint angles
     grasp: np.ndarray  # (s, 4) the expert's grasp: link 7 x, y, z and yaw in the robot frame
+    symmetry: np.ndarray  # (s,) the object's grasp symmetry (rad), for the yaw error
 
 
-def load(demos_dir: Path, features_dir: Path) -> Data:
+def load(demos_dir: Path, features_dir: Path, object_names: tuple[str, ...]) -> Data:
     """Labels from the demo shards and maps from the feature shards, shard by shard (bounded memory)."""
     demos = store.read_manifest(demos_dir)
     feats = store.read_manifest(features_dir)
-    if feats.get("demos_samples") != demos["samples"] or len(feats["shards"]) != len(demos["shards"]):
+    if feats.get("demos_shards") != [entry["sha256"] for entry in demos["shards"]]:
         raise store.DataError(f"{features_dir} was made from other demos ({feats.get('demos_samples')} samples, "
                               f"{demos_dir} has {demos['samples']}); rerun the features stage")
     pooled, stop_maps, labels = [], [], []
-    keys = ["motion", "episode", "is_stop", "pick_success", "pick_angles", "pick_grasp"]
+    keys = ["motion", "episode", "object", "is_stop", "pick_success", "pick_angles", "pick_grasp"]
     for d_entry, f_entry in zip(demos["shards"], feats["shards"]):
         label = store.read_shard(demos_dir, d_entry, keys)
         maps = torch.from_numpy(store.read_shard(features_dir, f_entry, ["features"])["features"])
         pooled.append(SharedPart.pool(maps.float()))
         keep = label["is_stop"] & label["pick_success"]
         stop_maps.append(maps[torch.from_numpy(keep)])
-        labels.append({k: v[keep] if k.startswith("pick") else v for k, v in label.items()} | {"keep": keep})
+        labels.append({k: v[keep] if k.startswith("pick") or k == "object" else v for k, v in label.items()}
+                      | {"keep": keep})
     cat = {k: np.concatenate([lab[k] for lab in labels]) for k in labels[0]}
+    symmetry = np.array([CATALOGUE[object_names[i]].symmetry for i in cat["object"]])
     return Data(torch.cat(pooled), torch.from_numpy(cat["motion"].astype(np.int64)), cat["episode"],
                 torch.cat(stop_maps), cat["episode"][cat["keep"]], cat["pick_angles"].astype(np.float64),
-                cat["pick_grasp"].astype(np.float64))
+                cat["pick_grasp"].astype(np.float64), symmetry)
 
 
-def split_episodes(episodes: np.ndarray, fraction: float, seed: int) -> np.ndarray:
-    """The held-out episodes: a seeded draw of `fraction` of them (at least one)."""
+def split_episodes(episodes: np.ndarray, test_fraction: float, val_fraction: float, seed: int):
+    """(test, validation) episodes: seeded draws of those fractions of the episodes (at least one each)."""
     unique = np.unique(episodes)
     order = seeding.rng(seed, STAGE, TASK, 0).permutation(unique)
-    return np.sort(order[: max(1, int(round(fraction * len(unique))))])
+    n_test = max(1, int(round(test_fraction * len(unique))))
+    n_val = max(1, int(round(val_fraction * len(unique))))
+    return np.sort(order[:n_test]), np.sort(order[n_test:n_test + n_val])
 
 
 def joint_ranges(angles: np.ndarray, mode: str, kinematics: xarm.Kinematics) -> tuple[np.ndarray, np.ndarray]:
@@ -91,16 +97,26 @@ def _pick_errors(angles_pred: np.ndarray, angles_true: np.ndarray, kinematics: x
             "position_error_cm_median": float(100 * np.median(position))}
 
 
-def train(demos_dir, features_dir, settings, camera, seed: int, meta: dict) -> tuple[dict, dict]:
-    """Train the guiding head and both picking heads; returns (checkpoint, metrics)."""
-    data = load(Path(demos_dir), Path(features_dir))
-    test_episodes = split_episodes(data.episode, settings.test_fraction, seed)
-    is_test = np.isin(data.episode, test_episodes)
-    stop_test = np.isin(data.stop_episode, test_episodes)
-    if is_test.all() or not is_test.any() or stop_test.all() or not stop_test.any():
+def train(demos_dir, features_dir, settings, camera, object_names, seed: int, meta: dict) -> tuple[dict, dict]:
+    """Train the guiding head and both picking heads; returns (checkpoint, metrics).
+
+    Episodes are split three ways: training, validation (early stopping) and test (the offline metrics).
+    """
+    data = load(Path(demos_dir), Path(features_dir), object_names)
+    test_episodes, val_episodes = split_episodes(data.episode, settings.test_fraction, settings.val_fraction, seed)
+    part = np.where(np.isin(data.episode, test_episodes), 2, np.where(np.isin(data.episode, val_episodes), 1, 0))
+    stop_part = np.where(np.isin(data.stop_episode, test_episodes), 2,
+                         np.where(np.isin(data.stop_episode, val_episodes), 1, 0))
+    if any(not (p == k).any() for p in (part, stop_part) for k in (0, 1, 2)):
         raise store.DataError(f"{len(np.unique(data.episode))} episodes with {len(data.angles)} successful picks "
-                              f"cannot be split into training and held-out parts; record more episodes")
-    train_idx, test_idx = torch.from_numpy(np.flatnonzero(~is_test)), torch.from_numpy(np.flatnonzero(is_test))
+                              f"cannot be split into training, validation and test parts; record more episodes")
+
+    def indices(which, k):
+        return torch.from_numpy(np.flatnonzero(which == k))
+
+    train_idx, val_idx, test_idx = (indices(part, k) for k in (0, 1, 2))
+    s_train, s_val, s_test = (indices(stop_part, k) for k in (0, 1, 2))
+    stop_test = stop_part == 2
     channels, pooled_size = data.pooled.shape[1], tuple(data.pooled.shape[2:])
     kinematics = xarm.Kinematics(ARM_MOUNT)
     common = dict(batch_size=settings.batch_size, lr=settings.lr, weight_decay=settings.weight_decay,
@@ -114,7 +130,7 @@ def train(demos_dir, features_dir, settings, camera, seed: int, meta: dict) -> t
             return F.cross_entropy(net.motion_logits(x[idx]), data.motion[idx])
 
         def guide_held_out():
-            return guide_loss(test_idx)
+            return guide_loss(val_idx)
 
         guide_run = fit(net, list(net.shared.parameters()) + list(net.guide.parameters()),
                         lambda b: guide_loss(train_idx[b]), guide_held_out, len(train_idx),
@@ -126,19 +142,16 @@ def train(demos_dir, features_dir, settings, camera, seed: int, meta: dict) -> t
         np.add.at(confusion, (data.motion[test_idx].numpy(), predicted.numpy()), 1)
 
         # The paper's picking head: FC layers only, the shared part frozen (as trained for guiding).
-        low, high = joint_ranges(data.angles[~stop_test], settings.target_range, kinematics)
+        low, high = joint_ranges(data.angles[stop_part == 0], settings.target_range, kinematics)
         full = np.c_[np.full(len(data.angles), xarm.GRIPPER_CLOSED), data.angles]
         targets = torch.from_numpy((full - low) / (high - low)).float()
         stop_pooled = SharedPart.pool(data.stop_maps.float())
         with torch.no_grad():
             shared = net.shared(stop_pooled)
-        s_train = torch.from_numpy(np.flatnonzero(~stop_test))
-        s_test = torch.from_numpy(np.flatnonzero(stop_test))
-
         def paper_loss(idx):
             return F.mse_loss(torch.sigmoid(net.pick(shared[idx])), targets[idx])
 
-        paper_run = fit(net, net.pick.parameters(), lambda b: paper_loss(s_train[b]), lambda: paper_loss(s_test),
+        paper_run = fit(net, net.pick.parameters(), lambda b: paper_loss(s_train[b]), lambda: paper_loss(s_val),
                         len(s_train), epochs=settings.pick_epochs, desc="train picking head (paper)",
                         generator=generator, **common)
         with torch.no_grad():
@@ -167,7 +180,7 @@ def train(demos_dir, features_dir, settings, camera, seed: int, meta: dict) -> t
             return (position + yaw + height).mean()
 
         projection_run = fit(head, head.parameters(), lambda b: projection_loss(s_train[b]),
-                             lambda: projection_loss(s_test), len(s_train), epochs=settings.pick_epochs,
+                             lambda: projection_loss(s_val), len(s_train), epochs=settings.pick_epochs,
                              desc="train picking head (projection)", generator=generator, **common)
 
     checkpoint = {
@@ -185,8 +198,12 @@ def train(demos_dir, features_dir, settings, camera, seed: int, meta: dict) -> t
                                   for g in grasps])
     by_head = {"paper": _pick_errors(paper_angles, truth, kinematics),
                "projection": _pick_errors(projection_angles, truth, kinematics)}
-    yaw_error = np.degrees(np.abs((grasps[:, 3] - data.grasp[s_test.numpy(), 3] + math.pi / 2) % math.pi - math.pi / 2))
-    by_head["projection"]["yaw_error_deg"] = float(yaw_error.mean())
+    # Yaw error up to the object's symmetry (a cube's grasp is the same turned by 90 degrees, a cylinder's by any).
+    symmetry = data.symmetry[stop_test]
+    period = np.where(symmetry > 0, symmetry, 1.0)
+    raw = grasps[:, 3] - data.grasp[stop_test, 3]
+    yaw_error = np.where(symmetry > 0, np.abs((raw + period / 2) % period - period / 2), 0.0)
+    by_head["projection"]["yaw_error_deg"] = float(np.degrees(yaw_error).mean())
     kinematics.close()
     metrics = {
         "guide_accuracy": guide_accuracy,
@@ -196,8 +213,8 @@ def train(demos_dir, features_dir, settings, camera, seed: int, meta: dict) -> t
         "pick_head": settings.pick_head,
         "by_pick_head": by_head,
         "guide_confusion": {"labels": list(MOTIONS), "matrix": confusion.tolist()},
-        "samples": {"train": int(len(train_idx)), "test": int(len(test_idx)), "pick_train": int(len(s_train)),
-                    "pick_test": int(len(s_test))},
+        "samples": {"train": len(train_idx), "validation": len(val_idx), "test": len(test_idx),
+                    "pick_train": len(s_train), "pick_validation": len(s_val), "pick_test": len(s_test)},
         "epochs": {"guide": guide_run["epochs"], "pick_paper": paper_run["epochs"],
                    "pick_projection": projection_run["epochs"]},
         "history": {"guide": guide_run["history"], "pick_paper": paper_run["history"],

@@ -9,13 +9,12 @@ import pybullet as p
 
 from pickbench.sim import experts, objects, xarm
 from pickbench.sim.camera import StereoCamera
-from pickbench.sim.mobile import ARM_MOUNT, MobileManipulator, to_base
+from pickbench.sim.mobile import ARM_MOUNT, REACH_X, REACH_Y, MobileManipulator, to_base
 from pickbench.sim.world import connect, data_path, disconnect
 
 LIFT_HEIGHT = 0.15  # how far the gripper rises after closing
 PREGRASP_HEIGHT = 0.10
 SUCCESS_RISE = 0.05  # the object must be this much above where it rested, held by both fingers, 1 s later
-IK_TOLERANCE = 0.005
 SETTLE_SECONDS = 1.0
 
 
@@ -49,7 +48,6 @@ class GuidePickScene:
         self.robot = MobileManipulator(self.client, settings.camera, self.kinematics)
         self.object = None
         self.object_name = None
-        self.collided = False
 
     def close(self) -> None:
         self.kinematics.close()
@@ -75,7 +73,8 @@ class GuidePickScene:
         colour = rng.uniform(0.15, 1.0, size=3)
         self.object = objects.spawn(self.client, name, xy, yaw, colour)
         self.object_name = name
-        self.collided = False
+        self.robot.watch = (self.object,)
+        self.robot.touched = set()
         self.robot.arm.hold(SETTLE_SECONDS)
         self.rest_height = float(objects.centre(self.client, self.object)[2])
         return {"object": name, "distance": distance, "bearing_deg": math.degrees(bearing), "yaw": yaw}
@@ -88,7 +87,11 @@ class GuidePickScene:
         s = self.settings
         drift = (s.drift[0], math.radians(s.drift[1]), math.radians(s.drift[2]))
         self.robot.drive(motion, s.step_length, math.radians(s.turn_deg), s.move_seconds, drift, rng)
-        self.collided = self.collided or self.robot.touching(self.object)
+
+    @property
+    def collided(self) -> bool:
+        """Whether the robot touched the object while driving, this episode."""
+        return self.object in self.robot.touched
 
     def pick(self, grasp_angles) -> PickOutcome:
         """Execute a grasp given as six arm joint angles: pre-grasp above, down, close, lift, hold; judged by physics."""
@@ -96,7 +99,7 @@ class GuidePickScene:
         position, orientation = kin.forward(grasp_angles)
         above = kin.inverse(position + [0, 0, PREGRASP_HEIGHT], orientation, seed=grasp_angles)
         lifted = kin.inverse(position + [0, 0, LIFT_HEIGHT], orientation, seed=grasp_angles)
-        if above.error > IK_TOLERANCE or lifted.error > IK_TOLERANCE:
+        if not (above.ok and lifted.ok):
             return PickOutcome(False, "unreachable", 0.0)
         arm.move(above.angles, xarm.GRIPPER_OPEN, 1.0)
         arm.move(grasp_angles, xarm.GRIPPER_OPEN, 0.75)
@@ -116,6 +119,10 @@ class GuidePickScene:
         centre = objects.centre(self.client, self.object)
         return to_base(self.robot.xy, self.robot.yaw, centre)
 
+    def object_in_reach(self) -> bool:
+        x, y, _ = self.object_in_base()
+        return REACH_X[0] <= x <= REACH_X[1] and abs(y) <= REACH_Y
+
     def object_in_view(self) -> bool:
         centre = objects.centre(self.client, self.object)
         return self.settings.camera.in_view(centre, (*self.robot.xy, 0.0), self.robot.yaw)
@@ -128,10 +135,9 @@ class GuidePickScene:
         symmetry = objects.CATALOGUE[self.object_name].symmetry
         return experts.grasp(self.object_in_base(), narrow, symmetry, xarm.FINGERTIP_DEPTH)
 
-    def grasp_angles(self, grasp: experts.Grasp):
-        """IK for a top-down grasp in the robot frame: (six joint angles, position error in m)."""
-        result = self.kinematics.inverse(grasp.position, xarm.top_down(grasp.yaw), seed=self.robot.tuck)
-        return result.angles, result.error
+    def grasp_angles(self, grasp: experts.Grasp) -> xarm.IKResult:
+        """IK for a top-down grasp in the robot frame."""
+        return self.kinematics.inverse(grasp.position, xarm.top_down(grasp.yaw), seed=self.robot.tuck)
 
 
 def world_settings(world) -> WorldSettings:

@@ -20,9 +20,13 @@ _DIRECTIONS = {
     "forward": (1, 0, 0), "backward": (-1, 0, 0), "left": (0, 1, 0), "right": (0, -1, 0),
     "turn_left": (0, 0, 1), "turn_right": (0, 0, -1), "stop": (0, 0, 0),
 }
-BASE_HALF_EXTENTS = (0.22, 0.18, 0.10)
 BASE_TOP = 0.25
+# The base stands on the floor (its wheels are not modelled): anything it drives into is a collision.
+BASE_HALF_EXTENTS = (0.22, 0.18, BASE_TOP / 2)
 ARM_MOUNT = (0.12, 0.0, BASE_TOP)  # the arm's base in the robot frame
+# Where the arm reaches top-down grasps of floor objects, in the robot frame (GUIDE §8: x 0.35-0.78 m ahead).
+REACH_X = (0.36, 0.78)
+REACH_Y = 0.20
 # The arm folded up and back while driving, clear of the camera's view (solved once by IK, see tuck_angles).
 TUCK_TARGET = (0.02, 0.0, 0.62)
 
@@ -61,6 +65,8 @@ class MobileManipulator:
         self.yaw = 0.0
         self._pose_xy = self.xy.copy()  # where the kinematic bodies are this physics step
         self._pose_yaw = 0.0
+        self.touched: set[int] = set()  # bodies the base touched while driving (checked every physics step)
+        self.watch: tuple[int, ...] = ()
         self.arm = xarm.Arm(client, xarm.load(client, list(ARM_MOUNT)), on_step=self._place_bodies)
         self.tuck = tuck_angles(kinematics)
 
@@ -98,11 +104,14 @@ class MobileManipulator:
             self._pose_xy = start_xy + s * delta_world
             self._pose_yaw = start_yaw + s * dyaw
             self.arm.step()
+            # The base is moved kinematically and could pass through a body between two checks: look every step.
+            self.touched.update(b for b in self.watch if self._touching(b))
         self.xy, self.yaw = self._pose_xy.copy(), self._pose_yaw
 
     def observe(self) -> np.ndarray:
         """The stereo pair the policy sees, uint8 (2, H, W, 3)."""
         return self.camera.render(self.client, (*self.xy, 0.0), self.yaw)
 
-    def touching(self, body: int) -> bool:
-        return bool(p.getContactPoints(self.base, body, physicsClientId=self.client))
+    def _touching(self, body: int) -> bool:
+        return bool(p.getContactPoints(self.base, body, physicsClientId=self.client)
+                    or p.getContactPoints(self.arm.id, body, physicsClientId=self.client))

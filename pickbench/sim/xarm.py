@@ -28,6 +28,9 @@ GRIPPER_CLOSED = 0.85
 FINGERTIP_DEPTH = 0.170
 ARM_FORCE = 150.0
 GRIPPER_FORCE = 20.0
+# An IK answer counts as reaching its pose within these (a looser one is "unreachable").
+IK_POSITION_TOLERANCE = 0.005
+IK_ANGLE_TOLERANCE = math.radians(2.0)
 TOP_DOWN_ROLL = math.pi  # euler (pi, 0, yaw): the gripper points down, fingers close along yaw + 90 deg
 
 
@@ -114,6 +117,10 @@ class IKResult:
     angles: np.ndarray  # the six arm joints
     error: float  # metres between the reached and the asked link-7 position
     angle_error: float  # radians between the reached and the asked orientation
+
+    @property
+    def ok(self) -> bool:
+        return self.error <= IK_POSITION_TOLERANCE and self.angle_error <= IK_ANGLE_TOLERANCE
 
 
 class Kinematics:

@@ -1,0 +1,57 @@
+"""Closed-loop trials end for the reason they should. Scripted policies stand in for the learned one here, so
+each failure can be caused on purpose; the learned policy runs the same loop in test_pipeline.py."""
+from __future__ import annotations
+
+from pickbench import rollout, seeding
+
+
+class Scripted:
+    """A policy with a fixed motion; at the stop it asks the scene's expert (a test-only cheat) or grasps air."""
+
+    def __init__(self, scene, motion, grasp="expert"):
+        self.scene, self.fixed, self.grasp = scene, motion, grasp
+
+    def motion(self, maps):
+        return self.scene.expert_motion() if self.fixed == "expert" else self.fixed
+
+    def grasp_angles(self, maps, head):
+        grasp = self.scene.expert_grasp()
+        if self.grasp == "air":
+            grasp.position[1] += 0.12
+        ik = self.scene.grasp_angles(grasp)
+        return ik.angles, ik.ok
+
+
+def _trial(scene, policy, distance, index):
+    rng = seeding.rng(0, "test-rollout", "guide_pick", index)
+    return rollout.run_trial(scene, policy, lambda pair: None, rng, distance, 15.0, ("projection", "paper"))
+
+
+def test_the_expert_as_policy_succeeds_with_both_heads(scene):
+    result = _trial(scene, Scripted(scene, "expert"), 1.0, 0)
+    assert result["outcomes"] == {"projection": "success", "paper": "success"}
+    assert result["steps"] > 0
+
+
+def test_grasping_beside_the_object_is_a_miss(scene):
+    result = _trial(scene, Scripted(scene, "expert", grasp="air"), 0.5, 1)
+    assert set(result["outcomes"].values()) == {"missed"}
+
+
+def test_driving_into_the_object_is_a_collision(scene):
+    assert set(_trial(scene, Scripted(scene, "forward"), 0.6, 2)["outcomes"].values()) == {"collision"}
+
+
+def test_turning_forever_loses_the_object(scene):
+    result = _trial(scene, Scripted(scene, "turn_left"), 1.0, 3)
+    assert set(result["outcomes"].values()) == {"lost_view"}
+    assert result["steps"] == scene.settings.step_limit
+
+
+def test_stopping_far_away_is_out_of_reach(scene):
+    assert set(_trial(scene, Scripted(scene, "stop"), 1.5, 4)["outcomes"].values()) == {"stopped_out_of_reach"}
+
+
+def test_backing_off_with_the_object_in_view_hits_the_step_limit(scene):
+    result = _trial(scene, Scripted(scene, "backward"), 1.0, 5)
+    assert set(result["outcomes"].values()) == {"step_limit"}
