@@ -96,7 +96,7 @@ stages:
       - pickbench/backbones.py
       - pickbench/seeding.py
       - pickbench/stats.py
-      - data/features/${item.task}/${item.backbone}/scale.npy
+      - data/features/${item.task}/${item.backbone}/channel_stats.npy
       - data/models/${item.task}/${item.backbone}.pt
     params:
       - seed

@@ -1,8 +1,10 @@
 """Stereo feature maps through a frozen trunk, cached as float16 shards aligned with the demo shards.
 
 The left and right maps are concatenated along channels, as the paper does. Random-init activations span
-about 1e-9 to 1e2 across trunks, so every channel is scaled by its spread over the first demo images before
-float16 (or it underflows); the scale is stored beside the shards and applied again in closed loop.
+about 1e-9 to 1e2 across trunks, so every channel is standardised by its mean and spread over the first demo
+images before float16 (or it underflows; and uncentred random ResNet50 maps left the guiding head stuck on
+the majority motion: 56 % against 89 % centred). The statistics are stored beside the shards and applied
+again in closed loop.
 """
 from __future__ import annotations
 
@@ -16,25 +18,28 @@ from tqdm import tqdm
 from pickbench import store
 from pickbench.backbones import Trunk
 
-SCALE = "scale.npy"
+STATS = "channel_stats.npy"
 
 
-def channel_scale(maps: torch.Tensor) -> np.ndarray:
-    """1 / the spread of each channel over (images, height, width); dead channels keep scale 1."""
-    spread = maps.transpose(0, 1).reshape(maps.shape[1], -1).std(dim=1).double().numpy()
-    return np.where(spread > 1e-30, 1.0 / np.maximum(spread, 1e-30), 1.0).astype(np.float32)
+def channel_stats(maps: torch.Tensor) -> np.ndarray:
+    """(2, C): each channel's mean over (images, height, width), and 1 / its spread (1 for dead channels)."""
+    flat = maps.transpose(0, 1).reshape(maps.shape[1], -1).double()
+    mean, spread = flat.mean(dim=1).numpy(), flat.std(dim=1).numpy()
+    scale = np.where(spread > 1e-30, 1.0 / np.maximum(spread, 1e-30), 1.0)
+    return np.stack([mean, scale]).astype(np.float32)
 
 
 class StereoEncoder:
-    """A stereo pair (n, 2, H, W, 3) uint8 -> (n, 2C, h, w): the trunk's scaled left then right maps."""
+    """A stereo pair (n, 2, H, W, 3) uint8 -> (n, 2C, h, w): the trunk's standardised left then right maps."""
 
-    def __init__(self, trunk: Trunk, scale: np.ndarray, batch_size: int):
+    def __init__(self, trunk: Trunk, stats: np.ndarray, batch_size: int):
         self.trunk, self.batch_size = trunk, batch_size
-        self.scale = torch.from_numpy(np.asarray(scale, np.float32)).view(1, -1, 1, 1)
+        stats = torch.from_numpy(np.asarray(stats, np.float32))
+        self.mean, self.scale = stats[0].view(1, -1, 1, 1), stats[1].view(1, -1, 1, 1)
 
     def __call__(self, pairs: np.ndarray) -> torch.Tensor:
         n = len(pairs)
-        maps = self.trunk(pairs.reshape(2 * n, *pairs.shape[2:]), self.batch_size) * self.scale
+        maps = (self.trunk(pairs.reshape(2 * n, *pairs.shape[2:]), self.batch_size) - self.mean) * self.scale
         return maps.reshape(n, 2 * maps.shape[1], *maps.shape[2:])
 
 
@@ -54,9 +59,9 @@ def extract(demos_dir, out_dir, trunk: Trunk, batch_size: int, scale_images: int
             t0 = time.perf_counter()
             if encoder is None:
                 first = pairs[: max(1, (scale_images + 1) // 2)]
-                scale = channel_scale(trunk(first.reshape(-1, *first.shape[2:]), batch_size))
-                np.save(tmp / SCALE, scale)
-                encoder = StereoEncoder(trunk, scale, batch_size)
+                stats = channel_stats(trunk(first.reshape(-1, *first.shape[2:]), batch_size))
+                np.save(tmp / STATS, stats)
+                encoder = StereoEncoder(trunk, stats, batch_size)
             maps = encoder(pairs)
             compute += time.perf_counter() - t0
             images += 2 * len(pairs)
@@ -82,15 +87,15 @@ def extract(demos_dir, out_dir, trunk: Trunk, batch_size: int, scale_images: int
     }
 
 
-def load_scale(features_dir, channels: int) -> np.ndarray:
-    path = Path(features_dir) / SCALE
+def load_stats(features_dir, channels: int) -> np.ndarray:
+    path = Path(features_dir) / STATS
     if not path.exists():
         raise store.DataError(f"{path} is missing; rerun the features stage")
     try:
-        scale = np.load(path)
+        stats = np.load(path)
     except ValueError as error:
         raise store.DataError(f"{path} is corrupt ({error}); rerun the features stage") from None
-    if scale.shape != (channels,) or not np.isfinite(scale).all():
-        raise store.DataError(f"{path} holds {scale.shape} values, the trunk has {channels} channels (or they are "
+    if stats.shape != (2, channels) or not np.isfinite(stats).all():
+        raise store.DataError(f"{path} holds {stats.shape} values, the trunk has {channels} channels (or they are "
                               f"not finite); rerun the features stage")
-    return scale
+    return stats

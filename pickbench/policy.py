@@ -34,13 +34,28 @@ def floor_grid(camera: StereoCamera, cell: float):
     return xs, ys, grids[0], grids[1]
 
 
-def yaw_bin(yaw: np.ndarray, bins: int) -> np.ndarray:
-    """Grasp yaw in [-pi/2, pi/2) -> its bin."""
-    return np.clip(((np.asarray(yaw) + math.pi / 2) / (math.pi / bins)).astype(int), 0, bins - 1)
-
-
 def bin_yaw(index, bins: int):
-    return -math.pi / 2 + (np.asarray(index) + 0.5) * math.pi / bins
+    """A (fractional) bin -> its yaw, folded into [-pi/2, pi/2)."""
+    yaw = -math.pi / 2 + (np.asarray(index) + 0.5) * math.pi / bins
+    return (yaw + math.pi / 2) % math.pi - math.pi / 2
+
+
+def yaw_soft_target(yaw: np.ndarray, bins: int) -> np.ndarray:
+    """(n, bins): a Gaussian of one bin around each yaw, on the circle of half a turn (the last bin neighbours
+    the first), so that a near miss costs less than a far one."""
+    position = (np.asarray(yaw) + math.pi / 2) / (math.pi / bins) - 0.5
+    distance = np.abs(np.arange(bins)[None, :] - position[:, None])
+    distance = np.minimum(distance, bins - distance)
+    weights = np.exp(-0.5 * distance ** 2)
+    return weights / weights.sum(1, keepdims=True)
+
+
+def decode_yaw(logits: torch.Tensor, bins: int) -> float:
+    """The argmax bin refined by a softmax-weighted mean over it and its two circular neighbours."""
+    best = int(logits.argmax())
+    around = torch.tensor([(best - 1) % bins, best, (best + 1) % bins])
+    weights = torch.softmax(logits[around], 0).numpy()
+    return float(bin_yaw(best + float(weights @ np.array([-1.0, 0.0, 1.0])), bins))
 
 
 def decode_projection(cell_logits: torch.Tensor, attributes: torch.Tensor, xs, ys, yaw_bins: int) -> np.ndarray:
@@ -59,7 +74,7 @@ def decode_projection(cell_logits: torch.Tensor, attributes: torch.Tensor, xs, y
         out[k, 0] = float((weights.sum(1) * xs[i0:i1]).sum())
         out[k, 1] = float((weights.sum(0) * ys[j0:j1]).sum())
         out[k, 2] = float(attributes[k, -1, i, j]) / HEIGHT_SCALE + xarm.FINGERTIP_DEPTH
-        out[k, 3] = float(bin_yaw(int(attributes[k, :yaw_bins, i, j].argmax()), yaw_bins))
+        out[k, 3] = decode_yaw(attributes[k, :yaw_bins, i, j], yaw_bins)
     return out
 
 

@@ -1,7 +1,7 @@
 """evaluate@<task>-<backbone>: closed-loop trials in pybullet with fresh seeds -> reports/metrics/evaluate/."""
 from pickbench import config, rollout, store
 from pickbench.backbones import Trunk
-from pickbench.features import StereoEncoder, load_scale
+from pickbench.features import StereoEncoder, load_stats
 from pickbench.policy import GuidePickPolicy
 from pickbench.sim import xarm
 from pickbench.sim.guide_pick import world_settings
@@ -23,7 +23,7 @@ def main(task: str, backbone: str) -> None:
                               f"({checkpoint['weights']} {checkpoint['fingerprint']}, {checkpoint['precision']}, "
                               f"layer {checkpoint['layer']}); rerun features and train")
     # One stereo pair per step: batches of 2, so a compiled trunk is compiled for that size.
-    encoder = StereoEncoder(trunk, load_scale(f"data/features/{task}/{backbone}", trunk.channels), batch_size=2)
+    encoder = StereoEncoder(trunk, load_stats(f"data/features/{task}/{backbone}", trunk.channels), batch_size=2)
     kinematics = xarm.Kinematics(ARM_MOUNT)
     policy = GuidePickPolicy(checkpoint, kinematics)
     metrics, rows = rollout.evaluate(world_settings(params.guide_pick), policy, encoder, params.evaluate.guide_pick,

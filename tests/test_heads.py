@@ -86,3 +86,16 @@ def test_projection_head_survives_a_checkpoint_round_trip(world, tmp_path):
     maps = torch.randn(3, 8, 14, 14)
     with torch.no_grad():
         assert torch.allclose(head(maps)[0], loaded(maps)[0])
+
+
+@pytest.mark.parametrize("degrees", [-89.0, -40.0, 0.0, 7.0, 33.0, 88.0])
+def test_yaw_targets_decode_back_to_their_yaw_across_the_wrap(degrees):
+    import math
+
+    from pickbench.policy import decode_yaw, yaw_soft_target
+
+    yaw = math.radians(degrees)
+    target = torch.from_numpy(yaw_soft_target(np.array([yaw]), 12)[0])
+    decoded = decode_yaw(torch.log(target), 12)
+    error = (decoded - yaw + math.pi / 2) % math.pi - math.pi / 2
+    assert abs(math.degrees(error)) < 4.0  # a bin is 15 degrees: its centre alone could be 7.5 off

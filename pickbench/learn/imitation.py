@@ -19,7 +19,7 @@ from pickbench import seeding, store
 from pickbench.heads import GuidePickNet, ProjectionPickHead, SharedPart
 from pickbench.learn.loop import fit
 from pickbench.policy import (HEIGHT_SCALE, GuidePickPolicy, decode_projection, denormalise, floor_grid,
-                              yaw_bin)
+                              yaw_soft_target)
 from pickbench.sim import xarm
 from pickbench.sim.mobile import ARM_MOUNT, MOTIONS
 from pickbench.sim.objects import CATALOGUE
@@ -167,7 +167,7 @@ def train(demos_dir, features_dir, settings, camera, object_names, seed: int, me
               + (ys[None, None, :] - data.grasp[:, 1, None, None]) ** 2)
         soft = np.exp(-d2 / (2 * settings.grid_cell ** 2))
         soft = torch.from_numpy(soft / soft.sum((1, 2), keepdims=True)).float()
-        yaw_target = torch.from_numpy(yaw_bin(data.grasp[:, 3], settings.yaw_bins))
+        yaw_target = torch.from_numpy(yaw_soft_target(data.grasp[:, 3], settings.yaw_bins)).float()
         height_target = torch.from_numpy((data.grasp[:, 2] - xarm.FINGERTIP_DEPTH) * HEIGHT_SCALE).float()
         ci, cj = torch.from_numpy(cell_i), torch.from_numpy(cell_j)
 
@@ -175,7 +175,7 @@ def train(demos_dir, features_dir, settings, camera, object_names, seed: int, me
             logits, attributes = head(data.stop_maps[idx].float())
             position = -(soft[idx] * torch.log_softmax(logits.reshape(len(idx), -1), 1).reshape_as(logits)).sum((1, 2))
             at = attributes[torch.arange(len(idx)), :, ci[idx], cj[idx]]
-            yaw = F.cross_entropy(at[:, : settings.yaw_bins], yaw_target[idx], reduction="none")
+            yaw = -(yaw_target[idx] * torch.log_softmax(at[:, : settings.yaw_bins], 1)).sum(1)
             height = (at[:, -1] - height_target[idx]) ** 2
             return (position + yaw + height).mean()
 
