@@ -105,7 +105,8 @@ def guide_pick_section(metrics: dict, decimals: int) -> tuple[list[str], list[di
     lines += ["", f"![success by distance](figures/guide_pick_success_by_distance.png)", ""]
 
     lines += ["### Both picking heads on the same trials", "",
-              "At every stop pose each head's grasp is executed from the same saved physics state.", "",
+              "At every stop pose each head's grasp is executed from the same saved physics state (restored "
+              "before each head).", "",
               "| backbone | " + " | ".join(HEAD_NAMES) + " |", "|---|" + "---|" * len(HEAD_NAMES)]
     for b in ranked:
         lines.append(f"| {b} | " + " | ".join(_cell(ev[b]["by_pick_head"][h], decimals) for h in HEAD_NAMES) + " |")
@@ -150,7 +151,10 @@ def guide_pick_section(metrics: dict, decimals: int) -> tuple[list[str], list[di
         lines.append(f"| {b} | {f['weights']} | {f['layer']} | {' x '.join(map(str, f['feature_shape']))} | "
                      f"{f['precision']}{' compiled' if f['compiled'] else ''} | {f['images_per_second']:.1f} |")
     best = ranked[0]
-    lines += ["", f"Ranking here: {' > '.join(ranked)} (closed-loop total). The paper found VGG19 best of the three on "
+    overlap = [f"{a} and {b}" for a, b in zip(ranked, ranked[1:]) if ev[b]["ci95"][1] >= ev[a]["ci95"][0]]
+    lines += ["", f"Ranking here: {' > '.join(ranked)} (closed-loop total"
+              + (f"; the 95 % intervals of {', '.join(overlap)} overlap, so their order is not established by "
+                 f"these trials" if overlap else "") + "). The paper found VGG19 best of the three on "
               f"its real robot with ImageNet weights; "
               + ("the ranking matches." if best == "vgg19" else f"here {best} leads.")
               + (" These trunks had random weights (no ImageNet file in TORCH_HOME), so the ranking says how well"
