@@ -14,9 +14,11 @@ from pathlib import Path
 
 import yaml
 
+from pickbench.sim.objects import CATALOGUE
+
 TASKS = ("guide_pick", "cobot_grasp")
 BACKBONES = ("resnet50", "vgg16", "vgg19", "mobilenet_v2", "densenet121", "resnext50_32x4d", "mnasnet1_0")
-GUIDE_PICK_OBJECTS = ("duck", "cube", "cylinder", "random_003", "random_009")
+GUIDE_PICK_OBJECTS = tuple(CATALOGUE)  # the objects the guide_pick world can spawn
 
 
 class ParamsError(ValueError):
