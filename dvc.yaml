@@ -1,115 +1,163 @@
 # The pipeline, in the order data flows: demos -> features -> train -> evaluate -> report.
-# Each stage lists only the params it reads, so a change reruns only its branch.
+# Each stage lists only the params it reads, so a change reruns only its branch. The task-backbone pairs
+# and each task's own code are the vars below; adding a backbone to a task is one entry in `pairs`.
+vars:
+  - tasks:
+      guide_pick:
+        task: guide_pick
+        demos_code: pickbench/demos.py
+        sim: pickbench/sim/guide_pick.py
+        learn: pickbench/learn/imitation.py
+        rollout: pickbench/rollout.py
+        policy: pickbench/policy.py
+        x: epoch
+        y: held_out_loss
+      cobot_grasp:
+        task: cobot_grasp
+        demos_code: pickbench/cobot_scenes.py
+        sim: pickbench/sim/cobot_grasp.py
+        learn: pickbench/learn/qlearning.py
+        rollout: pickbench/cobot_rollout.py
+        policy: pickbench/cobot_scenes.py
+        x: episode
+        y: accuracy
+  - pairs:
+      guide_pick-resnet50: {task: guide_pick, backbone: resnet50, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
+      guide_pick-vgg16: {task: guide_pick, backbone: vgg16, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
+      guide_pick-vgg19: {task: guide_pick, backbone: vgg19, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
+      cobot_grasp-mobilenet_v2: {task: cobot_grasp, backbone: mobilenet_v2, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp-densenet121: {task: cobot_grasp, backbone: densenet121, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp-resnext50_32x4d: {task: cobot_grasp, backbone: resnext50_32x4d, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp-mnasnet1_0: {task: cobot_grasp, backbone: mnasnet1_0, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+
 stages:
   demos:
-    matrix:
-      task: [guide_pick]
-    cmd: python -m stages.demos ${item.task}
-    deps:
+    foreach: ${tasks}
+    do:
+      cmd: python -m stages.demos ${item.task}
+      deps:
       - stages/demos.py
-      - pickbench/demos.py
-      - pickbench/sim
+      - ${item.demos_code}
+      - ${item.sim}
+      - pickbench/sim/world.py
+      - pickbench/sim/xarm.py
+      - pickbench/sim/camera.py
+      - pickbench/sim/objects.py
+      - pickbench/sim/experts.py
+      - pickbench/sim/mobile.py
+      - stages/_main.py
+      - pickbench/config.py
       - pickbench/seeding.py
       - pickbench/store.py
-    params:
+      params:
       - seed
       - ${item.task}
       - demos.${item.task}
-    outs:
+      outs:
       - data/demos/${item.task}
-    metrics:
+      metrics:
       - reports/metrics/demos/${item.task}.json:
           cache: false
 
   features:
-    matrix:
-      task: [guide_pick]
-      backbone: [resnet50, vgg16, vgg19]
-    cmd: python -m stages.features ${item.task} ${item.backbone}
-    deps:
+    foreach: ${pairs}
+    do:
+      cmd: python -m stages.features ${item.task} ${item.backbone}
+      deps:
       - stages/features.py
       - pickbench/features.py
       - pickbench/backbones.py
+      - stages/_main.py
+      - pickbench/config.py
       - pickbench/seeding.py
       - pickbench/store.py
       - data/demos/${item.task}
-    params:
+      params:
       - seed
       - features
       - backbones.${item.backbone}
-    outs:
+      outs:
       - data/features/${item.task}/${item.backbone}
-    metrics:
-      - reports/metrics/features/${item.task}-${item.backbone}.json:
+      metrics:
+      - reports/metrics/features/${key}.json:
           cache: false
 
   train:
-    matrix:
-      task: [guide_pick]
-      backbone: [resnet50, vgg16, vgg19]
-    cmd: python -m stages.train ${item.task} ${item.backbone}
-    deps:
+    foreach: ${pairs}
+    do:
+      cmd: python -m stages.train ${item.task} ${item.backbone}
+      deps:
       - stages/train.py
-      - pickbench/learn
+      - ${item.learn}
+      - pickbench/learn/loop.py
       - pickbench/heads.py
-      - pickbench/policy.py
-      - pickbench/sim
+      - ${item.policy}
+      - ${item.sim}
+      - pickbench/sim/world.py
+      - pickbench/sim/xarm.py
+      - pickbench/sim/camera.py
+      - pickbench/sim/objects.py
+      - pickbench/sim/experts.py
+      - pickbench/sim/mobile.py
+      - stages/_main.py
+      - pickbench/config.py
       - pickbench/seeding.py
       - pickbench/store.py
       - data/demos/${item.task}
       - data/features/${item.task}/${item.backbone}
-    params:
+      params:
       - seed
       - ${item.task}
       - train.${item.task}
-    outs:
+      outs:
       - data/models/${item.task}/${item.backbone}.pt
-    metrics:
-      - reports/metrics/train/${item.task}-${item.backbone}.json:
+      metrics:
+      - reports/metrics/train/${key}.json:
           cache: false
-    plots:
-      - reports/plots/train/${item.task}-${item.backbone}-guide.csv:
+      plots:
+      - reports/plots/train/${key}:
           cache: false
-          x: epoch
-          y: held_out_loss
-      - reports/plots/train/${item.task}-${item.backbone}-pick_paper.csv:
-          cache: false
-          x: epoch
-          y: held_out_loss
-      - reports/plots/train/${item.task}-${item.backbone}-pick_projection.csv:
-          cache: false
-          x: epoch
-          y: held_out_loss
+          x: ${item.x}
+          y: ${item.y}
 
   evaluate:
-    matrix:
-      task: [guide_pick]
-      backbone: [resnet50, vgg16, vgg19]
-    cmd: python -m stages.evaluate ${item.task} ${item.backbone}
-    deps:
+    foreach: ${pairs}
+    do:
+      cmd: python -m stages.evaluate ${item.task} ${item.backbone}
+      deps:
       - stages/evaluate.py
-      - pickbench/rollout.py
-      - pickbench/policy.py
+      - ${item.rollout}
+      - ${item.policy}
+      - ${item.learn}
       - pickbench/heads.py
-      - pickbench/sim
       - pickbench/features.py
       - pickbench/backbones.py
-      - pickbench/seeding.py
       - pickbench/stats.py
+      - ${item.sim}
+      - pickbench/sim/world.py
+      - pickbench/sim/xarm.py
+      - pickbench/sim/camera.py
+      - pickbench/sim/objects.py
+      - pickbench/sim/experts.py
+      - pickbench/sim/mobile.py
+      - stages/_main.py
+      - pickbench/config.py
+      - pickbench/seeding.py
+      - pickbench/store.py
       - data/features/${item.task}/${item.backbone}/channel_stats.npy
       - data/models/${item.task}/${item.backbone}.pt
-    params:
+      params:
       - seed
       - ${item.task}
       - features
       - backbones.${item.backbone}
       - evaluate.seed
       - evaluate.${item.task}
-    metrics:
-      - reports/metrics/evaluate/${item.task}-${item.backbone}.json:
+      metrics:
+      - reports/metrics/evaluate/${key}.json:
           cache: false
-    plots:
-      - reports/plots/evaluate/${item.task}-${item.backbone}.csv:
+      plots:
+      - reports/plots/evaluate/${key}.csv:
           cache: false
 
   report:
@@ -117,17 +165,34 @@ stages:
     deps:
       - stages/report.py
       - pickbench/report.py
+      - pickbench/stats.py
+      - stages/_main.py
+      - pickbench/config.py
+      - pickbench/seeding.py
       - pickbench/store.py
       - reports/metrics/demos/guide_pick.json
+      - reports/metrics/demos/cobot_grasp.json
       - reports/metrics/features/guide_pick-resnet50.json
       - reports/metrics/features/guide_pick-vgg16.json
       - reports/metrics/features/guide_pick-vgg19.json
+      - reports/metrics/features/cobot_grasp-mobilenet_v2.json
+      - reports/metrics/features/cobot_grasp-densenet121.json
+      - reports/metrics/features/cobot_grasp-resnext50_32x4d.json
+      - reports/metrics/features/cobot_grasp-mnasnet1_0.json
       - reports/metrics/train/guide_pick-resnet50.json
       - reports/metrics/train/guide_pick-vgg16.json
       - reports/metrics/train/guide_pick-vgg19.json
+      - reports/metrics/train/cobot_grasp-mobilenet_v2.json
+      - reports/metrics/train/cobot_grasp-densenet121.json
+      - reports/metrics/train/cobot_grasp-resnext50_32x4d.json
+      - reports/metrics/train/cobot_grasp-mnasnet1_0.json
       - reports/metrics/evaluate/guide_pick-resnet50.json
       - reports/metrics/evaluate/guide_pick-vgg16.json
       - reports/metrics/evaluate/guide_pick-vgg19.json
+      - reports/metrics/evaluate/cobot_grasp-mobilenet_v2.json
+      - reports/metrics/evaluate/cobot_grasp-densenet121.json
+      - reports/metrics/evaluate/cobot_grasp-resnext50_32x4d.json
+      - reports/metrics/evaluate/cobot_grasp-mnasnet1_0.json
     params:
       - profile
       - report

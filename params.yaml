@@ -27,6 +27,36 @@ guide_pick:
     turn_beyond: 0.8
     turn_above_deg: 10.0
   step_limit: 30
+cobot_grasp:
+  seen:
+  - duck
+  - cube
+  - cylinder
+  - marker
+  - random_003
+  - random_009
+  unseen:
+  - screwdriver
+  - bar
+  - block
+  objects_min: 1
+  objects_max: 3
+  min_separation: 0.1
+  work_area:
+    centre_x: 0.45
+    side: 0.32
+    margin: 0.03
+  grid_cells: 32
+  wrist_angles: 4
+  angle_tolerance_deg: 45.0
+  grasp_height: 0.012
+  camera:
+    distance: 0.7
+    pitch_deg: 45.0
+    fov_deg: 35.0
+    size: 224
+    depth_near: 0.4
+    depth_far: 1.0
 demos:
   guide_pick:
     episodes: 400
@@ -36,6 +66,10 @@ demos:
     noise_prob: 0.2
     extra_stop_views: 2
     shard_size: 500
+    workers: 2
+  cobot_grasp:
+    episodes: 800
+    shard_size: 400
     workers: 2
 features:
   layer: stride16
@@ -57,6 +91,28 @@ train:
     patience: 6
     grid_cell: 0.015
     yaw_bins: 12
+  cobot_grasp:
+    mapping: projection
+    action: rotation
+    heads:
+    - projection-rotation
+    - projection-fixed
+    - paper-fixed
+    val_fraction: 0.15
+    session1_episodes: 1000
+    session2_episodes: 1500
+    batch_size: 10
+    epsilon_start: 0.9
+    epsilon_end: 0.05
+    epsilon_decay: 200
+    alpha: 0.7
+    gamma: 0.9
+    lr: 0.001
+    weight_decay: 0.0008
+    positive_weight: 10.0
+    width: 16
+    accuracy_every: 10
+    accuracy_attempts: 10
 evaluate:
   seed: 1000
   guide_pick:
@@ -66,6 +122,10 @@ evaluate:
     - 1.5
     trials_per_distance: 50
     bearing_deg: 25.0
+  cobot_grasp:
+    seen_episodes: 200
+    unseen_episodes: 100
+    workers: 2
 report:
   decimals: 1
 backbones:

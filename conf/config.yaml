@@ -3,6 +3,7 @@
 defaults:
   - _self_
   - guide_pick
+  - cobot_grasp
   - demos
   - features
   - train

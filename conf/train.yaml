@@ -12,3 +12,22 @@ train:
     patience: 6
     grid_cell: 0.015
     yaw_bins: 12
+  cobot_grasp:
+    mapping: projection    # the evaluated head; paper: the output CNN learns where the cells are in the image
+    action: rotation       # fixed: the paper's wrist; rotation: one Q-map per wrist angle
+    heads: [projection-rotation, projection-fixed, paper-fixed]  # trained, then executed on the same scenes
+    val_fraction: 0.15     # scenes held out for the accuracy curve and train_success_rate
+    session1_episodes: 1000  # paper: 1000, from scratch
+    session2_episodes: 1500  # paper: 250 (batch 10); here 1500: the wrist angles need more (see README)
+    batch_size: 10
+    epsilon_start: 0.90
+    epsilon_end: 0.05
+    epsilon_decay: 200
+    alpha: 0.7
+    gamma: 0.90            # an episode is one grasp (paper 2, sec. 4): the next state is terminal
+    lr: 0.001
+    weight_decay: 0.0008
+    positive_weight: 10.0  # Huber weight of the few cells that earn a reward
+    width: 16
+    accuracy_every: 10     # as the paper: accuracy every 10 episodes over 10 attempts
+    accuracy_attempts: 10

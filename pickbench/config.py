@@ -14,11 +14,13 @@ from pathlib import Path
 
 import yaml
 
+from pickbench.sim.cobot_grasp import MAX_OBJECTS, REWARD_RADIUS
 from pickbench.sim.objects import CATALOGUE
 
 TASKS = ("guide_pick", "cobot_grasp")
 BACKBONES = ("resnet50", "vgg16", "vgg19", "mobilenet_v2", "densenet121", "resnext50_32x4d", "mnasnet1_0")
-GUIDE_PICK_OBJECTS = tuple(CATALOGUE)  # the objects the guide_pick world can spawn
+OBJECTS = tuple(CATALOGUE)  # the objects the worlds can spawn
+COBOT_VARIANTS = ("paper-fixed", "paper-rotation", "projection-fixed", "projection-rotation")  # mapping-action
 
 
 class ParamsError(ValueError):
@@ -67,7 +69,7 @@ class StopBand:
 
 @dataclass(frozen=True)
 class GuidePickWorld:
-    objects: tuple[str, ...] = choice(*GUIDE_PICK_OBJECTS)
+    objects: tuple[str, ...] = choice(*OBJECTS)
     camera: Camera = field()
     step_length: float = bounded(0.01, 0.5)  # m per translation command
     turn_deg: float = bounded(1.0, 90.0)  # per turn command
@@ -96,8 +98,64 @@ class GuidePickDemos:
 
 
 @dataclass(frozen=True)
+class WorkArea:
+    centre_x: float = bounded(0.2, 0.8)  # m ahead of the arm's base
+    side: float = bounded(0.05, 0.6)  # m, a square: the grasp grid covers it
+    margin: float = bounded(0.0, 0.2)  # objects are placed at least this far inside its edges
+
+
+@dataclass(frozen=True)
+class RGBDCamera:
+    distance: float = bounded(0.2, 3.0)  # m from the work area's centre, on the side facing the robot
+    pitch_deg: float = bounded(10.0, 90.0)  # down
+    fov_deg: float = bounded(10.0, 120.0)
+    size: int = bounded(32, 1024)
+    depth_near: float = bounded(0.05, 5.0)  # depth is handed to the trunk as 8 bits over [near, far] (m)
+    depth_far: float = bounded(0.05, 5.0)
+
+    def __post_init__(self):
+        if self.depth_near >= self.depth_far:
+            _fail("cobot_grasp.camera", f"depth_near ({self.depth_near}) must be below depth_far ({self.depth_far})")
+
+
+@dataclass(frozen=True)
+class CobotGraspWorld:
+    seen: tuple[str, ...] = choice(*OBJECTS)  # demonstrations, training and the seen evaluation
+    unseen: tuple[str, ...] = choice(*OBJECTS)  # the unseen evaluation only
+    objects_min: int = bounded(1, MAX_OBJECTS)
+    objects_max: int = bounded(1, MAX_OBJECTS)
+    min_separation: float = bounded(0.0, 0.3)  # m between object centres
+    work_area: WorkArea = field()
+    grid_cells: int = bounded(2, 256)  # per side of the work area
+    wrist_angles: int = bounded(1, 36)  # the rotation variant's gripper yaws over half a turn
+    angle_tolerance_deg: float = bounded(1.0, 90.0)  # rotation reward: closing within this of the narrowest width
+    grasp_height: float = bounded(0.0, 0.1)  # m, fingertips above the table
+    camera: RGBDCamera = field()
+
+    def __post_init__(self):
+        shared = sorted(set(self.seen) & set(self.unseen))
+        if shared:
+            _fail("cobot_grasp", f"the seen and unseen object sets share {', '.join(shared)}; they must not mix")
+        if self.objects_min > self.objects_max:
+            _fail("cobot_grasp", f"objects_min ({self.objects_min}) must not exceed objects_max ({self.objects_max})")
+        cell = self.work_area.side / self.grid_cells
+        if cell * 2 ** 0.5 / 2 > REWARD_RADIUS:
+            _fail("cobot_grasp.grid_cells", f"{self.grid_cells} cells over {self.work_area.side} m are "
+                  f"{100 * cell:.1f} cm wide: a point can lie over 2 cm (eq. 3's reward radius) from every cell "
+                  f"centre; use at least {int(self.work_area.side / (REWARD_RADIUS * 2 ** 0.5)) + 1} cells")
+
+
+@dataclass(frozen=True)
+class CobotGraspDemos:
+    episodes: int = bounded(1, 1_000_000)  # scenes, each rendered once and grasped once by the oracle
+    shard_size: int = bounded(1, 100_000)
+    workers: int = bounded(1, 64)
+
+
+@dataclass(frozen=True)
 class Demos:
     guide_pick: GuidePickDemos = field()
+    cobot_grasp: CobotGraspDemos = field()
 
 
 @dataclass(frozen=True)
@@ -131,8 +189,39 @@ class GuidePickTrain:
 
 
 @dataclass(frozen=True)
+class CobotGraspTrain:
+    mapping: str = choice("paper", "projection")  # the evaluated head: paper (the output CNN learns where
+    action: str = choice("fixed", "rotation")  # cells are) or projection; fixed wrist (paper) or wrist angles
+    heads: tuple[str, ...] = choice(*COBOT_VARIANTS)  # mapping-action variants trained (and evaluated) beside it
+    val_fraction: float = bounded(0.05, 0.5)  # scenes held out for the accuracy curve
+    session1_episodes: int = bounded(1, 1_000_000)  # from scratch, one grasp per episode
+    session2_episodes: int = bounded(1, 1_000_000)  # demonstration through reward shaping
+    batch_size: int = bounded(1, 4096)  # session 2's replay batch
+    epsilon_start: float = bounded(0.0, 1.0)
+    epsilon_end: float = bounded(0.0, 1.0)
+    epsilon_decay: float = bounded(1.0, 1e6)  # episodes
+    alpha: float = bounded(0.0, 1.0)  # the Q update's learning rate
+    gamma: float = bounded(0.0, 0.999)
+    lr: float = bounded(1e-7, 1.0)
+    weight_decay: float = bounded(0.0, 1.0)
+    positive_weight: float = bounded(1.0, 1000.0)  # Huber weight of cells with reward (few of a map's cells)
+    width: int = bounded(4, 512)  # channels of the output CNN
+    accuracy_every: int = bounded(1, 1_000_000)  # episodes between accuracy measurements
+    accuracy_attempts: int = bounded(1, 100_000)  # held-out scenes per measurement
+
+    def __post_init__(self):
+        if f"{self.mapping}-{self.action}" not in self.heads:
+            _fail("train.cobot_grasp.heads", f"must include the evaluated head {self.mapping}-{self.action} "
+                                             f"(mapping-action); it lists {', '.join(self.heads)}")
+        if self.epsilon_end > self.epsilon_start:
+            _fail("train.cobot_grasp", f"epsilon_end ({self.epsilon_end}) must not exceed epsilon_start "
+                                       f"({self.epsilon_start})")
+
+
+@dataclass(frozen=True)
 class Train:
     guide_pick: GuidePickTrain = field()
+    cobot_grasp: CobotGraspTrain = field()
 
 
 @dataclass(frozen=True)
@@ -143,9 +232,17 @@ class GuidePickEvaluate:
 
 
 @dataclass(frozen=True)
+class CobotGraspEvaluate:
+    seen_episodes: int = bounded(1, 1_000_000)
+    unseen_episodes: int = bounded(1, 1_000_000)
+    workers: int = bounded(1, 64)
+
+
+@dataclass(frozen=True)
 class Evaluate:
     seed: int = bounded(0, 2**31 - 1)  # seeds the trials; kept apart from the demonstrations' seeds
     guide_pick: GuidePickEvaluate = field()
+    cobot_grasp: CobotGraspEvaluate = field()
 
 
 @dataclass(frozen=True)
@@ -157,6 +254,7 @@ SECTIONS = {
     "seed": int,
     "profile": str,
     "guide_pick": GuidePickWorld,
+    "cobot_grasp": CobotGraspWorld,
     "demos": Demos,
     "features": Features,
     "train": Train,

@@ -99,7 +99,6 @@ def record_episode(scene: GuidePickScene, demos, seed: int, index: int) -> dict:
         # IK reached each of them (the extra views' grasps are not executed, only solved).
         "pick_success": is_stop & (end == "success") & np.array(reached),
         "_end": end,
-        "_object": drawn["object"],
     }
 
 

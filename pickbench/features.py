@@ -1,10 +1,12 @@
-"""Stereo feature maps through a frozen trunk, cached as float16 shards aligned with the demo shards.
+"""Feature maps of image pairs through a frozen trunk, cached as float16 shards aligned with the demo shards.
 
-The left and right maps are concatenated along channels, as the paper does. Random-init activations span
-about 1e-9 to 1e2 across trunks, so every channel is standardised by its mean and spread over the first demo
-images before float16 (or it underflows; and uncentred random ResNet50 maps left the guiding head stuck on
-the majority motion: 56 % against 89 % centred). The statistics are stored beside the shards and applied
-again in closed loop.
+Every sample is a pair of images: guide_pick's stereo pair (left, right), cobot_grasp's RGB and depth (the
+depth on three channels). Both go through the same frozen trunk (paper 2's two trunks are the same
+pretrained network, so one set of weights serves both) and the two maps are concatenated along channels, as
+both papers do. Random-init activations span about 1e-9 to 1e2 across trunks, so every channel of each slot
+is standardised by its mean and spread over the first demo images before float16 (or it underflows; and
+uncentred random ResNet50 maps left the guiding head stuck on the majority motion: 56 % against 89 %
+centred). The statistics are stored beside the shards and applied again in closed loop.
 """
 from __future__ import annotations
 
@@ -29,8 +31,13 @@ def channel_stats(maps: torch.Tensor) -> np.ndarray:
     return np.stack([mean, scale]).astype(np.float32)
 
 
-class StereoEncoder:
-    """A stereo pair (n, 2, H, W, 3) uint8 -> (n, 2C, h, w): the trunk's standardised left then right maps."""
+def pair_stats(trunk: Trunk, pairs: np.ndarray, batch_size: int) -> np.ndarray:
+    """(2, 2C): channel_stats of the first slot's maps, then of the second's."""
+    return np.concatenate([channel_stats(trunk(pairs[:, slot], batch_size)) for slot in (0, 1)], axis=1)
+
+
+class PairEncoder:
+    """Image pairs (n, 2, H, W, 3) uint8 -> (n, 2C, h, w): the trunk's standardised maps, first slot then second."""
 
     def __init__(self, trunk: Trunk, stats: np.ndarray, batch_size: int):
         self.trunk, self.batch_size = trunk, batch_size
@@ -39,12 +46,13 @@ class StereoEncoder:
 
     def __call__(self, pairs: np.ndarray) -> torch.Tensor:
         n = len(pairs)
-        maps = (self.trunk(pairs.reshape(2 * n, *pairs.shape[2:]), self.batch_size) - self.mean) * self.scale
-        return maps.reshape(n, 2 * maps.shape[1], *maps.shape[2:])
+        maps = self.trunk(pairs.reshape(2 * n, *pairs.shape[2:]), self.batch_size)
+        maps = maps.reshape(n, 2 * maps.shape[1], *maps.shape[2:])
+        return (maps - self.mean) * self.scale
 
 
 def extract(demos_dir, out_dir, trunk: Trunk, batch_size: int, scale_images: int, meta: dict) -> dict:
-    """Features of every stereo pair of a demo folder into out_dir (atomically); returns the stage's metrics."""
+    """Features of every image pair of a demo folder into out_dir (atomically); returns the stage's metrics."""
     start = time.perf_counter()
     manifest = store.read_manifest(demos_dir)
     total = manifest["samples"]
@@ -58,10 +66,9 @@ def extract(demos_dir, out_dir, trunk: Trunk, batch_size: int, scale_images: int
             pairs = store.read_shard(demos_dir, entry, ["images"])["images"]
             t0 = time.perf_counter()
             if encoder is None:
-                first = pairs[: max(1, (scale_images + 1) // 2)]
-                stats = channel_stats(trunk(first.reshape(-1, *first.shape[2:]), batch_size))
+                stats = pair_stats(trunk, pairs[: max(1, (scale_images + 1) // 2)], batch_size)
                 np.save(tmp / STATS, stats)
-                encoder = StereoEncoder(trunk, stats, batch_size)
+                encoder = PairEncoder(trunk, stats, batch_size)
             maps = encoder(pairs)
             compute += time.perf_counter() - t0
             images += 2 * len(pairs)
@@ -88,6 +95,7 @@ def extract(demos_dir, out_dir, trunk: Trunk, batch_size: int, scale_images: int
 
 
 def load_stats(features_dir, channels: int) -> np.ndarray:
+    """The (2, 2 * channels) statistics a features stage stored for a trunk of `channels` channels."""
     path = Path(features_dir) / STATS
     if not path.exists():
         raise store.DataError(f"{path} is missing; rerun the features stage")
@@ -95,7 +103,7 @@ def load_stats(features_dir, channels: int) -> np.ndarray:
         stats = np.load(path)
     except ValueError as error:
         raise store.DataError(f"{path} is corrupt ({error}); rerun the features stage") from None
-    if stats.shape != (2, channels) or not np.isfinite(stats).all():
-        raise store.DataError(f"{path} holds {stats.shape} values, the trunk has {channels} channels (or they are "
+    if stats.shape != (2, 2 * channels) or not np.isfinite(stats).all():
+        raise store.DataError(f"{path} holds {stats.shape} values, the trunk has 2 x {channels} channels (or they are "
                               f"not finite); rerun the features stage")
     return stats

@@ -25,6 +25,21 @@ PAPER_GUIDE_PICK = {
                "vgg19": {"memory_mb": 549, "epoch_s": 32, "test_mse": 4e-4}},
 }
 GUIDE_PICK_BACKBONES = ("resnet50", "vgg16", "vgg19")
+# Paper 2 (cobot_grasp), real robot: seen (rubber duck, 200 episodes) / unseen (screwdriver, 100) accuracy and
+# Table 2's mean seconds per step on a CPU.
+PAPER_COBOT = {
+    "densenet121": {"seen": 0.700, "unseen": 0.727, "forward_s": 0.408, "backward_s": 0.676},
+    "resnext50_32x4d": {"seen": 0.647, "unseen": 0.677, "forward_s": 0.366, "backward_s": 0.760},
+    "mobilenet_v2": {"seen": 0.763, "unseen": 0.899, "forward_s": 0.141, "backward_s": 0.217},
+    "mnasnet1_0": {"seen": 0.726, "unseen": 0.394, "forward_s": 0.156, "backward_s": 0.257},
+}
+COBOT_BACKBONES = tuple(PAPER_COBOT)
+COBOT_HEADS = {
+    "projection-rotation": "projection, wrist angles",
+    "projection-fixed": "projection, fixed wrist (paper's action)",
+    "paper-rotation": "paper's output CNN, wrist angles",
+    "paper-fixed": "paper's output CNN, fixed wrist (paper's system)",
+}
 HEAD_NAMES = {"projection": "projection (floor grid through the calibrated cameras, then IK)",
               "paper": "paper (FC + sigmoid joint angles, eq. 1)"}
 
@@ -45,6 +60,15 @@ def load_metrics(root: Path, task: str, backbones) -> dict:
     for stage in ("features", "train", "evaluate"):
         out[stage] = {b: store.read_json(m / stage / f"{task}-{b}.json", f"{stage} metrics") for b in backbones}
     return out
+
+
+def _save(fig, path: Path) -> None:
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    tmp.replace(path)
 
 
 def success_figure(metrics: dict, path: Path) -> None:
@@ -70,12 +94,7 @@ def success_figure(metrics: dict, path: Path) -> None:
     ax.set_xlabel("initial distance")
     ax.legend(fontsize=8, loc="lower left")
     ax.set_title("guide_pick: closed-loop success by initial distance (95 % Wilson intervals)")
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
+    _save(fig, path)
 
 
 def guide_pick_section(metrics: dict, decimals: int) -> tuple[list[str], list[dict]]:
@@ -163,14 +182,152 @@ def guide_pick_section(metrics: dict, decimals: int) -> tuple[list[str], list[di
     return lines, rows
 
 
+def cobot_sets_figure(metrics: dict, path: Path) -> None:
+    """Seen / unseen success per backbone (primary head) with Wilson bars, beside the paper's real robot."""
+    ev = metrics["evaluate"]
+    fig, ax = plt.subplots(figsize=(7.5, 4))
+    width = 0.38
+    for k, name in enumerate(("seen", "unseen")):
+        xs = [i + (k - 0.5) * width for i in range(len(ev))]
+        entries = [ev[b]["by_object_set"][name] for b in ev]
+        rates = [100 * e["success_rate"] for e in entries]
+        errors = [[100 * (e["success_rate"] - e["ci95"][0]) for e in entries],
+                  [100 * (e["ci95"][1] - e["success_rate"]) for e in entries]]
+        ax.bar(xs, rates, width, yerr=errors, capsize=3, label=f"{name} objects (ours)")
+        ax.scatter(xs, [100 * PAPER_COBOT[b][name] for b in ev], marker="_", s=400, color="black", zorder=3,
+                   label="paper 2, real robot" if k == 0 else None)
+    ax.set_xticks(range(len(ev)), [f"{b}\n({metrics['features'][b]['weights']})" for b in ev])
+    ax.set_ylabel("grasp success (%)")
+    ax.set_ylim(0, 105)
+    ax.legend(fontsize=8, loc="lower left")
+    ax.set_title(f"cobot_grasp: success on seen and unseen objects, head {next(iter(ev.values()))['head']}")
+    _save(fig, path)
+
+
+def cobot_curves_figure(root: Path, metrics: dict, path: Path) -> None:
+    """Accuracy over both training sessions (the evaluated head), as paper 2's Figs. 7 and 8."""
+    import pandas as pd
+
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), sharey=True)
+    for b, t in metrics["train"].items():
+        curve = root / "reports" / "plots" / "train" / f"cobot_grasp-{b}" / f"{t['head']}.csv"
+        if not curve.exists():
+            raise store.DataError(f"{curve} is missing; rerun train@cobot_grasp-{b}")
+        table = pd.read_csv(curve)
+        for ax, session in zip(axes, (1, 2)):
+            part = table[table["session"] == session]
+            ax.plot(part["episode"], 100 * part["accuracy"].rolling(5, min_periods=1).mean(), label=b)
+    for ax, title in zip(axes, ("session 1: from scratch", "session 2: reward shaping")):
+        ax.set_title(title)
+        ax.set_xlabel("episode")
+    axes[0].set_ylabel("held-out accuracy, eq. 3 (%, mean of 5)")
+    axes[1].legend(fontsize=8)
+    _save(fig, path)
+
+
+def cobot_section(metrics: dict, decimals: int) -> tuple[list[str], list[dict]]:
+    demos, feats, train, ev = metrics["demos"], metrics["features"], metrics["train"], metrics["evaluate"]
+    first = next(iter(ev.values()))
+    primary = first["head"]
+    sets = first["by_object_set"]
+    lines = ["## cobot_grasp: deep Q-learning of grasp positions with a fixed cobot and an RGB-D camera", ""]
+    lines += [f"{sets['seen']['trials']} fresh scenes of seen objects and {sets['unseen']['trials']} of unseen "
+              f"objects per backbone (1-3 objects, random table colour); the policy sees only the RGB and depth "
+              f"images; every grasp is executed in physics and counts only when an object is lifted and still "
+              f"held a second later. Evaluated head: {COBOT_HEADS[primary]}. Brackets: 95 % Wilson interval.", ""]
+    ranked = sorted(ev, key=lambda b: -ev[b]["success_rate"])
+    lines += ["| backbone | weights | seen | unseen | total | paper 2, real robot: seen / unseen |",
+              "|---|---|---|---|---|---|"]
+    rows = []
+    for b in ranked:
+        by = ev[b]["by_object_set"]
+        ref = PAPER_COBOT[b]
+        lines.append(f"| {b} | {feats[b]['weights']} | {_cell(by['seen'], decimals)} | {_cell(by['unseen'], decimals)} "
+                     f"| {_cell(ev[b], decimals)} | {_pct(ref['seen'], 1)} / {_pct(ref['unseen'], 1)} (ImageNet) |")
+        rows += [{"backbone": b, "weights": feats[b]["weights"], "head": primary, "object_set": name,
+                  "success_rate": by[name]["success_rate"], "trials": by[name]["trials"],
+                  "ci_low": by[name]["ci95"][0], "ci_high": by[name]["ci95"][1]} for name in by]
+    lines += ["", "![seen and unseen](figures/cobot_grasp_seen_unseen.png)", ""]
+
+    heads = list(first["by_head"])
+    lines += ["### Every head on the same scenes (seen / unseen)", "",
+              "Each scene is rebuilt from its seed and every head's grasp is executed from the same settled state. "
+              "The paper's action space is a fixed wrist; the rotation variant chooses among "
+              "wrist angles as well (one Q-map per angle).", "",
+              "| backbone | " + " | ".join(COBOT_HEADS[h] for h in heads) + " |", "|---|" + "---|" * len(heads)]
+    for b in ranked:
+        cells = []
+        for h in heads:
+            by = ev[b]["by_head"][h]["by_object_set"]
+            cells.append(f"{_pct(by['seen']['success_rate'], decimals)} / {_pct(by['unseen']['success_rate'], decimals)}")
+        lines.append(f"| {b} | " + " | ".join(cells) + " |")
+
+    lines += ["", "### Why grasps failed", "", "| backbone | " + " | ".join(COBOT_HEADS[h] for h in heads) + " |",
+              "|---|" + "---|" * len(heads)]
+    for b in ranked:
+        cells = [", ".join(f"{k} {v}" for k, v in ev[b]["by_head"][h]["failures"].items()) or "none" for h in heads]
+        lines.append(f"| {b} | " + " | ".join(cells) + " |")
+
+    objects = sorted({o for b in ranked for o in ev[b]["by_object"]})
+    lines += ["", f"### Success by object ({primary}; the object nearest the chosen grasp)", "",
+              "| backbone | " + " | ".join(objects) + " |", "|---|" + "---|" * len(objects)]
+    for b in ranked:
+        by = ev[b]["by_object"]
+        lines.append(f"| {b} | " + " | ".join(_cell(by[o], decimals) if o in by else "" for o in objects) + " |")
+
+    variants = list(next(iter(train.values()))["by_head"])
+    lines += ["", "### Training (cached features, eq. 3 from the stored object positions)", "",
+              f"Session 1 from scratch, then session 2 with demonstration through reward shaping; "
+              f"{next(iter(train.values()))['episodes']} episodes per head in all (paper 2: 1000 and 250). Held-out "
+              "hit rate: the greedy action on held-out demo scenes earns eq. 3's reward (no physics). Seconds per "
+              "step: the head's on cached features, and the trunk's per RGB-D pair at the features stage's rate; "
+              "the paper's include its trunks.", "",
+              "| backbone | " + " | ".join(f"{h}: hit rate" for h in variants) + " | final loss | forward / backward s per step "
+              f"(head; trunk per RGB-D pair) | training s ({len(variants)} heads) | paper 2 Table 2: forward / backward s |",
+              "|---|" + "---|" * (len(variants) + 4)]
+    for b in ranked:
+        t = train[b]
+        trunk = 2.0 / feats[b]["images_per_second"]
+        ref = PAPER_COBOT[b]
+        lines.append(f"| {b} | " + " | ".join(_pct(t["by_head"][h]["train_success_rate"], decimals) for h in variants)
+                     + f" | {t['final_loss']:.2e} | {t['forward_seconds']:.4f} / {t['backward_seconds']:.4f}; "
+                     f"{trunk:.3f} | {t['seconds']:.0f} | {ref['forward_s']} / {ref['backward_s']} |")
+    lines += ["", "![learning curves](figures/cobot_grasp_learning_curves.png)", ""]
+
+    lines += ["### Data and features", "",
+              f"Demonstrations: {demos['episodes']} scenes of the seen objects, each rendered once (RGB and depth) "
+              f"and grasped once by an oracle at the true centre of an object, turned across its narrowest width: "
+              f"{_pct(demos['expert_success_rate'], decimals)} lifted and held.", "",
+              "| backbone | weights | layer | feature map (RGB + depth) | precision | images / s |",
+              "|---|---|---|---|---|---|"]
+    for b in ranked:
+        f = feats[b]
+        lines.append(f"| {b} | {f['weights']} | {f['layer']} | {' x '.join(map(str, f['feature_shape']))} | "
+                     f"{f['precision']}{' compiled' if f['compiled'] else ''} | {f['images_per_second']:.1f} |")
+    best = ranked[0]
+    lines += ["", f"Ranking here: {' > '.join(ranked)} (total, head {primary}). Paper 2 found MobileNet best on its "
+              "real robot with ImageNet weights; " + ("the ranking matches." if best == "mobilenet_v2" else
+                                                       f"here {best} leads.")
+              + (" These trunks had random weights (no ImageNet file in TORCH_HOME)."
+                 if any(feats[b]["weights"] == "random" for b in ranked) else ""), ""]
+    return lines, rows
+
+
 def write(root: Path, settings, profile: str) -> None:
     root = Path(root)
-    metrics = load_metrics(root, "guide_pick", GUIDE_PICK_BACKBONES)
     lines = ["# pickbench results", "",
              f"Generated by `dvc repro` (stage `report`) from `reports/metrics/` on the `{profile}` profile. "
              "The papers' numbers are their real-robot results, shown for reference.", ""]
+    figures, plots = root / "reports" / "figures", root / "reports" / "plots" / "report"
+    metrics = load_metrics(root, "guide_pick", GUIDE_PICK_BACKBONES)
     section, rows = guide_pick_section(metrics, settings.decimals)
     lines += section
-    success_figure(metrics, root / "reports" / "figures" / "guide_pick_success_by_distance.png")
-    store.write_csv(root / "reports" / "plots" / "report" / "guide_pick_success_by_distance.csv", rows)
+    success_figure(metrics, figures / "guide_pick_success_by_distance.png")
+    store.write_csv(plots / "guide_pick_success_by_distance.csv", rows)
+    metrics = load_metrics(root, "cobot_grasp", COBOT_BACKBONES)
+    section, rows = cobot_section(metrics, settings.decimals)
+    lines += section
+    cobot_sets_figure(metrics, figures / "cobot_grasp_seen_unseen.png")
+    cobot_curves_figure(root, metrics, figures / "cobot_grasp_learning_curves.png")
+    store.write_csv(plots / "cobot_grasp_by_object_set.csv", rows)
     store.atomic_write_bytes(root / "reports" / "README.md", ("\n".join(lines) + "\n").encode())

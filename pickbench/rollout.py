@@ -12,14 +12,14 @@ import pybullet as p
 from tqdm import tqdm
 
 from pickbench import seeding, stats
-from pickbench.features import StereoEncoder
+from pickbench.features import PairEncoder
 from pickbench.policy import PICK_HEADS, GuidePickPolicy
 from pickbench.sim.guide_pick import GuidePickScene, WorldSettings
 
 STAGE, TASK = "evaluate", "guide_pick"
 
 
-def run_trial(scene: GuidePickScene, policy: GuidePickPolicy, encoder: StereoEncoder, rng, distance: float,
+def run_trial(scene: GuidePickScene, policy: GuidePickPolicy, encoder: PairEncoder, rng, distance: float,
               bearing_deg: float, heads: tuple[str, ...]) -> dict:
     """One trial from `distance`; returns the drawn set-up, the steps and each head's outcome ('success' or a
     failure reason: collision, lost_view, step_limit, stopped_out_of_reach, unreachable, missed, dropped)."""
@@ -73,7 +73,7 @@ def _summary(rows: list[dict], head: str, distances) -> dict:
             "by_distance": by_distance, "by_object": by_object}
 
 
-def evaluate(world: WorldSettings, policy: GuidePickPolicy, encoder: StereoEncoder, settings, seed: int,
+def evaluate(world: WorldSettings, policy: GuidePickPolicy, encoder: PairEncoder, settings, seed: int,
              primary: str) -> tuple[dict, list[dict]]:
     """All trials (settings.trials_per_distance at each of settings.distances); returns (metrics, per-trial rows)."""
     start = time.perf_counter()

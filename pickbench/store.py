@@ -77,6 +77,18 @@ def _sha256(path: Path) -> str:
     return h.hexdigest()
 
 
+def write_npz(path: Path, arrays: dict[str, np.ndarray]) -> None:
+    """An .npz that np.load reads, byte for byte the same for the same arrays: np.savez stamps every entry
+    with the current time, so equal data gave different files (and different DVC hashes)."""
+    import zipfile
+
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_STORED, allowZip64=True) as archive:
+        for key, array in arrays.items():
+            info = zipfile.ZipInfo(f"{key}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+            with archive.open(info, "w", force_zip64=True) as entry:
+                np.lib.format.write_array(entry, np.asanyarray(array), allow_pickle=False)
+
+
 class ShardWriter:
     """Writes arrays of equal length as numbered .npz shards into a folder, then the manifest."""
 
@@ -91,7 +103,7 @@ class ShardWriter:
             raise ValueError(f"shard arrays differ in length: { {k: len(v) for k, v in arrays.items()} }")
         name = f"shard-{len(self.shards):04d}.npz"
         path = self.folder / name
-        np.savez(path, **arrays)
+        write_npz(path, arrays)
         self.shards.append({"file": name, "samples": lengths.pop(), "sha256": _sha256(path)})
 
     def close(self) -> dict:

@@ -1,15 +1,18 @@
-"""demos@<task>: scripted expert episodes in pybullet -> data/demos/<task>/, reports/metrics/demos/<task>.json."""
-from pickbench import config, demos, store
-from pickbench.sim.guide_pick import world_settings
+"""demos@<task>: scripted demonstrations in pybullet -> data/demos/<task>/, reports/metrics/demos/<task>.json."""
+from pickbench import cobot_scenes, config, demos, store
+from pickbench.sim import cobot_grasp, guide_pick
 from stages._main import run
 
 
 def main(task: str) -> None:
-    if task != "guide_pick":
-        raise config.ParamsError(f"demos for {task!r} are not built yet; valid tasks here: guide_pick")
-    params = config.load(["seed", "guide_pick", "demos"])
-    metrics = demos.record(world_settings(params.guide_pick), params.demos.guide_pick, params.seed,
-                           f"data/demos/{task}")
+    if task == "guide_pick":
+        params = config.load(["seed", "guide_pick", "demos"])
+        metrics = demos.record(guide_pick.world_settings(params.guide_pick), params.demos.guide_pick, params.seed,
+                               f"data/demos/{task}")
+    else:
+        params = config.load(["seed", "cobot_grasp", "demos"])
+        metrics = cobot_scenes.record(cobot_grasp.world_settings(params.cobot_grasp), params.demos.cobot_grasp,
+                                      params.seed, f"data/demos/{task}")
     store.write_json(f"reports/metrics/demos/{task}.json", metrics)
     print(f"demos {task}: {metrics['episodes']} episodes, {metrics['samples']} samples, "
           f"expert success {metrics['expert_success_rate']:.1%}")

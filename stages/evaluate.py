@@ -1,20 +1,17 @@
-"""evaluate@<task>-<backbone>: closed-loop trials in pybullet with fresh seeds -> reports/metrics/evaluate/."""
-from pickbench import config, rollout, store
+"""evaluate@<task>-<backbone>: trials in pybullet with fresh seeds, judged by physics -> reports/metrics/evaluate/."""
+from pickbench import cobot_rollout, config, rollout, store
 from pickbench.backbones import Trunk
-from pickbench.features import StereoEncoder, load_stats
+from pickbench.features import PairEncoder, load_stats
+from pickbench.learn import qlearning
 from pickbench.policy import GuidePickPolicy
-from pickbench.sim import xarm
-from pickbench.sim.guide_pick import world_settings
+from pickbench.sim import cobot_grasp, guide_pick, xarm
 from pickbench.sim.mobile import ARM_MOUNT
 from stages._main import run
 
 
-def main(task: str, backbone: str) -> None:
-    if task != "guide_pick":
-        raise config.ParamsError(f"evaluation for {task!r} is not built yet; valid tasks here: guide_pick")
-    params = config.load(["seed", "guide_pick", "features", "evaluate", "backbones"], backbones=(backbone,))
+def _trunk(task: str, backbone: str, params, checkpoint: dict) -> Trunk:
+    """The trunk the features stage used, checked against the one the model was trained on."""
     f = params.features
-    checkpoint = store.load_torch(f"data/models/{task}/{backbone}.pt")
     trunk = Trunk(backbone, params.backbones[backbone].weights, f.layer, f.precision, params.seed, f.compile)
     if (trunk.fingerprint, trunk.precision, f.layer) != (checkpoint["fingerprint"], checkpoint["precision"],
                                                          checkpoint["layer"]):
@@ -22,18 +19,37 @@ def main(task: str, backbone: str) -> None:
                               f"{trunk.precision}, layer {f.layer}) is not the one the model was trained on "
                               f"({checkpoint['weights']} {checkpoint['fingerprint']}, {checkpoint['precision']}, "
                               f"layer {checkpoint['layer']}); rerun features and train")
-    # One stereo pair per step: batches of 2, so a compiled trunk is compiled for that size.
-    encoder = StereoEncoder(trunk, load_stats(f"data/features/{task}/{backbone}", trunk.channels), batch_size=2)
-    kinematics = xarm.Kinematics(ARM_MOUNT)
-    policy = GuidePickPolicy(checkpoint, kinematics)
-    metrics, rows = rollout.evaluate(world_settings(params.guide_pick), policy, encoder, params.evaluate.guide_pick,
-                                     params.evaluate.seed, checkpoint["primary"])
-    kinematics.close()
+    return trunk
+
+
+def main(task: str, backbone: str) -> None:
+    params = config.load(["seed", task, "features", "evaluate", "backbones"], backbones=(backbone,))
+    checkpoint = store.load_torch(f"data/models/{task}/{backbone}.pt")
+    trunk = _trunk(task, backbone, params, checkpoint)
+    stats = load_stats(f"data/features/{task}/{backbone}", trunk.channels)
+    name = f"{task}-{backbone}"
+    if task == "guide_pick":
+        # One stereo pair per step: batches of 2, so a compiled trunk is compiled for that size.
+        encoder = PairEncoder(trunk, stats, batch_size=2)
+        kinematics = xarm.Kinematics(ARM_MOUNT)
+        policy = GuidePickPolicy(checkpoint, kinematics)
+        metrics, rows = rollout.evaluate(guide_pick.world_settings(params.guide_pick), policy, encoder,
+                                         params.evaluate.guide_pick, params.evaluate.seed, checkpoint["primary"])
+        kinematics.close()
+        by = ", ".join(f"{d} m {v['success_rate']:.0%}" for d, v in metrics["by_distance"].items())
+    else:
+        world = cobot_grasp.world_settings(params.cobot_grasp)
+        encoder = PairEncoder(trunk, stats, batch_size=params.features.batch_size)
+        trained = qlearning.heads_from_checkpoint(checkpoint, world)
+        primary = checkpoint["primary"]
+        heads = {primary: trained[primary]} | {v: h for v, h in trained.items() if v != primary}
+        metrics, rows = cobot_rollout.evaluate(world, encoder, heads, checkpoint, params.evaluate.cobot_grasp,
+                                               params.evaluate.seed, primary)
+        by = ", ".join(f"{s} {v['success_rate']:.0%}" for s, v in metrics["by_object_set"].items())
     metrics["weights"] = trunk.weights_used
-    store.write_json(f"reports/metrics/evaluate/{task}-{backbone}.json", metrics)
-    store.write_csv(f"reports/plots/evaluate/{task}-{backbone}.csv", rows)
-    by = ", ".join(f"{d} m {v['success_rate']:.0%}" for d, v in metrics["by_distance"].items())
-    print(f"evaluate {task}-{backbone}: success {metrics['success_rate']:.1%} of {metrics['trials']} ({by})")
+    store.write_json(f"reports/metrics/evaluate/{name}.json", metrics)
+    store.write_csv(f"reports/plots/evaluate/{name}.csv", rows)
+    print(f"evaluate {name}: success {metrics['success_rate']:.1%} of {metrics['trials']} ({by})")
 
 
 if __name__ == "__main__":

@@ -51,6 +51,12 @@ def _edited(paper_params, tmp_path, edit):
     (lambda d: d["guide_pick"].update(objects=[]), ["guide_pick"], ["guide_pick.objects", "non-empty"]),
     (lambda d: d.update(trian={}), ["train"], ["trian", "unknown section"]),
     (lambda d: d["demos"]["guide_pick"].pop("workers"), ["demos"], ["demos.guide_pick.workers", "missing"]),
+    (lambda d: d["cobot_grasp"].update(seen=[]), ["cobot_grasp"], ["cobot_grasp.seen", "non-empty"]),
+    (lambda d: d["cobot_grasp"].update(objects_min=3, objects_max=1), ["cobot_grasp"], ["objects_min", "objects_max"]),
+    (lambda d: d["evaluate"]["cobot_grasp"].update(unseen_episodes=-1), ["evaluate"], ["unseen_episodes", "range"]),
+    (lambda d: d["train"]["cobot_grasp"].update(heads=["paper-fixed"]), ["train"],
+     ["train.cobot_grasp.heads", "projection-rotation"]),
+    (lambda d: d["train"]["cobot_grasp"].update(mapping="learned"), ["train"], ["mapping", "paper", "projection"]),
 ])
 def test_bad_params_are_refused_with_the_key_and_what_is_valid(paper_params, tmp_path, edit, sections, words):
     path = _edited(paper_params, tmp_path, edit)

@@ -5,7 +5,8 @@ import dataclasses
 
 import numpy as np
 
-from pickbench import config, demos, rollout, seeding, store
+from pickbench import cobot_scenes, config, demos, rollout, seeding, store
+from pickbench.sim import cobot_grasp
 
 
 def test_demos_do_not_depend_on_the_number_of_workers(paper_params, world, tmp_path):
@@ -30,3 +31,14 @@ def test_evaluation_streams_never_repeat_a_demo_stream(paper_params):
         trials = {tuple(seeding.rng(evaluate_seed, rollout.STAGE, rollout.TASK, i).integers(0, 2**62, 4))
                   for i in range(500)}
         assert not demo & trials
+
+
+def test_cobot_demos_are_byte_identical_with_one_or_two_workers(paper_params, tmp_path):
+    world = cobot_grasp.world_settings(config.load(["cobot_grasp"], paper_params).cobot_grasp)
+    settings = config.load(["demos"], paper_params).demos.cobot_grasp
+    shards = {}
+    for workers in (1, 2):
+        small = dataclasses.replace(settings, episodes=4, shard_size=3, workers=workers)
+        cobot_scenes.record(world, small, seed=5, out_dir=tmp_path / f"w{workers}")
+        shards[workers] = [entry["sha256"] for entry in store.read_manifest(tmp_path / f"w{workers}")["shards"]]
+    assert len(shards[1]) == 2 and shards[1] == shards[2]

@@ -12,6 +12,7 @@ import pytest
 import yaml
 
 BACKBONES = ("resnet50", "vgg16", "vgg19")
+COBOT_BACKBONES = ("mobilenet_v2", "densenet121", "resnext50_32x4d", "mnasnet1_0")
 
 
 def _run(cmd, cwd, env=None):
@@ -83,13 +84,39 @@ def test_features_train_and_evaluate_metrics(reproduced, backbone):
     assert set(e["by_pick_head"]) == {"paper", "projection"}
 
 
+def test_cobot_demos_metrics(reproduced):
+    demos = _metrics(reproduced, "demos", "cobot_grasp")
+    assert demos["episodes"] == demos["samples"] == 24
+    assert demos["expert_success_rate"] >= 0.9 and sum(demos["oracle_outcomes"].values()) == 24
+
+
+@pytest.mark.parametrize("backbone", COBOT_BACKBONES)
+def test_cobot_features_train_and_evaluate_metrics(reproduced, backbone):
+    f = _metrics(reproduced, "features", f"cobot_grasp-{backbone}")
+    assert f["weights"] in ("imagenet", "random") and f["dtype"] == "float16" and f["samples"] == 24
+    t = _metrics(reproduced, "train", f"cobot_grasp-{backbone}")
+    for key in ("episodes", "final_loss", "train_success_rate", "forward_seconds", "backward_seconds"):
+        assert key in t
+    assert t["episodes"] == 30 and t["head"] == "projection-rotation"
+    assert set(t["by_head"]) == {"projection-rotation", "projection-fixed", "paper-fixed"}
+    curve = (reproduced / "reports" / "plots" / "train" / f"cobot_grasp-{backbone}" / "projection-rotation.csv")
+    assert curve.read_text().splitlines()[0] == "session,episode,loss,accuracy,epsilon"
+    e = _metrics(reproduced, "evaluate", f"cobot_grasp-{backbone}")
+    assert e["trials"] == 5 and e["by_object_set"]["seen"]["trials"] == 3 and e["by_object_set"]["unseen"]["trials"] == 2
+    assert set(e["failures"]) <= {"closed_on_nothing", "dropped", "unreachable", "collision"}
+    assert set(e["by_head"]) == set(t["by_head"])
+
+
 def test_report_shows_every_backbone_beside_the_paper(reproduced):
     text = (reproduced / "reports" / "README.md").read_text()
     for backbone in BACKBONES:
         assert f"| {backbone} |" in text
     assert "paper 1, real robot" in text and "43/55" in text
-    figure = reproduced / "reports" / "figures" / "guide_pick_success_by_distance.png"
-    assert figure.read_bytes()[:4] == b"\x89PNG"
+    for backbone in COBOT_BACKBONES:
+        assert f"| {backbone} |" in text
+    assert "76.3 % / 89.9 %" in text  # paper 2's MobileNet, seen / unseen
+    for name in ("guide_pick_success_by_distance", "cobot_grasp_seen_unseen", "cobot_grasp_learning_curves"):
+        assert (reproduced / "reports" / "figures" / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
 
 
 def test_repro_is_then_up_to_date_and_a_head_change_reruns_only_its_branch(reproduced, env):
@@ -101,4 +128,4 @@ def test_repro_is_then_up_to_date_and_a_head_change_reruns_only_its_branch(repro
     status = _run(["dvc", "status"], reproduced, env)
     for backbone in BACKBONES:
         assert f"train@guide_pick-{backbone}" in status
-    assert "demos@" not in status and "features@" not in status
+    assert "demos@" not in status and "features@" not in status and "cobot_grasp" not in status

@@ -50,12 +50,21 @@ class Pinhole:
 
     def render(self, client: int, base_position, base_yaw: float) -> np.ndarray:
         """An RGB image, uint8 (size, size, 3)."""
-        _, _, rgba, _, _ = p.getCameraImage(
+        return self.render_rgbd(client, base_position, base_yaw)[0]
+
+    def render_rgbd(self, client: int, base_position, base_yaw: float) -> tuple[np.ndarray, np.ndarray]:
+        """An RGB image, uint8 (size, size, 3), and the depth along the optical axis in metres, float32
+        (size, size), from the same pose and field of view (one render call)."""
+        _, _, rgba, buffer, _ = p.getCameraImage(
             self.size, self.size,
             viewMatrix=self.view(base_position, base_yaw).flatten(order="F").tolist(),
             projectionMatrix=self.projection().flatten(order="F").tolist(),
             renderer=p.ER_TINY_RENDERER, flags=p.ER_NO_SEGMENTATION_MASK, physicsClientId=client)
-        return np.asarray(rgba, dtype=np.uint8).reshape(self.size, self.size, 4)[:, :, :3]
+        rgb = np.asarray(rgba, dtype=np.uint8).reshape(self.size, self.size, 4)[:, :, :3]
+        # The depth buffer is OpenGL's non-linear z in [0, 1]; this turns it into metres.
+        z = np.asarray(buffer, dtype=np.float64).reshape(self.size, self.size)
+        depth = FAR * NEAR / (FAR - (FAR - NEAR) * z)
+        return rgb, depth.astype(np.float32)
 
 
 @dataclass(frozen=True)

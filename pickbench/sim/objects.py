@@ -17,7 +17,9 @@ FRICTION = 1.0
 class ObjectKind:
     urdf: str | None  # a pybullet_data URDF, or None for a primitive built here
     upright: tuple[float, float, float] = (0.0, 0.0, 0.0)  # euler that stands it on the floor
-    cylinder: tuple[float, float] | None = None  # (radius, height) for the primitive cylinder
+    # A primitive built here: ("cylinder", radius, height), ("capsule", radius, length) or ("box", x, y, z)
+    # (full sizes). Capsules and cylinders stand along z; `upright` lays them down.
+    primitive: tuple | None = None
     # Turning the object by this much about z leaves its grasp the same (pi: any two-finger grasp; pi/2: a
     # square; 0: round, every yaw is as good). The expert picks the equivalent yaw nearest zero, so that
     # symmetric objects get consistent labels.
@@ -25,26 +27,44 @@ class ObjectKind:
 
 
 # The duck stands with euler (pi/2, 0, 0); the random_urdfs 003 and 009 fit the 8 cm opening from above.
+# The screwdriver is the 15 cm x 1.8 cm capsule of GUIDE §8, lying down: elongated, like paper 2's unseen object;
+# the marker (10 x 2.2 cm) is a shorter, thicker one for the seen set.
 CATALOGUE: dict[str, ObjectKind] = {
     "duck": ObjectKind("duck_vhacd.urdf", upright=(math.pi / 2, 0.0, 0.0)),
     "cube": ObjectKind("cube_small.urdf", symmetry=math.pi / 2),
-    "cylinder": ObjectKind(None, cylinder=(0.02, 0.07), symmetry=0.0),
+    "cylinder": ObjectKind(None, primitive=("cylinder", 0.02, 0.07), symmetry=0.0),
     "random_003": ObjectKind("random_urdfs/003/003.urdf"),
     "random_009": ObjectKind("random_urdfs/009/009.urdf"),
+    "screwdriver": ObjectKind(None, upright=(math.pi / 2, 0.0, 0.0), primitive=("capsule", 0.009, 0.132)),
+    "marker": ObjectKind(None, upright=(math.pi / 2, 0.0, 0.0), primitive=("capsule", 0.011, 0.08)),
+    "bar": ObjectKind(None, primitive=("box", 0.025, 0.11, 0.03)),
+    "block": ObjectKind(None, primitive=("box", 0.04, 0.065, 0.035)),
 }
 
 
-def spawn(client: int, name: str, xy, yaw: float, colour) -> int:
-    """Put an object on the floor (z = 0) at xy, turned by yaw, resting rather than dropped."""
+def _primitive(client: int, primitive: tuple, orientation) -> int:
+    kind, *size = primitive
+    if kind == "box":
+        half = [s / 2 for s in size]
+        shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=client)
+        visual = p.createVisualShape(p.GEOM_BOX, halfExtents=half, physicsClientId=client)
+    else:
+        geom = p.GEOM_CYLINDER if kind == "cylinder" else p.GEOM_CAPSULE
+        radius, length = size
+        shape = p.createCollisionShape(geom, radius=radius, height=length, physicsClientId=client)
+        visual = p.createVisualShape(geom, radius=radius, length=length, physicsClientId=client)
+    return p.createMultiBody(MASS, shape, visual, [0, 0, 1], orientation, physicsClientId=client)
+
+
+def spawn(client: int, name: str, xy, yaw: float, colour, floor: float = 0.0) -> int:
+    """Put an object on a surface at height `floor` (the floor, or a table top) at xy, turned by yaw, resting
+    rather than dropped."""
     kind = CATALOGUE[name]
     orientation = p.getQuaternionFromEuler((kind.upright[0], kind.upright[1], kind.upright[2] + yaw))
     if kind.urdf is not None:
         body = p.loadURDF(data_path(kind.urdf), [0, 0, 1], orientation, physicsClientId=client)
     else:
-        radius, height = kind.cylinder
-        shape = p.createCollisionShape(p.GEOM_CYLINDER, radius=radius, height=height, physicsClientId=client)
-        visual = p.createVisualShape(p.GEOM_CYLINDER, radius=radius, length=height, physicsClientId=client)
-        body = p.createMultiBody(MASS, shape, visual, [0, 0, 1], orientation, physicsClientId=client)
+        body = _primitive(client, kind.primitive, orientation)
     p.changeDynamics(body, -1, mass=MASS, lateralFriction=FRICTION, spinningFriction=0.001,
                      rollingFriction=0.0005, physicsClientId=client)
     p.changeVisualShape(body, -1, rgbaColor=list(colour) + [1.0], physicsClientId=client)
@@ -52,7 +72,7 @@ def spawn(client: int, name: str, xy, yaw: float, colour) -> int:
     position, _ = p.getBasePositionAndOrientation(body, physicsClientId=client)
     centre = (np.array(low) + np.array(high)) / 2
     offset = np.array(position) - centre
-    rest = np.array([xy[0], xy[1], (high[2] - low[2]) / 2 + 0.0005]) + offset
+    rest = np.array([xy[0], xy[1], floor + (high[2] - low[2]) / 2 + 0.0005]) + offset
     p.resetBasePositionAndOrientation(body, rest.tolist(), orientation, physicsClientId=client)
     return body
 

@@ -1,0 +1,22 @@
+# The cobot_grasp world, read by demos@cobot_grasp, train@cobot_grasp-* and evaluate@cobot_grasp-*.
+cobot_grasp:
+  seen: [duck, cube, cylinder, marker, random_003, random_009]  # demos, training, the seen evaluation
+  unseen: [screwdriver, bar, block]                     # the unseen evaluation only (screwdriver: 15 x 1.8 cm)
+  objects_min: 1
+  objects_max: 3
+  min_separation: 0.10   # m between object centres
+  work_area:             # a square on the table ahead of the arm; the grasp grid covers it
+    centre_x: 0.45
+    side: 0.32
+    margin: 0.03
+  grid_cells: 32         # 1 cm cells: eq. 3's 2 cm radius covers several cell centres
+  wrist_angles: 4        # the rotation variant: gripper yaws 0, 45, 90, 135 degrees
+  angle_tolerance_deg: 45.0
+  grasp_height: 0.012    # fingertips above the table (low enough for the 1.8 cm screwdriver)
+  camera:                # fixed RGB-D camera facing the robot across the work area
+    distance: 0.7
+    pitch_deg: 45.0
+    fov_deg: 35.0
+    size: 224
+    depth_near: 0.4      # depth reaches the trunk as 8 bits over [depth_near, depth_far] m, on 3 channels
+    depth_far: 1.0

@@ -1,0 +1,87 @@
+"""cobot_grasp evaluation: fresh scenes, the frozen policy, every grasp executed in physics.
+
+Three passes, so that the trunk runs batched while physics runs in worker processes:
+1. the workers render each scene (seen set, then unseen set) from its own seed;
+2. the trunk and every head choose their actions from the RGB and depth images alone;
+3. the workers rebuild each scene from the same seed and execute every head's grasp from the same settled
+   state (saveState / restoreState), so the heads are compared on identical trials.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from pickbench import stats, store
+from pickbench.cobot_scenes import grasp_job, pool, render_job
+from pickbench.features import PairEncoder
+from pickbench.learn.qlearning import choose
+from pickbench.sim.cobot_grasp import REASONS, CobotWorld
+
+STAGE = "evaluate"
+
+
+def summary(outcomes: list[str], sets: list[str], names: list[str]) -> dict:
+    """Success with its Wilson interval, failures by reason, and the same by object set and by object."""
+    failures = {r: outcomes.count(r) for r in REASONS if r != "success" and r in outcomes}
+    by_set = {}
+    for name in ("seen", "unseen"):
+        at = [o == "success" for o, s in zip(outcomes, sets) if s == name]
+        if at:
+            by_set[name] = stats.rate(sum(at), len(at))
+    by_object = {}
+    for name in sorted(set(names)):
+        at = [o == "success" for o, n in zip(outcomes, names) if n == name]
+        by_object[name] = stats.rate(sum(at), len(at))
+    return {**stats.rate(outcomes.count("success"), len(outcomes)), "failures": failures, "by_object_set": by_set,
+            "by_object": by_object}
+
+
+def evaluate(world: CobotWorld, encoder: PairEncoder, heads: dict, checkpoint: dict, settings, seed: int,
+             primary: str) -> tuple[dict, list[dict]]:
+    """settings.seen_episodes scenes of the seen set and settings.unseen_episodes of the unseen set; every head
+    in `heads` ({variant: QMapHead}, primary first) grasps each. Returns (metrics, per-episode rows)."""
+    start = time.perf_counter()
+    jobs = ([(seed, STAGE, i, world.seen) for i in range(settings.seen_episodes)]
+            + [(seed, STAGE, settings.seen_episodes + i, world.unseen) for i in range(settings.unseen_episodes)])
+    sets = ["seen"] * settings.seen_episodes + ["unseen"] * settings.unseen_episodes
+    xs, ys = np.asarray(checkpoint["cells_x"]), np.asarray(checkpoint["cells_y"])
+    with pool(world, settings.workers) as workers:
+        scenes = list(tqdm(workers.imap(render_job, jobs), total=len(jobs), desc="evaluate cobot_grasp: render",
+                           unit="scene"))
+        t0 = time.perf_counter()
+        images = np.stack([s["images"] for s in scenes])
+        maps = torch.cat([encoder(images[i:i + encoder.batch_size])
+                          for i in range(0, len(images), encoder.batch_size)])
+        with torch.no_grad():
+            actions = {v: choose(head(maps), xs, ys, np.asarray(checkpoint["yaws"][v])) for v, head in heads.items()}
+        policy_seconds = time.perf_counter() - t0
+        grasp_jobs = [(job, [actions[v][k] for v in heads]) for k, job in enumerate(jobs)]
+        results = list(tqdm(workers.imap(grasp_job, grasp_jobs), total=len(jobs), desc="evaluate cobot_grasp: grasp",
+                            unit="scene"))
+    rows, outcomes, targets = [], {v: [] for v in heads}, {v: [] for v in heads}
+    for k, ((centres, result), scene) in enumerate(zip(results, scenes)):
+        rendered = scene["centres"][: int(scene["count"])]
+        if not np.array_equal(centres.astype(np.float32), rendered):
+            raise RuntimeError(f"scene {k} was not rebuilt identically for its grasps: the simulation is not "
+                               f"deterministic here")
+        object_set = world.seen if sets[k] == "seen" else world.unseen
+        row = {"episode": k, "object_set": sets[k], "objects": int(scene["count"])}
+        for v, reason in zip(heads, result):
+            x, y, yaw = actions[v][k]
+            # The object nearest the grasp: the one the head went for (for the by-object table).
+            near = int(np.argmin(np.hypot(rendered[:, 0] - x, rendered[:, 1] - y)))
+            outcomes[v].append(reason)
+            targets[v].append(object_set[int(scene["objects"][near])])
+            row |= {f"{v}_x": round(float(x), 4), f"{v}_y": round(float(y), 4),
+                    f"{v}_yaw_deg": round(float(np.degrees(yaw)), 1), f"{v}_object": targets[v][-1],
+                    f"{v}_outcome": reason}
+        rows.append(row)
+    by_head = {v: summary(outcomes[v], sets, targets[v]) for v in heads}
+    seconds = time.perf_counter() - start
+    metrics = {**by_head[primary], "head": primary, "by_head": by_head,
+               "policy_seconds_per_scene": policy_seconds / len(jobs), "seconds": seconds,
+               "episodes_per_second": len(jobs) / seconds}
+    return metrics, rows

@@ -1,0 +1,115 @@
+"""cobot_grasp scenes in worker processes: rendered (RGB + depth) for the demos and for the evaluation, and
+grasped by the oracle (demos) or by a policy's chosen actions (evaluation).
+
+A scene is drawn from the generator of (seed, stage, task, index) in a fresh simulation, so the same index
+gives the same scene in any process: the result does not depend on the number of workers.
+"""
+from __future__ import annotations
+
+import multiprocessing as mp
+import time
+
+import numpy as np
+from tqdm import tqdm
+
+from pickbench import seeding, store
+from pickbench.sim.cobot_grasp import MAX_OBJECTS, CobotScene, CobotWorld, oracle_yaw
+
+TASK = "cobot_grasp"
+
+_scene: CobotScene | None = None
+
+
+def _init_worker(world: CobotWorld) -> None:
+    global _scene
+    _scene = CobotScene(world)
+
+
+def pool(world: CobotWorld, workers: int):
+    """Worker processes that each hold one scene of the world."""
+    return mp.get_context("spawn").Pool(workers, initializer=_init_worker, initargs=(world,))
+
+
+def scene_arrays(state: dict, object_set: tuple[str, ...], rgb: np.ndarray, depth: np.ndarray) -> dict:
+    """One scene as fixed-size arrays: the image pair (RGB, depth on three channels) and its objects, padded
+    to MAX_OBJECTS (NaN, or -1 for the object index)."""
+    n = len(state["names"])
+    pad = MAX_OBJECTS - n
+    return {
+        "images": np.stack([rgb, np.repeat(depth[:, :, None], 3, axis=2)]),
+        "count": np.int8(n),
+        "objects": np.array([object_set.index(name) for name in state["names"]] + [-1] * pad, np.int8),
+        "centres": np.concatenate([state["centres"], np.full((pad, 3), np.nan)]).astype(np.float32),
+        "narrow_yaws": np.concatenate([state["narrow_yaws"], np.full(pad, np.nan)]).astype(np.float32),
+        "symmetries": np.concatenate([state["symmetries"], np.full(pad, np.nan)]).astype(np.float32),
+    }
+
+
+def _reset(job) -> tuple[dict, tuple[str, ...]]:
+    seed, stage, index, object_set = job
+    return _scene.reset(seeding.rng(seed, stage, TASK, index), object_set), object_set
+
+
+def render_job(job) -> dict:
+    """(seed, stage, index, object_set) -> the scene's arrays."""
+    state, object_set = _reset(job)
+    return scene_arrays(state, object_set, *_scene.observe())
+
+
+def grasp_job(job) -> tuple[np.ndarray, list[str]]:
+    """((seed, stage, index, object_set), actions) -> the scene's object centres and the outcome of each
+    action (x, y, yaw), each executed from the same settled scene (saveState / restoreState)."""
+    import pybullet as p
+
+    scene_job, actions = job
+    state, _ = _reset(scene_job)
+    saved = p.saveState(physicsClientId=_scene.client)
+    outcomes = []
+    for x, y, yaw in actions:
+        p.restoreState(saved, physicsClientId=_scene.client)
+        outcomes.append(_scene.grasp(float(x), float(y), float(yaw)).reason)
+    p.removeState(saved, physicsClientId=_scene.client)
+    return state["centres"], outcomes
+
+
+def _demo_job(job) -> tuple[dict, str]:
+    """A demo scene: rendered, then grasped by the oracle at its first object's true centre, turned across
+    the object's narrowest width (it tests the grasp, the gripper and the physics before anything learns)."""
+    arrays = render_job(job)
+    x, y, _ = arrays["centres"][0]
+    yaw = oracle_yaw(float(arrays["narrow_yaws"][0]), float(arrays["symmetries"][0]))
+    return arrays, _scene.grasp(float(x), float(y), yaw).reason
+
+
+def record(world: CobotWorld, demos, seed: int, out_dir) -> dict:
+    """demos.episodes scenes of the seen set into shards in out_dir (atomically); returns the stage's metrics."""
+    start = time.perf_counter()
+    jobs = [(seed, "demos", i, world.seen) for i in range(demos.episodes)]
+    oracle: dict[str, int] = {}
+    counts = np.zeros(MAX_OBJECTS + 1, int)
+    with store.atomic_dir(out_dir) as tmp, pool(world, demos.workers) as workers:
+        writer = store.ShardWriter(tmp, {"task": TASK, "objects": list(world.seen), "slots": ["rgb", "depth"]})
+        buffer: list[dict] = []
+
+        def flush():
+            if buffer:
+                writer.write({k: np.stack([b[k] for b in buffer]) for k in buffer[0]})
+                buffer.clear()
+
+        for arrays, reason in tqdm(workers.imap(_demo_job, jobs), total=len(jobs), desc="demos cobot_grasp",
+                                   unit="scene"):
+            oracle[reason] = oracle.get(reason, 0) + 1
+            counts[int(arrays["count"])] += 1
+            buffer.append(arrays)
+            if len(buffer) >= demos.shard_size:
+                flush()
+        flush()
+        writer.close()
+    return {
+        "episodes": demos.episodes,
+        "samples": demos.episodes,
+        "expert_success_rate": oracle.get("success", 0) / demos.episodes,
+        "oracle_outcomes": dict(sorted(oracle.items())),
+        "objects_per_scene": {str(k): int(c) for k, c in enumerate(counts) if c},
+        "seconds": time.perf_counter() - start,
+    }

@@ -1,0 +1,246 @@
+"""Deep Q-learning of cobot_grasp's output CNN over cached RGB-D features (paper 2, sec. 4).
+
+An episode is one grasp attempt (paper 2): the scene's features are the state, a grid cell and wrist angle
+the action, eq. 3 the reward, and the next state is terminal, so the update's gamma term multiplies zero.
+Training computes eq. 3 from the cell's position and the object's stored position (the quantities eq. 3
+reads), so it runs over cached features; the evaluation executes every grasp in physics.
+
+- Session 1, from scratch: epsilon-greedy attempts, the Q update on the attempted cell,
+  Q <- Q + alpha (R + gamma max Q' - Q), fitted with a Huber loss and Adam.
+- Session 2, demonstration through reward shaping, starting from session 1's weights: every episode's scene
+  joins a replay memory; a batch of them is fitted towards Q + alpha (R - Q) on every cell at once, R the
+  reward map computed from the objects' known positions.
+Accuracy is measured as the paper did: every `accuracy_every` episodes, the greedy action on
+`accuracy_attempts` held-out scenes, a hit when eq. 3 rewards it.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from tqdm import tqdm
+
+from pickbench import seeding, store
+from pickbench.heads import QMapHead
+from pickbench.learn.loop import TrainingError
+from pickbench.sim.cobot_grasp import REWARD_RADIUS, CobotWorld, closing_fits
+
+TASK = "cobot_grasp"
+
+
+def eq3(distance: np.ndarray) -> np.ndarray:
+    """Paper 2's reward: 1 / (d + 1) within REWARD_RADIUS of the object, else 0."""
+    distance = np.asarray(distance, dtype=np.float64)
+    return np.where(distance <= REWARD_RADIUS, 1.0 / (distance + 1.0), 0.0)
+
+
+def reward_maps(centres, narrow_yaws, symmetries, xs, ys, yaws, tolerance: float | None) -> np.ndarray:
+    """(n, angles, rows, cols) eq. 3 rewards of every cell and wrist yaw for n scenes.
+
+    d is the horizontal distance between the cell centre and the nearest object centre (the gripper goes
+    top-down). With a tolerance (radians; the rotation variant) a yaw earns the reward only when the fingers
+    close across that object's narrowest width; without one (the paper's fixed wrist) every yaw does.
+    Padding objects (NaN centres) earn nothing.
+    """
+    centres = np.asarray(centres, dtype=np.float64)
+    n, slots = centres.shape[:2]
+    gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    d = np.hypot(gx[None, None] - centres[:, :, 0, None, None], gy[None, None] - centres[:, :, 1, None, None])
+    per_object = np.nan_to_num(eq3(np.nan_to_num(d, nan=np.inf)))  # (n, slots, rows, cols)
+    fits = np.ones((n, slots, len(yaws)), bool)
+    if tolerance is not None:
+        for i in range(n):
+            for o in range(slots):
+                if np.isfinite(narrow_yaws[i, o]):
+                    fits[i, o] = closing_fits(yaws, float(narrow_yaws[i, o]), float(symmetries[i, o]), tolerance)
+    return (per_object[:, :, None] * fits[:, :, :, None, None]).max(axis=1).astype(np.float32)
+
+
+def grids_for(world: CobotWorld, yaws) -> tuple[torch.Tensor, torch.Tensor]:
+    """The projection head's grids for each wrist yaw (heads.QMapHead): where the table grid turned by the yaw
+    about the work area's centre projects in the image, and where each table cell lies in that turned grid."""
+    xs, ys = world.cells()
+    cell = xs[1] - xs[0]
+    gx, gy = np.meshgrid(xs - world.area_centre_x, ys, indexing="ij")
+    sample, back = [], []
+    for yaw in yaws:
+        c, s = math.cos(yaw), math.sin(yaw)
+        turned = np.stack([world.area_centre_x + c * gx - s * gy, s * gx + c * gy], -1)
+        sample.append(2.0 * world.table_pixels(turned) / world.camera.size - 1.0)
+        # Cell (x, y) sits at turned-grid coordinates R(-yaw) (x, y): rows along x, columns along y.
+        local_x, local_y = c * gx + s * gy, -s * gx + c * gy
+        row = (local_x - (xs[0] - world.area_centre_x)) / cell
+        col = (local_y - ys[0]) / cell
+        back.append(np.stack([(2 * col + 1) / len(ys) - 1, (2 * row + 1) / len(xs) - 1], -1))
+    return torch.from_numpy(np.stack(sample)).float(), torch.from_numpy(np.stack(back)).float()
+
+
+def variant_yaws(world: CobotWorld, variant: str) -> np.ndarray:
+    return world.wrist_yaws(variant.split("-")[1])
+
+
+def greedy(q: torch.Tensor) -> np.ndarray:
+    """(n, angles, rows, cols) -> (n, 3) integer actions (angle, row, col) of the highest Q-value."""
+    n, angles, rows, cols = q.shape
+    flat = q.reshape(n, -1).argmax(dim=1).numpy()
+    return np.stack([flat // (rows * cols), (flat // cols) % rows, flat % cols], 1)
+
+
+def choose(q: torch.Tensor, xs, ys, yaws) -> np.ndarray:
+    """(n, angles, rows, cols) Q-values -> (n, 3) grasps (x, y, yaw) for the robot to execute.
+
+    The greedy action's angle, at a position refined from the greedy cell to the centroid of the cells around
+    it (within twice eq. 3's radius) whose best Q-value over the angles is at least half the greedy one: eq. 3
+    is nearly flat over its 2 cm disc (1 to 0.98), so the greedy cell may lie anywhere on it, while the
+    disc's centroid is the object's centre.
+    """
+    actions = greedy(q)
+    best = q.amax(dim=1).numpy().astype(np.float64)
+    gx, gy = np.meshgrid(np.asarray(xs), np.asarray(ys), indexing="ij")
+    out = np.zeros((len(actions), 3))
+    for k, (angle, i, j) in enumerate(actions):
+        x, y = gx[i, j], gy[i, j]
+        if best[k, i, j] > 0:
+            near = np.hypot(gx - x, gy - y) <= 2 * REWARD_RADIUS
+            weight = np.where(near & (best[k] >= 0.5 * best[k, i, j]), best[k], 0.0)
+            x, y = (weight * gx).sum() / weight.sum(), (weight * gy).sum() / weight.sum()
+        out[k] = (x, y, yaws[angle])
+    return out
+
+
+def epsilon(episode: int, s) -> float:
+    return s.epsilon_end + (s.epsilon_start - s.epsilon_end) * math.exp(-episode / s.epsilon_decay)
+
+
+def _hits(head: QMapHead, maps: torch.Tensor, rewards: np.ndarray) -> np.ndarray:
+    with torch.no_grad():
+        actions = greedy(head(maps.float()))
+    return rewards[np.arange(len(actions)), actions[:, 0], actions[:, 1], actions[:, 2]] > 0
+
+
+def _step(head, optimiser, loss, desc, episode, lr) -> float:
+    if not torch.isfinite(loss) or loss.item() > 1e6:
+        raise TrainingError(f"{desc}: the loss became {loss.item()} in episode {episode + 1}; lower "
+                            f"train.cobot_grasp.lr (now {lr}) or check the features for NaN")
+    optimiser.zero_grad()
+    loss.backward()
+    optimiser.step()
+    return loss.item()
+
+
+def run_session(head: QMapHead, session: int, maps: torch.Tensor, rewards: np.ndarray, val_maps: torch.Tensor,
+                val_rewards: np.ndarray, s, rng: np.random.Generator, desc: str) -> tuple[list[dict], dict]:
+    """One training session (1: from scratch, 2: reward shaping); returns its curve rows and timings."""
+    optimiser = torch.optim.Adam(head.parameters(), lr=s.lr, weight_decay=s.weight_decay)
+    episodes = s.session1_episodes if session == 1 else s.session2_episodes
+    n, (angles, rows, cols) = len(maps), rewards.shape[1:]
+    replay: list[int] = []
+    rows_out, forward, backward, losses = [], [], [], []
+    for episode in tqdm(range(episodes), desc=f"{desc} session {session}", unit="episode", leave=False):
+        head.train()
+        scene = int(rng.integers(n))
+        t0 = time.perf_counter()
+        if session == 1:
+            q = head(maps[scene:scene + 1].float())[0].reshape(-1)
+            if rng.random() < epsilon(episode, s):
+                action = int(rng.integers(q.numel()))
+            else:
+                action = int(q.argmax())
+            reward = float(rewards[scene].reshape(-1)[action])
+            # Terminal next state (one grasp per episode): R + gamma * 0.
+            target = q[action].detach() + s.alpha * (reward + s.gamma * 0.0 - q[action].detach())
+            loss = F.huber_loss(q[action], target)
+        else:
+            replay.append(scene)
+            batch = rng.choice(np.array(replay), size=s.batch_size)
+            q = head(maps[batch].float())
+            shaped = torch.from_numpy(rewards[batch])
+            target = q.detach() + s.alpha * (shaped - q.detach())
+            weight = 1.0 + (s.positive_weight - 1.0) * (shaped > 0).float()
+            loss = (weight * F.huber_loss(q, target, reduction="none")).mean()
+        t1 = time.perf_counter()
+        losses.append(_step(head, optimiser, loss, desc, episode, s.lr))
+        forward.append(t1 - t0)
+        backward.append(time.perf_counter() - t1)
+        if (episode + 1) % s.accuracy_every == 0 or episode + 1 == episodes:
+            head.eval()
+            pick = rng.choice(len(val_maps), size=min(s.accuracy_attempts, len(val_maps)), replace=False)
+            accuracy = float(_hits(head, val_maps[pick], val_rewards[pick]).mean())
+            rows_out.append({"session": session, "episode": episode + 1, "loss": float(np.mean(losses[-s.accuracy_every:])),
+                             "accuracy": accuracy, "epsilon": epsilon(episode, s)})
+    head.eval()
+    return rows_out, {"forward_seconds": float(np.median(forward)), "backward_seconds": float(np.median(backward)),
+                      "final_loss": float(np.mean(losses[-s.accuracy_every:]))}
+
+
+def split(n: int, val_fraction: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Scene indices for training and for the held-out accuracy, fixed by the seed."""
+    order = seeding.rng(seed, "train", TASK, 0).permutation(n)
+    n_val = max(1, int(round(val_fraction * n)))
+    if n - n_val < 1:
+        raise store.DataError(f"{n} demo scenes leave none for training after holding out {n_val}; "
+                              f"raise demos.cobot_grasp.episodes")
+    return np.sort(order[n_val:]), np.sort(order[:n_val])
+
+
+def train(demos_dir, features_dir, world: CobotWorld, s, seed: int, meta: dict) -> tuple[dict, dict]:
+    """Sessions 1 and 2 for every head variant of s.heads (mapping-action); returns (checkpoint, metrics)."""
+    demos = store.read_all(demos_dir, ["centres", "narrow_yaws", "symmetries"])
+    maps = torch.from_numpy(store.read_all(features_dir, ["features"])["features"])
+    if len(maps) != len(demos["centres"]):
+        raise store.DataError(f"{features_dir} has {len(maps)} samples, {demos_dir} {len(demos['centres'])}; "
+                              f"rerun the features stage")
+    train_idx, val_idx = split(len(maps), s.val_fraction, seed)
+    xs, ys = world.cells()
+    channels = maps.shape[1] // 2
+    primary = f"{s.mapping}-{s.action}"
+    heads, metrics_by, curves = {}, {}, {}
+    start = time.perf_counter()
+    for variant in s.heads:
+        mapping, action = variant.split("-")
+        yaws = world.wrist_yaws(action)
+        tolerance = math.radians(world.angle_tolerance_deg) if action == "rotation" else None
+        rewards = reward_maps(demos["centres"], demos["narrow_yaws"], demos["symmetries"], xs, ys, yaws, tolerance)
+        with seeding.torch_init(seeding.torch_seed(seed, "train", f"{TASK}-{variant}", 0)):
+            head = QMapHead(channels, mapping, *grids_for(world, yaws), s.width)
+        rng = seeding.rng(seed, "train", f"{TASK}-{variant}", 0)
+        t0 = time.perf_counter()
+        rows1, timing1 = run_session(head, 1, maps[train_idx], rewards[train_idx], maps[val_idx], rewards[val_idx],
+                                     s, rng, variant)
+        rows2, timing2 = run_session(head, 2, maps[train_idx], rewards[train_idx], maps[val_idx], rewards[val_idx],
+                                     s, rng, variant)
+        seconds = time.perf_counter() - t0
+        heads[variant] = {k: v.clone() for k, v in head.state_dict().items()}
+        metrics_by[variant] = {
+            "train_success_rate": float(_hits(head, maps[val_idx], rewards[val_idx]).mean()),
+            "session1_accuracy": rows1[-1]["accuracy"], "session1_final_loss": timing1["final_loss"],
+            "final_loss": timing2["final_loss"], "forward_seconds": timing2["forward_seconds"],
+            "backward_seconds": timing2["backward_seconds"], "seconds": seconds,
+        }
+        curves[variant] = rows1 + rows2
+    p = metrics_by[primary]
+    metrics = {
+        "episodes": s.session1_episodes + s.session2_episodes,
+        "final_loss": p["final_loss"], "train_success_rate": p["train_success_rate"],
+        "forward_seconds": p["forward_seconds"], "backward_seconds": p["backward_seconds"],
+        "head": primary, "by_head": metrics_by, "train_scenes": len(train_idx), "val_scenes": len(val_idx),
+        "seconds": time.perf_counter() - start,
+    }
+    checkpoint = {**meta, "task": TASK, "primary": primary, "channels": channels, "width": s.width,
+                  "heads": heads, "cells_x": xs.tolist(), "cells_y": ys.tolist(),
+                  "yaws": {v: variant_yaws(world, v).tolist() for v in s.heads}}
+    return checkpoint, {**metrics, "curves": curves}
+
+
+def heads_from_checkpoint(checkpoint: dict, world: CobotWorld) -> dict[str, QMapHead]:
+    """The trained heads of a checkpoint, ready to act (eval mode)."""
+    out = {}
+    for variant, state in checkpoint["heads"].items():
+        head = QMapHead(checkpoint["channels"], variant.split("-")[0],
+                        *grids_for(world, checkpoint["yaws"][variant]), checkpoint["width"])
+        head.load_state_dict(state)
+        out[variant] = head.eval()
+    return out

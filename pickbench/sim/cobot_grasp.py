@@ -1,0 +1,225 @@
+"""The cobot_grasp world: a table, the xArm fixed at its edge, a fixed RGB-D camera, a few objects.
+
+Every episode starts from a fresh simulation (resetSimulation, then the same loads in the same order), so a
+scene is a pure function of its generator: the evaluation renders a scene in one process and executes the
+grasps on the same scene rebuilt in another, and the number of worker processes cannot change a result.
+The grasp is the paper's: top-down to a table position, a fixed wrist angle (or one of a few in the
+rotation variant), close, lift; success only when physics says an object was raised and is still held.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as p
+
+from pickbench.sim import objects, xarm
+from pickbench.sim.camera import Pinhole
+from pickbench.sim.experts import fold
+from pickbench.sim.world import connect, data_path, disconnect
+
+TABLE_POSITION = (0.5, 0.0, 0.0)
+TABLE_TOP = 0.626  # z of table/table.urdf's top surface
+ARM_BASE = (0.0, 0.0, TABLE_TOP)
+# Where the arm waits while the camera takes its picture: raised and turned aside, out of the work area.
+HOME_TARGET = (0.12, -0.28, TABLE_TOP + 0.35)
+CELL_HEIGHT = 0.02  # m above the table: where cell centres are projected into the camera (typical object middle)
+PREGRASP_HEIGHT = 0.12
+LIFT_HEIGHT = 0.15
+SUCCESS_RISE = 0.05  # the object must be this much above where it rested, held by both fingers, 1 s later
+SETTLE_SECONDS = 0.5
+MAX_OBJECTS = 3  # arrays of a scene's objects are padded to this many
+REWARD_RADIUS = 0.02  # eq. 3 of paper 2: R = 1 / (d + 1) within 2 cm, else 0
+REASONS = ("success", "closed_on_nothing", "dropped", "unreachable", "collision")
+
+
+@dataclass(frozen=True)
+class CobotWorld:
+    """The world's settings, from the typed `cobot_grasp` params section (see world_settings)."""
+
+    seen: tuple[str, ...]
+    unseen: tuple[str, ...]
+    objects_min: int
+    objects_max: int
+    min_separation: float
+    area_centre_x: float
+    area_side: float
+    placement_margin: float
+    grid_cells: int
+    wrist_angles: int
+    angle_tolerance_deg: float
+    grasp_height: float
+    camera: Pinhole
+    depth_near: float
+    depth_far: float
+
+    @property
+    def camera_base(self) -> tuple[tuple[float, float, float], float]:
+        """The frame the camera's pose is given in: the work area's centre on the table, facing the robot."""
+        return (self.area_centre_x, 0.0, TABLE_TOP), math.pi
+
+    def cells(self) -> tuple[np.ndarray, np.ndarray]:
+        """Cell centres along x (rows, away from the robot) and y (columns), m."""
+        cell = self.area_side / self.grid_cells
+        offsets = -self.area_side / 2 + (np.arange(self.grid_cells) + 0.5) * cell
+        return self.area_centre_x + offsets, offsets.copy()
+
+    def wrist_yaws(self, variant: str) -> np.ndarray:
+        """The gripper yaws an action variant chooses from: the paper's fixed wrist, or `wrist_angles` over
+        half a turn."""
+        if variant == "fixed":
+            return np.zeros(1)
+        return np.arange(self.wrist_angles) * math.pi / self.wrist_angles
+
+    def table_pixels(self, xy: np.ndarray) -> np.ndarray:
+        """Where table points (..., 2) at CELL_HEIGHT project in the image: (..., 2) pixel (column, row)."""
+        xy = np.asarray(xy, dtype=float)
+        points = np.concatenate([xy.reshape(-1, 2), np.full((xy[..., 0].size, 1), TABLE_TOP + CELL_HEIGHT)], 1)
+        base, yaw = self.camera_base
+        return self.camera.project(points, base, yaw).reshape(*xy.shape[:-1], 2)
+
+    def cell_pixels(self) -> np.ndarray:
+        """Where each cell centre projects in the image: (rows, cols, 2) pixel (column, row)."""
+        xs, ys = self.cells()
+        gx, gy = np.meshgrid(xs, ys, indexing="ij")
+        return self.table_pixels(np.stack([gx, gy], -1))
+
+
+@dataclass
+class GraspOutcome:
+    reason: str  # one of REASONS
+    rise: float
+
+    @property
+    def success(self) -> bool:
+        return self.reason == "success"
+
+
+class CobotScene:
+    """One physics client; `reset` rebuilds the world from scratch for every episode."""
+
+    def __init__(self, world: CobotWorld):
+        self.world = world
+        self.client = connect()
+        self.kinematics = xarm.Kinematics(ARM_BASE)
+        self.home = self.kinematics.inverse(HOME_TARGET, xarm.top_down(0.0), seed=np.zeros(6)).angles
+        self.bodies: list[int] = []
+        self.names: list[str] = []
+
+    def close(self) -> None:
+        self.kinematics.close()
+        disconnect(self.client)
+
+    def reset(self, rng: np.random.Generator, object_set: tuple[str, ...]) -> dict:
+        """A new scene: a table of random colour and objects_min..objects_max objects of `object_set` at random
+        positions and yaws in the work area, settled. Returns what was drawn (the simulator's state, for
+        rewards and for naming failures; never for the policy)."""
+        w, c = self.world, self.client
+        p.resetSimulation(physicsClientId=c)
+        p.setGravity(0, 0, -9.81, physicsClientId=c)
+        p.setTimeStep(1.0 / 240.0, physicsClientId=c)
+        p.loadURDF(data_path("plane.urdf"), physicsClientId=c)
+        self.table = p.loadURDF(data_path("table/table.urdf"), TABLE_POSITION, physicsClientId=c)
+        p.changeVisualShape(self.table, -1, rgbaColor=[*rng.uniform(0.1, 0.9, 3), 1.0], physicsClientId=c)
+        self.arm = xarm.Arm(c, xarm.load(c, list(ARM_BASE)))
+        self.arm.reset_arm(self.home)
+        count = int(rng.integers(w.objects_min, w.objects_max + 1))
+        half = w.area_side / 2 - w.placement_margin
+        placed: list[np.ndarray] = []
+        for _ in range(200 * count):
+            if len(placed) == count:
+                break
+            xy = np.array([w.area_centre_x + rng.uniform(-half, half), rng.uniform(-half, half)])
+            if all(np.linalg.norm(xy - q) >= w.min_separation for q in placed):
+                placed.append(xy)
+        self.names = [object_set[int(rng.integers(len(object_set)))] for _ in placed]
+        self.bodies = [objects.spawn(c, name, xy, float(rng.uniform(-math.pi, math.pi)), rng.uniform(0.15, 1.0, 3),
+                                     floor=TABLE_TOP) for name, xy in zip(self.names, placed)]
+        self.arm.hold(SETTLE_SECONDS)
+        return self.state()
+
+    def state(self) -> dict:
+        """The objects' names, centres (x, y, z), narrowest-width yaws and symmetries."""
+        return {
+            "names": list(self.names),
+            "centres": np.array([objects.centre(self.client, b) for b in self.bodies]).reshape(-1, 3),
+            "narrow_yaws": np.array([objects.narrow_axis_yaw(self.client, b, n)
+                                     for b, n in zip(self.bodies, self.names)]),
+            "symmetries": np.array([objects.CATALOGUE[n].symmetry for n in self.names]),
+        }
+
+    def observe(self) -> tuple[np.ndarray, np.ndarray]:
+        """What the camera sees: RGB uint8 (H, W, 3) and depth as 8 bits over [depth_near, depth_far] (H, W)."""
+        base, yaw = self.world.camera_base
+        rgb, depth = self.world.camera.render_rgbd(self.client, base, yaw)
+        return rgb, depth_to_uint8(depth, self.world.depth_near, self.world.depth_far)
+
+    def grasp(self, x: float, y: float, yaw: float) -> GraspOutcome:
+        """Top-down to (x, y) with the gripper at `yaw`, close, lift, hold: judged by physics.
+
+        Fingertips go to grasp_height above the table. A grasp whose fingers close on nothing ends there (the
+        paper's robot reads its finger sensors the same way).
+        """
+        kin, arm = self.kinematics, self.arm
+        orientation = xarm.top_down(yaw)
+        z = TABLE_TOP + self.world.grasp_height + xarm.FINGERTIP_DEPTH
+        targets = [kin.inverse((x, y, z + dz), orientation, seed=self.home) for dz in
+                   (PREGRASP_HEIGHT, 0.0, LIFT_HEIGHT)]
+        if not all(t.ok for t in targets):
+            return GraspOutcome("unreachable", 0.0)
+        above, down, lifted = (t.angles for t in targets)
+        rests = [float(objects.centre(self.client, b)[2]) for b in self.bodies]
+        arm.move(above, xarm.GRIPPER_OPEN, 0.8)
+        arm.move(down, xarm.GRIPPER_OPEN, 0.6)
+        if any(contact[3] >= xarm.EE_LINK for contact in p.getContactPoints(arm.id, self.table,
+                                                                            physicsClientId=self.client)):
+            return GraspOutcome("collision", 0.0)  # the gripper hit the table (the arm's base stands on it)
+        arm.move(down, xarm.GRIPPER_CLOSED, 1.0)
+        arm.hold(0.25)
+        if not any(arm.touching(b) for b in self.bodies):
+            return GraspOutcome("closed_on_nothing", 0.0)
+        arm.move(lifted, xarm.GRIPPER_CLOSED, 1.0)
+        arm.hold(1.0)
+        rises = [float(objects.centre(self.client, b)[2]) - r for b, r in zip(self.bodies, rests)]
+        for body, rise in zip(self.bodies, rises):
+            if rise >= SUCCESS_RISE and arm.touching(body) == set(xarm.FINGERS):
+                return GraspOutcome("success", rise)
+        return GraspOutcome("dropped", max(rises))
+
+
+def depth_to_uint8(depth: np.ndarray, near: float, far: float) -> np.ndarray:
+    """Depth in metres -> 0 (near) to 255 (far), clipped: how the depth image is handed to a trunk."""
+    scaled = (np.asarray(depth) - near) / (far - near)
+    return np.round(np.clip(scaled, 0.0, 1.0) * 255.0).astype(np.uint8)
+
+
+def oracle_yaw(narrow_yaw: float, symmetry: float) -> float:
+    """The gripper yaw that closes the fingers across the object's narrowest width (they close along yaw +
+    90 degrees), folded into half a turn."""
+    return fold(narrow_yaw - math.pi / 2, symmetry if symmetry > 0 else math.pi)
+
+
+def closing_fits(yaws: np.ndarray, narrow_yaw: float, symmetry: float, tolerance: float) -> np.ndarray:
+    """Whether fingers closing along each gripper yaw + 90 degrees lie across the object's narrowest width,
+    within `tolerance` radians (any yaw fits a round object)."""
+    if symmetry <= 0:
+        return np.ones(len(yaws), bool)
+    off = np.array([fold(y + math.pi / 2 - narrow_yaw, symmetry) for y in yaws])
+    return np.abs(off) <= tolerance
+
+
+def world_settings(section) -> CobotWorld:
+    """The sim's settings from the typed `cobot_grasp` params section (config.CobotGraspWorld)."""
+    cam = section.camera
+    pitch = math.radians(cam.pitch_deg)
+    # The camera stands `distance` from the work area's centre, pitched down at it, on the side facing the robot.
+    eye = (-cam.distance * math.cos(pitch), 0.0, cam.distance * math.sin(pitch))
+    return CobotWorld(
+        seen=section.seen, unseen=section.unseen, objects_min=section.objects_min, objects_max=section.objects_max,
+        min_separation=section.min_separation, area_centre_x=section.work_area.centre_x,
+        area_side=section.work_area.side, placement_margin=section.work_area.margin,
+        grid_cells=section.grid_cells, wrist_angles=section.wrist_angles,
+        angle_tolerance_deg=section.angle_tolerance_deg, grasp_height=section.grasp_height,
+        camera=Pinhole(eye, cam.pitch_deg, cam.fov_deg, cam.size), depth_near=cam.depth_near,
+        depth_far=cam.depth_far)

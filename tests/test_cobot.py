@@ -1,0 +1,171 @@
+"""cobot_grasp in parts: the world and its grasp, eq. 3, the object sets, and Q-learning on a known map."""
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+import torch
+import yaml
+
+from pickbench import config
+from pickbench.heads import QMapHead
+from pickbench.learn import qlearning
+from pickbench.sim import cobot_grasp
+
+
+@pytest.fixture(scope="module")
+def world(paper_params):
+    return cobot_grasp.world_settings(config.load(["cobot_grasp"], paper_params).cobot_grasp)
+
+
+@pytest.fixture(scope="module")
+def scene(world):
+    s = cobot_grasp.CobotScene(world)
+    yield s
+    s.close()
+
+
+def _duck_scene(scene, seed):
+    for index in range(seed, seed + 50):
+        state = scene.reset(np.random.default_rng(index), ("duck",))
+        if len(state["names"]) == 1:
+            return state
+    raise AssertionError("no one-duck scene drawn")
+
+
+def test_a_grasp_at_the_true_position_lifts_the_duck_and_one_beside_it_closes_on_nothing(scene):
+    state = _duck_scene(scene, 0)
+    x, y, _ = state["centres"][0]
+    assert scene.grasp(x, y, 0.0).reason == "success"
+    state = _duck_scene(scene, 0)
+    x, y, _ = state["centres"][0]
+    assert scene.grasp(x, y + 0.09, 0.0).reason == "closed_on_nothing"
+
+
+def test_a_fixed_wrist_along_the_screwdriver_fails_and_turned_across_it_lifts_it(scene):
+    for index in range(100):
+        state = scene.reset(np.random.default_rng(index), ("screwdriver",))
+        if len(state["names"]) == 1:
+            break
+    x, y, _ = state["centres"][0]
+    across = cobot_grasp.oracle_yaw(state["narrow_yaws"][0], math.pi)
+    assert scene.grasp(x, y, across + math.pi / 2).reason != "success"  # fingers closing along its length
+    scene.reset(np.random.default_rng(index), ("screwdriver",))
+    assert scene.grasp(x, y, across).reason == "success"
+
+
+def test_the_same_seed_rebuilds_the_same_scene_and_images(scene):
+    a = scene.reset(np.random.default_rng(7), ("duck", "cube", "cylinder"))
+    rgb_a, depth_a = scene.observe()
+    scene.reset(np.random.default_rng(8), ("duck", "cube", "cylinder"))
+    b = scene.reset(np.random.default_rng(7), ("duck", "cube", "cylinder"))
+    rgb_b, depth_b = scene.observe()
+    assert np.array_equal(a["centres"], b["centres"]) and a["names"] == b["names"]
+    assert np.array_equal(rgb_a, rgb_b) and np.array_equal(depth_a, depth_b)
+    assert depth_a.dtype == np.uint8 and 0 < depth_a.mean() < 255
+
+
+def test_reward_is_eq3_within_2_cm_and_zero_beyond():
+    assert qlearning.eq3(0.0) == pytest.approx(1.0)
+    assert qlearning.eq3(0.015) == pytest.approx(1 / 1.015)
+    assert qlearning.eq3(0.0201) == 0.0 and qlearning.eq3(0.5) == 0.0
+    xs = ys = np.arange(-0.05, 0.0501, 0.01)
+    centres = np.array([[[0.0, 0.0, 0.7], [np.nan] * 3, [np.nan] * 3]])
+    maps = qlearning.reward_maps(centres, np.array([[0.0, np.nan, np.nan]]), np.array([[math.pi, np.nan, np.nan]]),
+                                 xs, ys, np.zeros(1), None)[0, 0]
+    gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    d = np.hypot(gx, gy)
+    assert np.all(maps[d > 0.0201] == 0) and np.all(maps[d <= 0.0199] > 0)
+
+
+def test_rotation_reward_needs_the_fingers_across_the_narrow_width():
+    xs = ys = np.array([0.0])
+    centres = np.array([[[0.0, 0.0, 0.7], [np.nan] * 3, [np.nan] * 3]])
+    yaws = np.arange(4) * math.pi / 4
+    # Narrowest width along world x: the fingers close along yaw + 90 degrees, so yaw 90 degrees fits.
+    maps = qlearning.reward_maps(centres, np.array([[0.0, np.nan, np.nan]]), np.array([[math.pi, np.nan, np.nan]]),
+                                 xs, ys, yaws, math.radians(25))[0, :, 0, 0]
+    assert maps.tolist() == [0.0, 0.0, pytest.approx(1.0), 0.0]
+    round_object = qlearning.reward_maps(centres, np.array([[0.0, np.nan, np.nan]]),
+                                         np.array([[0.0, np.nan, np.nan]]), xs, ys, yaws, math.radians(25))
+    assert np.all(round_object > 0)
+
+
+def test_the_two_object_sets_never_share_an_object(paper_params, tmp_path):
+    world = config.load(["cobot_grasp"], paper_params).cobot_grasp
+    assert world.seen and world.unseen and not set(world.seen) & set(world.unseen)
+    assert "duck" in world.seen and "screwdriver" in world.unseen
+    data = yaml.safe_load(paper_params.read_text())
+    data["cobot_grasp"]["unseen"] = ["screwdriver", "duck"]
+    bad = tmp_path / "params.yaml"
+    bad.write_text(yaml.safe_dump(data))
+    with pytest.raises(config.ParamsError, match="share duck"):
+        config.load(["cobot_grasp"], bad)
+
+
+def test_a_grid_too_coarse_for_the_reward_radius_is_refused(paper_params, tmp_path):
+    data = yaml.safe_load(paper_params.read_text())
+    data["cobot_grasp"]["grid_cells"] = 8
+    bad = tmp_path / "params.yaml"
+    bad.write_text(yaml.safe_dump(data))
+    with pytest.raises(config.ParamsError, match="at least 12 cells"):
+        config.load(["cobot_grasp"], bad)
+
+
+def test_cell_centres_project_inside_the_image(world):
+    pixels = world.cell_pixels()
+    assert pixels.shape == (world.grid_cells, world.grid_cells, 2)
+    assert np.all((pixels > 0) & (pixels < world.camera.size))
+    # Rows run away from the robot towards the camera: down the image; columns to +y: right in the image.
+    assert pixels[-1, 0, 1] > pixels[0, 0, 1] and pixels[0, -1, 0] > pixels[0, 0, 0]
+
+
+def _toy(n, rng, size=8):
+    """Maps where channel 0 of the first image has a bump at the object's cell; the reward is that cell."""
+    maps = rng.normal(0, 0.3, (n, 4, size, size)).astype(np.float32)
+    rewards = np.zeros((n, 1, size, size), np.float32)
+    for k in range(n):
+        i, j = rng.integers(size, size=2)
+        maps[k, 0, i, j] += 3.0
+        rewards[k, 0, i, j] = 1.0
+    return torch.from_numpy(maps), rewards
+
+
+@pytest.mark.parametrize("mapping", ["projection", "paper"])
+def test_q_learning_learns_a_toy_map_where_the_answer_is_known(mapping):
+    rng = np.random.default_rng(0)
+    size = 8
+    centres = (np.arange(size) + 0.5) / size * 2 - 1
+    gy, gx = np.meshgrid(centres, centres, indexing="ij")
+    grid = torch.from_numpy(np.stack([gx, gy], -1)).float()  # cell (i, j) reads pixel (row i, column j)
+    torch.manual_seed(0)
+    head = QMapHead(2, mapping, grid[None], grid[None], width=16)
+    maps, rewards = _toy(300, rng, size)
+    val_maps, val_rewards = _toy(50, rng, size)
+    s = SimpleNamespace(lr=3e-3, weight_decay=0.0, session1_episodes=50, session2_episodes=300, batch_size=10,
+                        epsilon_start=0.9, epsilon_end=0.05, epsilon_decay=200, alpha=0.7, gamma=0.9,
+                        positive_weight=10.0, accuracy_every=50, accuracy_attempts=50)
+    before = qlearning._hits(head, val_maps, val_rewards).mean()
+    curve1, _ = qlearning.run_session(head, 1, maps, rewards, val_maps, val_rewards, s, rng, "toy")
+    curve2, timing = qlearning.run_session(head, 2, maps, rewards, val_maps, val_rewards, s, rng, "toy")
+    after = qlearning._hits(head, val_maps, val_rewards).mean()
+    assert before < 0.2 and after >= 0.9, (before, after)
+    assert [r["session"] for r in curve1 + curve2] == [1] * 1 + [2] * 6
+    assert timing["forward_seconds"] > 0 and np.isfinite(timing["final_loss"])
+
+
+def test_the_chosen_grasp_is_the_centre_of_the_rewarded_disc_not_just_its_best_cell():
+    """eq. 3 is nearly flat over its 2 cm disc, so the greedy cell may sit at the disc's edge; the executed
+    grasp is the disc's centroid."""
+    xs = ys = np.arange(32) * 0.01
+    centre = np.array([[[0.153, 0.161, 0.7], [np.nan] * 3, [np.nan] * 3]])
+    rewards = qlearning.reward_maps(centre, np.full((1, 3), np.nan), np.full((1, 3), np.nan), xs, ys, np.zeros(1), None)
+    q = torch.from_numpy(rewards).clone()
+    gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    edge = np.unravel_index(np.argmax(np.where(q[0, 0].numpy() > 0, np.hypot(gx - 0.153, gy - 0.161), -1)), gx.shape)
+    q[0, 0][edge] += 0.05  # the best cell: on the disc's edge
+    (x, y, yaw), = qlearning.choose(q, xs, ys, np.zeros(1))
+    assert qlearning.greedy(q)[0].tolist() == [0, *edge]
+    assert math.hypot(x - 0.153, y - 0.161) < 0.004 < math.hypot(xs[edge[0]] - 0.153, ys[edge[1]] - 0.161)
