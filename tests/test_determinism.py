@@ -42,3 +42,16 @@ def test_cobot_demos_are_byte_identical_with_one_or_two_workers(paper_params, tm
         cobot_scenes.record(world, small, seed=5, out_dir=tmp_path / f"w{workers}")
         shards[workers] = [entry["sha256"] for entry in store.read_manifest(tmp_path / f"w{workers}")["shards"]]
     assert len(shards[1]) == 2 and shards[1] == shards[2]
+
+
+def test_cobot_evaluation_scenes_never_repeat_a_demo_scene(paper_params):
+    """cobot_grasp's scenes: demos draw from (seed, "demos", index), evaluation from (evaluate.seed, "evaluate",
+    index); the streams differ even where the seeds are equal."""
+    from pickbench import cobot_rollout
+
+    params = config.load(["seed", "evaluate"], paper_params)
+    for evaluate_seed in (params.evaluate.seed, params.seed):
+        demo = {tuple(seeding.rng(params.seed, "demos", cobot_scenes.TASK, i).integers(0, 2**62, 4)) for i in range(800)}
+        scenes = {tuple(seeding.rng(evaluate_seed, cobot_rollout.STAGE, cobot_scenes.TASK, i).integers(0, 2**62, 4))
+                  for i in range(300)}
+        assert cobot_rollout.STAGE != "demos" and not demo & scenes
