@@ -193,6 +193,11 @@ stages:
       - reports/metrics/evaluate/cobot_grasp-densenet121.json
       - reports/metrics/evaluate/cobot_grasp-resnext50_32x4d.json
       - reports/metrics/evaluate/cobot_grasp-mnasnet1_0.json
+      # the learning-curve figure reads these
+      - reports/plots/train/cobot_grasp-mobilenet_v2
+      - reports/plots/train/cobot_grasp-densenet121
+      - reports/plots/train/cobot_grasp-resnext50_32x4d
+      - reports/plots/train/cobot_grasp-mnasnet1_0
     params:
       - profile
       - report

@@ -9,7 +9,7 @@ from pickbench.sim.mobile import ARM_MOUNT
 from stages._main import run
 
 
-def _trunk(task: str, backbone: str, params, checkpoint: dict) -> Trunk:
+def _trunk(backbone: str, params, checkpoint: dict) -> Trunk:
     """The trunk the features stage used, checked against the one the model was trained on."""
     f = params.features
     trunk = Trunk(backbone, params.backbones[backbone].weights, f.layer, f.precision, params.seed, f.compile)
@@ -25,7 +25,7 @@ def _trunk(task: str, backbone: str, params, checkpoint: dict) -> Trunk:
 def main(task: str, backbone: str) -> None:
     params = config.load(["seed", task, "features", "evaluate", "backbones"], backbones=(backbone,))
     checkpoint = store.load_torch(f"data/models/{task}/{backbone}.pt")
-    trunk = _trunk(task, backbone, params, checkpoint)
+    trunk = _trunk(backbone, params, checkpoint)
     stats = load_stats(f"data/features/{task}/{backbone}", trunk.channels)
     name = f"{task}-{backbone}"
     if task == "guide_pick":

@@ -13,6 +13,17 @@ class TrainingError(FloatingPointError):
     """A loss that became NaN or exploded; the message says where and what to try."""
 
 
+def step(optimiser: torch.optim.Optimizer, loss: torch.Tensor, where: str, lr_key: str, lr: float) -> float:
+    """One optimiser step on `loss`, refused when the loss is NaN or exploded; returns the loss."""
+    if not torch.isfinite(loss) or loss.item() > 1e6:
+        raise TrainingError(f"{where}: the loss became {loss.item()}; lower {lr_key} (now {lr}) or check the "
+                            f"features for NaN")
+    optimiser.zero_grad()
+    loss.backward()
+    optimiser.step()
+    return loss.item()
+
+
 def fit(model: torch.nn.Module, parameters, batch_loss, held_out_loss, n_train: int, *, epochs: int, patience: int,
         batch_size: int, lr: float, weight_decay: float, generator: torch.Generator, desc: str) -> dict:
     """Train `parameters` of `model` on batch_loss(indices); keep the weights with the lowest held_out_loss()."""
@@ -25,14 +36,7 @@ def fit(model: torch.nn.Module, parameters, batch_loss, held_out_loss, n_train: 
         start = time.perf_counter()
         total = 0.0
         for batch in torch.randperm(n_train, generator=generator).split(batch_size):
-            loss = batch_loss(batch)
-            if not torch.isfinite(loss) or loss.item() > 1e6:
-                raise TrainingError(f"{desc}: the loss became {loss.item()} in epoch {epoch + 1}; "
-                                    f"lower train.*.lr (now {lr}) or check the features for NaN")
-            optimiser.zero_grad()
-            loss.backward()
-            optimiser.step()
-            total += loss.item() * len(batch)
+            total += step(optimiser, batch_loss(batch), f"{desc}: epoch {epoch + 1}", "train.*.lr", lr) * len(batch)
         seconds.append(time.perf_counter() - start)
         model.eval()
         with torch.no_grad():

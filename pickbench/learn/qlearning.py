@@ -25,7 +25,7 @@ from tqdm import tqdm
 
 from pickbench import seeding, store
 from pickbench.heads import QMapHead
-from pickbench.learn.loop import TrainingError
+from pickbench.learn.loop import step
 from pickbench.sim.cobot_grasp import REWARD_RADIUS, CobotWorld, closing_fits
 
 TASK = "cobot_grasp"
@@ -78,10 +78,6 @@ def grids_for(world: CobotWorld, yaws) -> tuple[torch.Tensor, torch.Tensor]:
     return torch.from_numpy(np.stack(sample)).float(), torch.from_numpy(np.stack(back)).float()
 
 
-def variant_yaws(world: CobotWorld, variant: str) -> np.ndarray:
-    return world.wrist_yaws(variant.split("-")[1])
-
-
 def greedy(q: torch.Tensor) -> np.ndarray:
     """(n, angles, rows, cols) -> (n, 3) integer actions (angle, row, col) of the highest Q-value."""
     n, angles, rows, cols = q.shape
@@ -121,22 +117,12 @@ def _hits(head: QMapHead, maps: torch.Tensor, rewards: np.ndarray) -> np.ndarray
     return rewards[np.arange(len(actions)), actions[:, 0], actions[:, 1], actions[:, 2]] > 0
 
 
-def _step(head, optimiser, loss, desc, episode, lr) -> float:
-    if not torch.isfinite(loss) or loss.item() > 1e6:
-        raise TrainingError(f"{desc}: the loss became {loss.item()} in episode {episode + 1}; lower "
-                            f"train.cobot_grasp.lr (now {lr}) or check the features for NaN")
-    optimiser.zero_grad()
-    loss.backward()
-    optimiser.step()
-    return loss.item()
-
-
 def run_session(head: QMapHead, session: int, maps: torch.Tensor, rewards: np.ndarray, val_maps: torch.Tensor,
                 val_rewards: np.ndarray, s, rng: np.random.Generator, desc: str) -> tuple[list[dict], dict]:
     """One training session (1: from scratch, 2: reward shaping); returns its curve rows and timings."""
     optimiser = torch.optim.Adam(head.parameters(), lr=s.lr, weight_decay=s.weight_decay)
     episodes = s.session1_episodes if session == 1 else s.session2_episodes
-    n, (angles, rows, cols) = len(maps), rewards.shape[1:]
+    n = len(maps)
     replay: list[int] = []
     rows_out, forward, backward, losses = [], [], [], []
     for episode in tqdm(range(episodes), desc=f"{desc} session {session}", unit="episode", leave=False):
@@ -162,7 +148,8 @@ def run_session(head: QMapHead, session: int, maps: torch.Tensor, rewards: np.nd
             weight = 1.0 + (s.positive_weight - 1.0) * (shaped > 0).float()
             loss = (weight * F.huber_loss(q, target, reduction="none")).mean()
         t1 = time.perf_counter()
-        losses.append(_step(head, optimiser, loss, desc, episode, s.lr))
+        losses.append(step(optimiser, loss, f"{desc}: session {session}, episode {episode + 1}",
+                           "train.cobot_grasp.lr", s.lr))
         forward.append(t1 - t0)
         backward.append(time.perf_counter() - t1)
         if (episode + 1) % s.accuracy_every == 0 or episode + 1 == episodes:
@@ -197,11 +184,12 @@ def train(demos_dir, features_dir, world: CobotWorld, s, seed: int, meta: dict) 
     xs, ys = world.cells()
     channels = maps.shape[1] // 2
     primary = f"{s.mapping}-{s.action}"
-    heads, metrics_by, curves = {}, {}, {}
+    heads, metrics_by, curves, yaws_by = {}, {}, {}, {}
     start = time.perf_counter()
     for variant in s.heads:
         mapping, action = variant.split("-")
         yaws = world.wrist_yaws(action)
+        yaws_by[variant] = yaws.tolist()
         tolerance = math.radians(world.angle_tolerance_deg) if action == "rotation" else None
         rewards = reward_maps(demos["centres"], demos["narrow_yaws"], demos["symmetries"], xs, ys, yaws, tolerance)
         with seeding.torch_init(seeding.torch_seed(seed, "train", f"{TASK}-{variant}", 0)):
@@ -230,8 +218,7 @@ def train(demos_dir, features_dir, world: CobotWorld, s, seed: int, meta: dict) 
         "seconds": time.perf_counter() - start,
     }
     checkpoint = {**meta, "task": TASK, "primary": primary, "channels": channels, "width": s.width,
-                  "heads": heads, "cells_x": xs.tolist(), "cells_y": ys.tolist(),
-                  "yaws": {v: variant_yaws(world, v).tolist() for v in s.heads}}
+                  "heads": heads, "cells_x": xs.tolist(), "cells_y": ys.tolist(), "yaws": yaws_by}
     return checkpoint, {**metrics, "curves": curves}
 
 
