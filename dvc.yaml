@@ -25,9 +25,16 @@ vars:
       guide_pick-resnet50: {task: guide_pick, backbone: resnet50, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
       guide_pick-vgg16: {task: guide_pick, backbone: vgg16, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
       guide_pick-vgg19: {task: guide_pick, backbone: vgg19, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
-      cobot_grasp-mobilenet_v2: {task: cobot_grasp, backbone: mobilenet_v2, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      guide_pick-densenet121: {task: guide_pick, backbone: densenet121, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
+      guide_pick-resnext50_32x4d: {task: guide_pick, backbone: resnext50_32x4d, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
+      guide_pick-mobilenet_v2: {task: guide_pick, backbone: mobilenet_v2, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
+      guide_pick-mnasnet1_0: {task: guide_pick, backbone: mnasnet1_0, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
+      cobot_grasp-resnet50: {task: cobot_grasp, backbone: resnet50, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp-vgg16: {task: cobot_grasp, backbone: vgg16, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp-vgg19: {task: cobot_grasp, backbone: vgg19, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
       cobot_grasp-densenet121: {task: cobot_grasp, backbone: densenet121, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
       cobot_grasp-resnext50_32x4d: {task: cobot_grasp, backbone: resnext50_32x4d, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp-mobilenet_v2: {task: cobot_grasp, backbone: mobilenet_v2, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
       cobot_grasp-mnasnet1_0: {task: cobot_grasp, backbone: mnasnet1_0, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
 
 stages:
@@ -170,34 +177,13 @@ stages:
       - pickbench/config.py
       - pickbench/seeding.py
       - pickbench/store.py
-      - reports/metrics/demos/guide_pick.json
-      - reports/metrics/demos/cobot_grasp.json
-      - reports/metrics/features/guide_pick-resnet50.json
-      - reports/metrics/features/guide_pick-vgg16.json
-      - reports/metrics/features/guide_pick-vgg19.json
-      - reports/metrics/features/cobot_grasp-mobilenet_v2.json
-      - reports/metrics/features/cobot_grasp-densenet121.json
-      - reports/metrics/features/cobot_grasp-resnext50_32x4d.json
-      - reports/metrics/features/cobot_grasp-mnasnet1_0.json
-      - reports/metrics/train/guide_pick-resnet50.json
-      - reports/metrics/train/guide_pick-vgg16.json
-      - reports/metrics/train/guide_pick-vgg19.json
-      - reports/metrics/train/cobot_grasp-mobilenet_v2.json
-      - reports/metrics/train/cobot_grasp-densenet121.json
-      - reports/metrics/train/cobot_grasp-resnext50_32x4d.json
-      - reports/metrics/train/cobot_grasp-mnasnet1_0.json
-      - reports/metrics/evaluate/guide_pick-resnet50.json
-      - reports/metrics/evaluate/guide_pick-vgg16.json
-      - reports/metrics/evaluate/guide_pick-vgg19.json
-      - reports/metrics/evaluate/cobot_grasp-mobilenet_v2.json
-      - reports/metrics/evaluate/cobot_grasp-densenet121.json
-      - reports/metrics/evaluate/cobot_grasp-resnext50_32x4d.json
-      - reports/metrics/evaluate/cobot_grasp-mnasnet1_0.json
-      # the learning-curve figure reads these
-      - reports/plots/train/cobot_grasp-mobilenet_v2
-      - reports/plots/train/cobot_grasp-densenet121
-      - reports/plots/train/cobot_grasp-resnext50_32x4d
-      - reports/plots/train/cobot_grasp-mnasnet1_0
+      # every pair's metrics, learning curves and per-trial outcomes (a folder dep follows every stage writing in it)
+      - reports/metrics/demos
+      - reports/metrics/features
+      - reports/metrics/train
+      - reports/metrics/evaluate
+      - reports/plots/train
+      - reports/plots/evaluate
     params:
       - profile
       - report

@@ -1,38 +1,85 @@
 """`make bench`: speed figures of this machine, written to reports/bench.json.
 
-Measured in one run on one machine (speeds are compared only within a run): the CPU, the dense matmul peak in
-fp32 and bf16, each backbone's images/s through the pipeline's own extraction path (params.yaml's `features`)
-against the plain fp32 eager batch-1 recipe, and the renderer's stereo pairs per second. Warm-up excluded;
-the median of several repeats, with the spread.
+Everything is measured in one run on one machine, because speeds are only compared within a run:
+- `machine`: the CPU, the threads torch uses, its native bf16 flags, the torch version;
+- `peak`: dense torch.mm of two 2048 x 2048 matrices in fp32 and bf16 (GFLOP/s, 2 FLOPs per multiply-add);
+- `features.<backbone>`: images/s of the pipeline's own extraction path (backbones.Trunk with params.yaml's
+  `features`), its FLOPs per image (FlopCounterMode on the eager fp32 trunk: convolutions and matmuls only),
+  the GFLOP/s and the share of the matmul peak that makes, and the same trunk under plain recipes (anchors);
+- `render`: images/s of the guide_pick stereo camera and of the cobot_grasp scene (reset + RGB-D render) in
+  one process, and of the cobot scenes through cobot_scenes.pool with POOL_WORKERS workers;
+- `rollout`: closed-loop guide_pick steps/s (render, pipeline trunk at batch 2, drive; no learned head) per
+  backbone, and cobot_grasp episodes/s (render + one grasp) through the pool;
+- `pipeline`: the last `dvc repro`'s stage times (reports/metrics) against the floor those stages' work
+  would take at this run's rates (see pipeline_floor).
 
-    python -m pickbench.bench [backbone ...]
+Every rate is the median of `--repeats` timed runs after untimed warm-up runs (which also compile; see
+warm_up), with the spread [slowest, fastest] under `<key>_spread`.
+
+    python -m pickbench.bench [backbone ...] [--repeats N]
 """
 from __future__ import annotations
 
+import argparse
 import platform
 import statistics
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import torch
+from torch import nn
 
-from pickbench import config, store
+from pickbench import config, seeding, store
 from pickbench.backbones import Trunk, cpu_has_bf16
 
 REPEATS = 3
+SIZE = 224  # the pipeline's camera size (params.yaml camera.size)
+FEW = 4  # images per timed run of the fp32 eager batch-1 anchor: the slowest recipe
+STEREO_PAIRS = 8  # guide_pick observe() calls per timed run
+POOL_WORKERS = 2
+SCENES = 4  # cobot scenes per timed run: two per pool worker
+ROLLOUT_STEPS = 6  # guide_pick closed-loop steps per timed run
+# A motion cycle that brings the robot back where it started, so every timed run sees the same kind of view.
+CYCLE = ("forward", "turn_left", "backward", "turn_right")
+OUT = "reports/bench.json"
+METRICS = "reports/metrics"
 
 
-def _timed(fn, repeats: int = REPEATS) -> dict:
-    fn()  # warm-up (and compilation)
+# ---- timing ------------------------------------------------------------------------------------------------
+
+def warm_up(fn, most: int = 5) -> int:
+    """Untimed calls of fn until one is no longer clearly faster than the one before (at least 2, at most
+    `most`); returns how many. One is not enough: eager channels_last trunks run their second call at batch 1
+    still 10x slow (oneDNN builds its kernels over two calls), and compilation makes the first call slow."""
+    previous = float("inf")
+    for calls in range(1, most + 1):
+        start = time.perf_counter()
+        fn()
+        took = time.perf_counter() - start
+        if calls >= 2 and took >= 0.8 * previous:
+            break
+        previous = took
+    return calls
+
+
+def timed(fn, repeats: int) -> list[float]:
+    """Seconds of `repeats` calls of fn, after the untimed warm-up (caches, allocator, compilation)."""
+    warm_up(fn)
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
         fn()
         times.append(time.perf_counter() - start)
-    return {"median_s": statistics.median(times), "min_s": min(times), "max_s": max(times)}
+    return times
 
+
+def rate(key: str, count: float, times: list[float]) -> dict:
+    """{key: count / median time, key_spread: [slowest, fastest]}."""
+    return {key: count / statistics.median(times), f"{key}_spread": [count / max(times), count / min(times)]}
+
+
+# ---- the machine ---------------------------------------------------------------------------------------------
 
 def machine() -> dict:
     flags = Path("/proc/cpuinfo").read_text() if Path("/proc/cpuinfo").exists() else ""
@@ -42,59 +89,305 @@ def machine() -> dict:
             "avx512_bf16": " avx512_bf16" in flags, "torch": torch.__version__}
 
 
-def matmul_peak(dtype: torch.dtype, n: int = 2048) -> float:
+def matmul_peak(dtype: torch.dtype, repeats: int, n: int = 2048) -> dict:
     generator = torch.Generator().manual_seed(0)
     a = torch.randn(n, n, generator=generator).to(dtype)
     b = torch.randn(n, n, generator=generator).to(dtype)
-    t = _timed(lambda: torch.mm(a, b))
-    return 2 * n ** 3 / t["median_s"] / 1e9
+    return rate("gflops", 2 * n ** 3 / 1e9, timed(lambda: torch.mm(a, b), repeats))
 
 
-def features(name: str, settings, seed: int, images: np.ndarray) -> dict:
+# ---- the trunks ----------------------------------------------------------------------------------------------
+
+def gflops_per_image(module: nn.Module, size: int = SIZE) -> float:
+    """GFLOP of one (1, 3, size, size) fp32 forward pass, as FlopCounterMode counts them (2 per multiply-add;
+    convolutions and matmuls only: batch norm, activations and pooling are not counted)."""
+    from torch.utils.flop_counter import FlopCounterMode
+
+    with torch.no_grad(), FlopCounterMode(display=False) as counter:
+        module(torch.zeros(1, 3, size, size))
+    return counter.get_total_flops() / 1e9
+
+
+def derived(entry: dict, peak: dict) -> dict:
+    """The figures computed from the measured ones: GFLOP/s, its share of the matmul peak of the precision
+    used, and the pipeline's speed against the fp32 eager batch-1 anchor and against the fastest anchor."""
+    gflops = entry["gflops_per_image"] * entry["images_per_second"]
+    anchors = [v for k, v in entry["anchors"].items() if k.endswith("_images_per_second") and v is not None]
+    top = peak["bf16_gflops"] if entry["precision"] == "bf16" else peak["fp32_gflops"]
+    return {"gflops": gflops, "efficiency": gflops / top,
+            "speedup_vs_fp32_eager": entry["images_per_second"] / entry["anchors"]["fp32_eager_images_per_second"],
+            "ratio_vs_best_anchor": entry["images_per_second"] / max(anchors)}
+
+
+def _plain(trunk: Trunk, module, images: np.ndarray, bf16: bool) -> torch.Tensor:
+    """A plain recipe on the fp32 trunk: its preprocessing (fp32, channels_last), then the module, under
+    autocast to bf16 where asked; float32 out, as Trunk returns."""
+    with torch.inference_mode(), torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+        return module(trunk.preprocess(images)).float()
+
+
+def anchors(plain: Trunk, images: np.ndarray, batch_size: int, repeats: int) -> dict:
+    """The same trunk under plain recipes. bf16 ones only where the CPU has native bf16 (elsewhere bf16 is
+    emulated and says nothing); otherwise the compiled recipe is fp32."""
+    batch = images[:batch_size]
+    out = {**rate("fp32_eager_images_per_second", FEW, timed(lambda: plain(images[:FEW], 1), repeats)),
+           **rate("fp32_eager_batched_images_per_second", batch_size,
+                  timed(lambda: plain(batch, batch_size), repeats))}
+    bf16 = cpu_has_bf16()
+    if bf16:
+        out |= rate("bf16_eager_batched_images_per_second", batch_size,
+                    timed(lambda: _plain(plain, plain.module, batch, True), repeats))
+    else:
+        out["bf16_eager_batched_images_per_second"] = None
+    # Compiled once, for one batch size; frozen weights as Trunk compiles them.
+    import torch._inductor.config as inductor
+
+    inductor.freezing = True
+    compiled = torch.compile(plain.module)
+    key = "bf16_compiled_frozen_images_per_second" if bf16 else "fp32_compiled_frozen_images_per_second"
+    out |= rate(key, batch_size, timed(lambda: _plain(plain, compiled, batch, bf16), repeats))
+    if not bf16:
+        out["bf16_compiled_frozen_images_per_second"] = None
+    return out
+
+
+def features(name: str, settings, seed: int, images: np.ndarray, repeats: int) -> tuple[dict, Trunk]:
+    """The pipeline path's figures for one backbone (and its trunk, for the closed-loop rollout)."""
+    # Random weights: speed does not depend on them, and nothing needs the ImageNet files.
     pipeline = Trunk(name, "random", settings.layer, settings.precision, seed, settings.compile)
-    fast = _timed(lambda: pipeline(images, settings.batch_size))
+    bs = settings.batch_size
+    entry = {**rate("images_per_second", len(images), timed(lambda: pipeline(images, bs), repeats)),
+             "precision": pipeline.precision, "compiled": pipeline.compiled, "batch_size": bs,
+             "layer": settings.layer}
     plain = Trunk(name, "random", settings.layer, "fp32", seed, False)
-    few = images[:4]
-    slow = _timed(lambda: plain(few, 1), repeats=1)
-    fast_rate = len(images) / fast["median_s"]
-    slow_rate = len(few) / slow["median_s"]
-    return {"images_per_second": fast_rate, "spread_s": [fast["min_s"], fast["max_s"]],
-            "precision": pipeline.precision, "compiled": pipeline.compiled, "batch_size": settings.batch_size,
-            "fp32_eager_images_per_second": slow_rate, "speedup_vs_fp32_eager": fast_rate / slow_rate}
+    entry["gflops_per_image"] = gflops_per_image(plain.module)
+    entry["anchors"] = anchors(plain, images, bs, repeats)
+    return entry, pipeline
 
 
-def render(world_settings) -> dict:
-    from pickbench import seeding
-    from pickbench.sim.guide_pick import GuidePickScene
+# ---- rendering and rollouts --------------------------------------------------------------------------------
 
-    scene = GuidePickScene(world_settings)
+def guide_pick_render(scene, repeats: int) -> dict:
+    """One process: observe() renders the stereo pair, 2 images."""
+    return rate("images_per_second", 2 * STEREO_PAIRS,
+                timed(lambda: [scene.observe() for _ in range(STEREO_PAIRS)], repeats))
+
+
+def cobot_render(world, jobs: list, repeats: int) -> dict:
+    """cobot_scenes.render_job (reset the scene, settle it, render RGB + depth: 2 images) in this process."""
+    from pickbench import cobot_scenes
+
+    cobot_scenes._init_worker(world)  # this process as one pool worker would be
     try:
-        scene.reset(seeding.rng(0, "bench", "guide_pick"), 1.0, 10.0)
-        t = _timed(lambda: [scene.observe() for _ in range(10)])
+        return rate("images_per_second", 2 * len(jobs),
+                    timed(lambda: [cobot_scenes.render_job(job) for job in jobs], repeats))
     finally:
-        scene.close()
-    return {"stereo_pairs_per_second": 10 / t["median_s"], "images_per_second": 20 / t["median_s"]}
+        cobot_scenes._scene.close()
+        cobot_scenes._scene = None
 
 
-def main(argv: list[str]) -> None:
-    from pickbench.sim.guide_pick import world_settings
+def pool_render(jobs: list, workers, one_process: float, repeats: int) -> dict:
+    """The same jobs through the pool (started before: its start-up is no part of the rate)."""
+    from pickbench.cobot_scenes import render_job
 
-    params = config.load(["seed", "features", "guide_pick"])
-    names = argv or list(config.BACKBONES)
+    pooled = rate("pool_images_per_second", 2 * len(jobs), timed(lambda: workers.map(render_job, jobs), repeats))
+    return {**pooled, "pool_speedup": pooled["pool_images_per_second"] / one_process, "pool_workers": POOL_WORKERS,
+            "scenes": len(jobs)}
+
+
+def guide_pick_rollout(scene, trunk: Trunk, seed: int, repeats: int) -> dict:
+    """Closed-loop steps as the evaluate stage runs them, less the learned head: observe the stereo pair,
+    encode it through PairEncoder at batch 2 (unit statistics: mean 0, scale 1), drive one motion."""
+    from pickbench.features import PairEncoder
+
+    unit = np.stack([np.zeros(2 * trunk.channels), np.ones(2 * trunk.channels)]).astype(np.float32)
+    encoder = PairEncoder(trunk, unit, batch_size=2)  # the evaluate stage's batch size for guide_pick
+    rng = seeding.rng(seed, "bench", "guide_pick", 1)
+
+    def run():
+        for k in range(ROLLOUT_STEPS):
+            encoder(scene.observe()[None])
+            scene.drive(CYCLE[k % len(CYCLE)], rng)
+
+    return rate("steps_per_second", ROLLOUT_STEPS, timed(run, repeats))
+
+
+def cobot_rollout(jobs: list, workers, repeats: int) -> dict:
+    """render_job then grasp_job of every scene through the pool, one fixed action per scene: a grasp at its
+    first object's centre with the wrist at yaw 0 (physics, no trunk and no head)."""
+    from pickbench.cobot_scenes import grasp_job, render_job
+
+    def run():
+        scenes = workers.map(render_job, jobs)
+        actions = [[(float(s["centres"][0][0]), float(s["centres"][0][1]), 0.0)] for s in scenes]
+        workers.map(grasp_job, list(zip(jobs, actions)))
+
+    return {**rate("episodes_per_second", len(jobs), timed(run, repeats)), "workers": POOL_WORKERS,
+            "scenes": len(jobs)}
+
+
+# ---- the pipeline ------------------------------------------------------------------------------------------
+
+def _read(folder: Path) -> dict[str, dict]:
+    return {path.stem: store.read_json(path, "stage metrics") for path in sorted(folder.glob("*.json"))}
+
+
+def pipeline_floor(metrics_dir, image_rates: dict, guide_pick_images_per_second: float,
+                   cobot_images_per_second: float) -> dict | None:
+    """The last `dvc repro` (its metrics files) against this run's rates; None where there are no metrics.
+
+    paper_repro_minutes = (sum of the top-level "seconds" of every demos, features, train and evaluate
+    metrics file) / 60; files without "seconds" are listed under `missing` (they add nothing).
+    head_change_minutes = per task, the same sum over its train and evaluate files: what a head-only change reruns.
+
+    floor_minutes = (features + renders) / 60, where
+      features = sum over features/<task>-<backbone>.json of samples * 2 images / images_per_second of that
+                 backbone here (backbones not benchmarked in this run are listed under `unmeasured`);
+      renders  = guide_pick images / guide_pick_images_per_second (one process), with guide_pick images =
+                 demos samples * 2 + sum over its evaluate files of trials * (steps_mean + 1) * 2 (a stereo
+                 pair per step and one at the stop);
+               + cobot images / cobot_images_per_second (the pool's rate: its demos and evaluate run the
+                 pool), with cobot images = (demos episodes + sum over its evaluate files of trials) * 2.
+    The floor leaves out physics, training and the evaluate stage's trunk passes: a lower bound on the work.
+    """
+    root = Path(metrics_dir)
+    if not root.is_dir():
+        return None
+    stages = {stage: _read(root / stage) for stage in ("demos", "features", "train", "evaluate")}
+    seconds, missing = 0.0, []
+    for stage, files in stages.items():
+        for name, metrics in files.items():
+            if "seconds" in metrics:
+                seconds += float(metrics["seconds"])
+            else:
+                missing.append(f"{stage}/{name}")
+    features_s, unmeasured = 0.0, []
+    for name, metrics in stages["features"].items():
+        backbone = name.split("-", 1)[1]
+        if backbone in image_rates:
+            features_s += 2 * metrics["samples"] / image_rates[backbone]
+        else:
+            unmeasured.append(f"features/{name}")
+    guide_images = 2 * stages["demos"].get("guide_pick", {}).get("samples", 0)
+    cobot_images = 2 * stages["demos"].get("cobot_grasp", {}).get("episodes", 0)
+    for name, metrics in stages["evaluate"].items():
+        if name.startswith("guide_pick-"):
+            guide_images += 2 * metrics["trials"] * (metrics["steps_mean"] + 1)
+        else:
+            cobot_images += 2 * metrics["trials"]
+    renders_s = guide_images / guide_pick_images_per_second + cobot_images / cobot_images_per_second
+    # What a head-only change (train.<task>) reruns: that task's train and evaluate stages.
+    head_change = {task: sum(float(m.get("seconds", 0.0)) for stage in ("train", "evaluate")
+                             for name, m in stages[stage].items() if name.startswith(f"{task}-")) / 60
+                   for task in config.TASKS}
+    return {"paper_repro_minutes": seconds / 60, "head_change_minutes": head_change,
+            "floor_minutes": (features_s + renders_s) / 60,
+            "floor_features_minutes": features_s / 60, "floor_render_minutes": renders_s / 60,
+            "features_images": sum(2 * m["samples"] for m in stages["features"].values()),
+            "guide_pick_render_images": guide_images, "cobot_render_images": cobot_images,
+            "missing": missing, "unmeasured": unmeasured, "source": "reports/metrics (the last dvc repro)"}
+
+
+# ---- the run -----------------------------------------------------------------------------------------------
+
+def _table(out: dict) -> str:
+    def num(value):
+        return "-" if value is None else f"{value:.1f}"
+
+    peak = out["peak"]
+    rows = [f"peak: fp32 {peak['fp32_gflops']:.0f} GFLOP/s, bf16 {peak['bf16_gflops']:.0f} GFLOP/s "
+            f"({out['machine']['threads']} threads, {out['machine']['cpu']})",
+            f"{'backbone':<16}{'img/s':>8}{'GF/img':>8}{'GF/s':>8}{'eff':>6}{'fp32b1':>8}{'fp32bat':>8}"
+            f"{'bf16bat':>8}{'compfrz':>8}{'vs b1':>7}{'vs best':>8}{'steps/s':>8}"]
+    for name, f in out["features"].items():
+        a = f["anchors"]
+        frozen = a.get("bf16_compiled_frozen_images_per_second") or a.get("fp32_compiled_frozen_images_per_second")
+        rows.append(f"{name:<16}{f['images_per_second']:>8.1f}{f['gflops_per_image']:>8.2f}{f['gflops']:>8.0f}"
+                    f"{f['efficiency']:>6.0%}{num(a['fp32_eager_images_per_second']):>8}"
+                    f"{num(a['fp32_eager_batched_images_per_second']):>8}"
+                    f"{num(a['bf16_eager_batched_images_per_second']):>8}{num(frozen):>8}"
+                    f"{f['speedup_vs_fp32_eager']:>6.1f}x{f['ratio_vs_best_anchor']:>7.2f}x"
+                    f"{out['rollout']['guide_pick'][name]['steps_per_second']:>8.2f}")
+    r = out["render"]
+    rows.append(f"render: guide_pick {r['guide_pick']['images_per_second']:.1f} images/s; cobot_grasp "
+                f"{r['cobot_grasp']['images_per_second']:.1f} images/s, pool of {POOL_WORKERS} "
+                f"{r['cobot_grasp']['pool_images_per_second']:.1f} ({r['cobot_grasp']['pool_speedup']:.2f}x)")
+    rows.append(f"rollout: cobot_grasp {out['rollout']['cobot_grasp']['episodes_per_second']:.2f} episodes/s")
+    p = out.get("pipeline")
+    if p:
+        rows.append(f"pipeline: last repro {p['paper_repro_minutes']:.1f} min, floor at these rates "
+                    f"{p['floor_minutes']:.1f} min (missing seconds: {', '.join(p['missing']) or 'none'}; "
+                    f"not benchmarked: {', '.join(p['unmeasured']) or 'none'})")
+    return "\n".join(rows)
+
+
+def main(argv: list[str] | None = None) -> dict:
+    from pickbench import cobot_scenes
+    from pickbench.sim import cobot_grasp
+    from pickbench.sim.guide_pick import GuidePickScene, world_settings
+
+    parser = argparse.ArgumentParser(prog="python -m pickbench.bench", description=__doc__.split("\n")[0])
+    parser.add_argument("backbones", nargs="*", help=f"default: all of {', '.join(config.BACKBONES)}")
+    parser.add_argument("--repeats", type=int, default=REPEATS, help="timed runs per figure (median, spread)")
+    args = parser.parse_args(argv)
+    names = args.backbones or list(config.BACKBONES)
     for name in names:
         config.check_backbone(name)
-    images = np.random.default_rng(0).integers(0, 256, (2 * params.features.batch_size, 224, 224, 3), np.uint8)
-    out = {"machine": machine(), "bf16_native": cpu_has_bf16(),
-           "peak": {"fp32_gflops": matmul_peak(torch.float32), "bf16_gflops": matmul_peak(torch.bfloat16)},
-           "render": render(world_settings(params.guide_pick)), "features": {}}
-    for name in names:
-        out["features"][name] = features(name, params.features, params.seed, images)
-        f = out["features"][name]
-        print(f"{name}: {f['images_per_second']:.1f} images/s ({f['precision']}"
-              f"{' compiled' if f['compiled'] else ''}), {f['speedup_vs_fp32_eager']:.1f}x fp32 eager batch 1")
-    store.write_json("reports/bench.json", out)
-    print(f"render: {out['render']['stereo_pairs_per_second']:.1f} stereo pairs/s; reports/bench.json written")
+    if args.repeats < 1:
+        parser.error("--repeats must be at least 1")
+    # Each pipeline process compiles its trunk for one batch size (32 for features, 2 for guide_pick's
+    # evaluate); without this, the second size would compile a dynamic-shape graph the pipeline never runs.
+    torch._dynamo.config.automatic_dynamic_shapes = False
+
+    params = config.load(["seed", "features", "guide_pick", "cobot_grasp"])
+    repeats, seed = args.repeats, params.seed
+    images = np.random.default_rng(0).integers(0, 256, (2 * params.features.batch_size, SIZE, SIZE, 3), np.uint8)
+    out = {"machine": machine(), "repeats": repeats, "features": {}, "rollout": {"guide_pick": {}}}
+    fp32, bf16 = matmul_peak(torch.float32, repeats), matmul_peak(torch.bfloat16, repeats)
+    out["peak"] = {"fp32_gflops": fp32["gflops"], "fp32_gflops_spread": fp32["gflops_spread"],
+                   "bf16_gflops": bf16["gflops"], "bf16_gflops_spread": bf16["gflops_spread"], "n": 2048}
+    print(f"peak: fp32 {fp32['gflops']:.0f}, bf16 {bf16['gflops']:.0f} GFLOP/s", flush=True)
+
+    world = cobot_grasp.world_settings(params.cobot_grasp)
+    jobs = [(seed, "bench", i, world.seen) for i in range(SCENES)]
+    scene = GuidePickScene(world_settings(params.guide_pick))
+    try:
+        scene.reset(seeding.rng(seed, "bench", "guide_pick"), 1.0, 10.0)
+        # One-process figures first, so that the pool's workers are not yet starting beside them.
+        out["render"] = {"guide_pick": guide_pick_render(scene, repeats),
+                         "cobot_grasp": cobot_render(world, jobs, repeats)}
+        with cobot_scenes.pool(world, POOL_WORKERS) as workers:
+            out["render"]["cobot_grasp"] |= pool_render(jobs, workers,
+                                                        out["render"]["cobot_grasp"]["images_per_second"], repeats)
+            out["rollout"]["cobot_grasp"] = cobot_rollout(jobs, workers, repeats)
+        print(f"render: guide_pick {out['render']['guide_pick']['images_per_second']:.1f} images/s, cobot_grasp "
+              f"{out['render']['cobot_grasp']['images_per_second']:.1f} (pool "
+              f"{out['render']['cobot_grasp']['pool_images_per_second']:.1f}); cobot_grasp "
+              f"{out['rollout']['cobot_grasp']['episodes_per_second']:.2f} episodes/s", flush=True)
+        for name in names:
+            entry, trunk = features(name, params.features, seed, images, repeats)
+            entry |= derived(entry, out["peak"])
+            out["features"][name] = entry
+            out["rollout"]["guide_pick"][name] = guide_pick_rollout(scene, trunk, seed, repeats)
+            print(f"{name}: {entry['images_per_second']:.1f} images/s ({entry['precision']}"
+                  f"{' compiled' if entry['compiled'] else ''}), {entry['speedup_vs_fp32_eager']:.1f}x fp32 eager "
+                  f"batch 1, {entry['ratio_vs_best_anchor']:.2f}x the best anchor, {entry['efficiency']:.0%} of peak; "
+                  f"guide_pick loop {out['rollout']['guide_pick'][name]['steps_per_second']:.2f} steps/s", flush=True)
+    finally:
+        scene.close()
+
+    pipeline = pipeline_floor(METRICS, {n: f["images_per_second"] for n, f in out["features"].items()},
+                              out["render"]["guide_pick"]["images_per_second"],
+                              out["render"]["cobot_grasp"]["pool_images_per_second"])
+    if pipeline is None:
+        out["pipeline_note"] = f"no {METRICS}: run dvc repro first for the pipeline's figures"
+    else:
+        out["pipeline"] = pipeline
+    store.write_json(OUT, out)
+    print(_table(out))
+    print(f"{OUT} written")
+    return out
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    main()

@@ -10,6 +10,7 @@ import math
 import numpy as np
 import torch
 
+from pickbench import seeding
 from pickbench.heads import GuidePickNet, ProjectionPickHead, SharedPart
 from pickbench.sim import xarm
 from pickbench.sim.camera import StereoCamera
@@ -89,12 +90,13 @@ class GuidePickPolicy:
         self.checkpoint = c
         self.kinematics = kinematics
         self.tuck = tuck_angles(kinematics)
-        self.net = GuidePickNet(c["channels"], tuple(c["pooled_size"]))
-        self.net.load_state_dict(c["guide_net"])
-        self.net.eval()
         rows, cols = len(c["cells_x"]), len(c["cells_y"])
         blank = torch.zeros(rows, cols, 2)
-        self.projection = ProjectionPickHead(c["channels"] // 2, blank, blank, c["yaw_bins"])
+        with seeding.torch_init(0):  # the initial weights are replaced by the checkpoint's; never a global draw
+            self.net = GuidePickNet(c["channels"], tuple(c["pooled_size"]))
+            self.projection = ProjectionPickHead(c["channels"] // 2, blank, blank, c["yaw_bins"])
+        self.net.load_state_dict(c["guide_net"])
+        self.net.eval()
         self.projection.load_state_dict(c["projection"])
         self.projection.eval()
         self.low, self.high = np.asarray(c["range_low"]), np.asarray(c["range_high"])

@@ -8,11 +8,13 @@ from __future__ import annotations
 from pathlib import Path
 
 import matplotlib
+import matplotlib.ticker
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from pickbench import store  # noqa: E402
+from pickbench import compare, store  # noqa: E402
+from pickbench.config import BACKBONES  # noqa: E402
 
 # Paper 1 (guide_pick), real robot: Table 2 (trials by initial distance), Table 1 (backbones), text.
 PAPER_GUIDE_PICK = {
@@ -24,7 +26,8 @@ PAPER_GUIDE_PICK = {
                "vgg16": {"memory_mb": 528, "epoch_s": 32, "test_mse": 13e-4},
                "vgg19": {"memory_mb": 549, "epoch_s": 32, "test_mse": 4e-4}},
 }
-GUIDE_PICK_BACKBONES = ("resnet50", "vgg16", "vgg19")
+# Paper 1's ranking by Table 1's test MSE (lower is better).
+PAPER_GUIDE_PICK_RANKING = sorted(PAPER_GUIDE_PICK["table1"], key=lambda b: PAPER_GUIDE_PICK["table1"][b]["test_mse"])
 # Paper 2 (cobot_grasp), real robot: seen (rubber duck, 200 episodes) / unseen (screwdriver, 100) accuracy and
 # Table 2's mean seconds per step on a CPU.
 PAPER_COBOT = {
@@ -33,7 +36,9 @@ PAPER_COBOT = {
     "mobilenet_v2": {"seen": 0.763, "unseen": 0.899, "forward_s": 0.141, "backward_s": 0.217},
     "mnasnet1_0": {"seen": 0.726, "unseen": 0.394, "forward_s": 0.156, "backward_s": 0.257},
 }
-COBOT_BACKBONES = tuple(PAPER_COBOT)
+PAPER_COBOT_EPISODES = {"seen": 200, "unseen": 100}
+# Paper 2's ranking by its total accuracy over both objects (weighted by its episodes).
+PAPER_COBOT_RANKING = sorted(PAPER_COBOT, key=lambda b: -sum(PAPER_COBOT[b][k] * n for k, n in PAPER_COBOT_EPISODES.items()))
 COBOT_HEADS = {
     "projection-rotation": "projection, wrist angles",
     "projection-fixed": "projection, fixed wrist (paper's action)",
@@ -77,7 +82,7 @@ def success_figure(metrics: dict, path: Path) -> None:
               for b in metrics["evaluate"]]
     distances = list(groups[0][1])
     paper = {d: {"success_rate": w / n} for d, (w, n) in PAPER_GUIDE_PICK["by_distance"].items()}
-    fig, ax = plt.subplots(figsize=(7.5, 4))
+    fig, ax = plt.subplots(figsize=(10, 4.2))
     width = 0.8 / (len(groups) + 1)
     for k, (label, by) in enumerate(groups):
         xs = [i + (k - len(groups) / 2) * width for i in range(len(distances))]
@@ -92,7 +97,7 @@ def success_figure(metrics: dict, path: Path) -> None:
     ax.set_ylabel("guide-and-pick success (%)")
     ax.set_ylim(0, 105)
     ax.set_xlabel("initial distance")
-    ax.legend(fontsize=8, loc="lower left")
+    ax.legend(fontsize=7, loc="lower left", ncol=2)
     ax.set_title("guide_pick: closed-loop success by initial distance (95 % Wilson intervals)")
     _save(fig, path)
 
@@ -154,11 +159,12 @@ def guide_pick_section(metrics: dict, decimals: int) -> tuple[list[str], list[di
     for b in ranked:
         t = train[b]
         ph = t["by_pick_head"]
-        ref = p["table1"][b]
+        ref = p["table1"].get(b)
         lines.append(f"| {b} | {_pct(t['guide_accuracy'], decimals)} | {ph['paper']['joint_mae_deg']:.2f} | "
                      f"{ph['projection']['joint_mae_deg']:.2f} | {ph['paper']['position_error_cm_median']:.1f} / "
                      f"{ph['projection']['position_error_cm_median']:.1f} | {t['pick_mse']:.2e} | "
-                     f"{t['epoch_seconds']:.2f} | {ref['test_mse']:.0e}, {ref['epoch_s']} |")
+                     f"{t['epoch_seconds']:.2f} | " + (f"{ref['test_mse']:.0e}, {ref['epoch_s']}" if ref else "not tested")
+                     + " |")
     lines.append(f"| *paper 1, real robot* | {_pct(p['guide_accuracy'], decimals)} | {p['pick_error_deg']} | | | | | |")
 
     lines += ["", "### Data and features", "",
@@ -169,23 +175,13 @@ def guide_pick_section(metrics: dict, decimals: int) -> tuple[list[str], list[di
         f = feats[b]
         lines.append(f"| {b} | {f['weights']} | {f['layer']} | {' x '.join(map(str, f['feature_shape']))} | "
                      f"{f['precision']}{' compiled' if f['compiled'] else ''} | {f['images_per_second']:.1f} |")
-    best = ranked[0]
-    overlap = [f"{a} and {b}" for a, b in zip(ranked, ranked[1:]) if ev[b]["ci95"][1] >= ev[a]["ci95"][0]]
-    lines += ["", f"Ranking here: {' > '.join(ranked)} (closed-loop total"
-              + (f"; the 95 % intervals of {', '.join(overlap)} overlap, so their order is not established by "
-                 f"these trials" if overlap else "") + "). The paper found VGG19 best of the three on "
-              f"its real robot with ImageNet weights; "
-              + ("the ranking matches." if best == "vgg19" else f"here {best} leads.")
-              + (" These trunks had random weights (no ImageNet file in TORCH_HOME), so the ranking says how well"
-                 " each architecture's random features carry position, not what ImageNet pretraining adds."
-                 if any(feats[b]["weights"] == "random" for b in ranked) else ""), ""]
     return lines, rows
 
 
 def cobot_sets_figure(metrics: dict, path: Path) -> None:
     """Seen / unseen success per backbone (primary head) with Wilson bars, beside the paper's real robot."""
     ev = metrics["evaluate"]
-    fig, ax = plt.subplots(figsize=(7.5, 4))
+    fig, ax = plt.subplots(figsize=(10, 4))
     width = 0.38
     for k, name in enumerate(("seen", "unseen")):
         xs = [i + (k - 0.5) * width for i in range(len(ev))]
@@ -194,9 +190,10 @@ def cobot_sets_figure(metrics: dict, path: Path) -> None:
         errors = [[100 * (e["success_rate"] - e["ci95"][0]) for e in entries],
                   [100 * (e["ci95"][1] - e["success_rate"]) for e in entries]]
         ax.bar(xs, rates, width, yerr=errors, capsize=3, label=f"{name} objects (ours)")
-        ax.scatter(xs, [100 * PAPER_COBOT[b][name] for b in ev], marker="_", s=400, color="black", zorder=3,
-                   label="paper 2, real robot" if k == 0 else None)
-    ax.set_xticks(range(len(ev)), [f"{b}\n({metrics['features'][b]['weights']})" for b in ev])
+        tested = [(x, b) for x, b in zip(xs, ev) if b in PAPER_COBOT]
+        ax.scatter([x for x, _ in tested], [100 * PAPER_COBOT[b][name] for _, b in tested], marker="_", s=400,
+                   color="black", zorder=3, label="paper 2, real robot" if k == 0 else None)
+    ax.set_xticks(range(len(ev)), [f"{b}\n({metrics['features'][b]['weights']})" for b in ev], fontsize=8)
     ax.set_ylabel("grasp success (%)")
     ax.set_ylim(0, 105)
     ax.legend(fontsize=8, loc="lower left")
@@ -241,9 +238,10 @@ def cobot_section(metrics: dict, decimals: int) -> tuple[list[str], list[dict]]:
     rows = []
     for b in ranked:
         by = ev[b]["by_object_set"]
-        ref = PAPER_COBOT[b]
+        ref = PAPER_COBOT.get(b)
         lines.append(f"| {b} | {feats[b]['weights']} | {_cell(by['seen'], decimals)} | {_cell(by['unseen'], decimals)} "
-                     f"| {_cell(ev[b], decimals)} | {_pct(ref['seen'], 1)} / {_pct(ref['unseen'], 1)} (ImageNet) |")
+                     f"| {_cell(ev[b], decimals)} | "
+                     + (f"{_pct(ref['seen'], 1)} / {_pct(ref['unseen'], 1)} (ImageNet)" if ref else "not tested") + " |")
         rows += [{"backbone": b, "weights": feats[b]["weights"], "head": primary, "object_set": name,
                   "success_rate": by[name]["success_rate"], "trials": by[name]["trials"],
                   "ci_low": by[name]["ci95"][0], "ci_high": by[name]["ci95"][1]} for name in by]
@@ -288,10 +286,11 @@ def cobot_section(metrics: dict, decimals: int) -> tuple[list[str], list[dict]]:
     for b in ranked:
         t = train[b]
         trunk = 2.0 / feats[b]["images_per_second"]
-        ref = PAPER_COBOT[b]
+        ref = PAPER_COBOT.get(b)
         lines.append(f"| {b} | " + " | ".join(_pct(t["by_head"][h]["train_success_rate"], decimals) for h in variants)
                      + f" | {t['final_loss']:.2e} | {t['forward_seconds']:.4f} / {t['backward_seconds']:.4f}; "
-                     f"{trunk:.3f} | {t['seconds']:.0f} | {ref['forward_s']} / {ref['backward_s']} |")
+                     f"{trunk:.3f} | {t['seconds']:.0f} | "
+                     + (f"{ref['forward_s']} / {ref['backward_s']}" if ref else "not tested") + " |")
     lines += ["", "![learning curves](figures/cobot_grasp_learning_curves.png)", ""]
 
     lines += ["### Data and features", "",
@@ -304,30 +303,170 @@ def cobot_section(metrics: dict, decimals: int) -> tuple[list[str], list[dict]]:
         f = feats[b]
         lines.append(f"| {b} | {f['weights']} | {f['layer']} | {' x '.join(map(str, f['feature_shape']))} | "
                      f"{f['precision']}{' compiled' if f['compiled'] else ''} | {f['images_per_second']:.1f} |")
-    best = ranked[0]
-    lines += ["", f"Ranking here: {' > '.join(ranked)} (total, head {primary}). Paper 2 found MobileNet best on its "
-              "real robot with ImageNet weights; " + ("the ranking matches." if best == "mobilenet_v2" else
-                                                       f"here {best} leads.")
-              + (" These trunks had random weights (no ImageNet file in TORCH_HOME)."
-                 if any(feats[b]["weights"] == "random" for b in ranked) else ""), ""]
+    return lines, rows
+
+
+def significance_lines(task: str, ranked: list[str], pairs: list[dict], decimals: int) -> list[str]:
+    """The paired test of every two backbones as a matrix in rank order: row minus column, Holm-adjusted p."""
+    by = {(r["a"], r["b"]): r for r in pairs}
+    lines = [f"### Which gaps are real ({task})", "",
+             "Every backbone ran the same trials (the same seeds), so "
+             "each pair is compared trial by trial: the exact McNemar test on the trials where exactly one of the two "
+             f"succeeded, with Holm's correction over the {len(pairs)} pairs (family-wise error {compare.ALPHA}). "
+             "Cell: row's success minus column's, in points, and the adjusted p; **bold** where the gap is "
+             "significant.", "",
+             "| | " + " | ".join(ranked[1:]) + " |", "|---|" + "---|" * (len(ranked) - 1)]
+    for i, a in enumerate(ranked[:-1]):
+        cells = []
+        for j, b in enumerate(ranked[1:], start=1):
+            if j <= i:
+                cells.append("")
+                continue
+            r = by.get((a, b)) or by[(b, a)]
+            diff = 100 * (r["rate_a"] - r["rate_b"]) * (1 if r["a"] == a else -1)
+            cell = f"{diff:+.{decimals}f}, " + ("p < 0.001" if r["p_holm"] < 0.001 else f"p = {r['p_holm']:.3f}")
+            cells.append(f"**{cell}**" if r["significant"] else cell)
+        lines.append(f"| {a} | " + " | ".join(cells) + " |")
+    significant = [r for r in pairs if r["significant"]]
+    if significant:
+        named = [f"{r['a']} {'>' if r['rate_a'] > r['rate_b'] else '<'} {r['b']}" for r in significant]
+        lines += ["", f"Significant: {', '.join(named)}. Every other gap of the {len(pairs)} is within what "
+                  "these trials can tell apart."]
+    else:
+        lines += ["", f"None of the {len(pairs)} gaps is significant: these trials do not tell the backbones apart."]
+    return lines + [""]
+
+
+def ranking_lines(ranked: list[str], paper_ranking: list[str], paper: str, random_weights: bool) -> list[str]:
+    """Our ranking beside the paper's, in a plain sentence on what differs."""
+    ours = [b for b in ranked if b in paper_ranking]
+    text = (f"Ranking here: {' > '.join(ranked)}. Of the backbones the paper compared, ours rank "
+            f"{' > '.join(ours)}; {paper} ranked them {' > '.join(paper_ranking)}: ")
+    if ours == paper_ranking:
+        text += "the same order."
+    else:
+        text += (f"the order differs. The paper's best, {paper_ranking[0]}, is number {ranked.index(paper_ranking[0]) + 1} "
+                 f"of {len(ranked)} here; our best of its set is {ours[0]}.")
+    if random_weights:
+        text += (" These trunks had random weights (no ImageNet file in TORCH_HOME), so the ranking says how well "
+                 "each architecture's random features carry position, not what ImageNet pretraining adds.")
+    return [text, ""]
+
+
+def cost_figure(guide: dict, cobot: dict, path: Path) -> None:
+    """Success against the trunk's speed (images/s of feature extraction), one panel per task."""
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    for ax, (task, metrics) in zip(axes, (("guide_pick", guide), ("cobot_grasp", cobot))):
+        for b, e in metrics["evaluate"].items():
+            speed = metrics["features"][b]["images_per_second"]
+            low, high = e["ci95"]
+            ax.errorbar([speed], [100 * e["success_rate"]], yerr=[[100 * (e["success_rate"] - low)],
+                        [100 * (high - e["success_rate"])]], fmt="o", capsize=3)
+            ax.annotate(b, (speed, 100 * e["success_rate"]), textcoords="offset points", xytext=(5, 4), fontsize=8)
+        ax.set_xscale("log")
+        ax.xaxis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax.set_xlabel("feature extraction, images / s (log scale)")
+        ax.set_title(task)
+    axes[0].set_ylabel("success (%, 95 % Wilson interval)")
+    fig.suptitle("Success against feature cost, same machine and precision settings")
+    _save(fig, path)
+
+
+def confusion_figure(train: dict, backbone: str, path: Path) -> None:
+    """The guiding head's confusion matrix on held-out episodes (rows: expert, columns: predicted)."""
+    confusion = train["guide_confusion"]
+    labels, matrix = confusion["labels"], confusion["matrix"]
+    fig, ax = plt.subplots(figsize=(5.5, 4.8))
+    ax.imshow([[v / max(1, sum(row)) for v in row] for row in matrix], cmap="Blues", vmin=0, vmax=1)
+    for i, row in enumerate(matrix):
+        for j, v in enumerate(row):
+            ax.text(j, i, str(v), ha="center", va="center", fontsize=8,
+                    color="white" if v > 0.6 * max(1, sum(row)) else "black")
+    ax.set_xticks(range(len(labels)), labels, rotation=45, ha="right", fontsize=8)
+    ax.set_yticks(range(len(labels)), labels, fontsize=8)
+    ax.set_xlabel("predicted")
+    ax.set_ylabel("expert")
+    ax.set_title(f"guide_pick guiding, held-out episodes: {backbone}")
+    _save(fig, path)
+
+
+def comparison_section(guide: dict, cobot: dict, decimals: int) -> tuple[list[str], list[dict]]:
+    """All backbones on both tasks in one table, ranked by their mean rank over the two tasks."""
+    ranks = {}
+    for task, metrics in (("guide_pick", guide), ("cobot_grasp", cobot)):
+        ev = metrics["evaluate"]
+        # ties share the better rank
+        ranks[task] = {b: 1 + sum(ev[o]["success_rate"] > ev[b]["success_rate"] for o in ev) for b in ev}
+    mean_rank = {b: sum(r[b] for r in ranks.values()) / len(ranks) for b in ranks["guide_pick"]}
+    order = sorted(mean_rank, key=lambda b: (mean_rank[b], ranks["guide_pick"][b]))
+    lines = ["## Backbone comparison across both tasks", "",
+             "The same frozen trunks, seeds, data and training budget on both tasks; each task's own evaluated "
+             "head. Rank 1 is the best success within the task. Images / s: the features stage's extraction rate on "
+             "this machine. Paper columns: the backbones each paper compared (real robot, ImageNet weights).", "",
+             "| backbone | weights | precision | guide_pick success | rank | cobot_grasp seen / unseen | cobot_grasp total "
+             "| rank | mean rank | images / s (guide_pick / cobot_grasp) | in paper |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    rows = []
+    for b in order:
+        g, c = guide["evaluate"][b], cobot["evaluate"][b]
+        fg, fc = guide["features"][b], cobot["features"][b]
+        sets = c["by_object_set"]
+        papers = [name for name, tested in (("1", b in PAPER_GUIDE_PICK["table1"]), ("2", b in PAPER_COBOT)) if tested]
+        lines.append(f"| {b} | {fg['weights']} | {fg['precision']} | {_cell(g, decimals)} | {ranks['guide_pick'][b]} | "
+                     f"{_pct(sets['seen']['success_rate'], decimals)} / {_pct(sets['unseen']['success_rate'], decimals)} "
+                     f"| {_cell(c, decimals)} | {ranks['cobot_grasp'][b]} | {mean_rank[b]:.1f} | "
+                     f"{fg['images_per_second']:.0f} / {fc['images_per_second']:.0f} | "
+                     f"{', '.join('paper ' + p for p in papers) or 'no'} |")
+        rows.append({"backbone": b, "weights": fg["weights"], "guide_pick_success_rate": g["success_rate"],
+                     "guide_pick_rank": ranks["guide_pick"][b], "cobot_grasp_success_rate": c["success_rate"],
+                     "cobot_grasp_rank": ranks["cobot_grasp"][b], "mean_rank": mean_rank[b],
+                     "guide_pick_images_per_second": fg["images_per_second"],
+                     "cobot_grasp_images_per_second": fc["images_per_second"]})
+    lines += ["", "![success against feature cost](figures/comparison_success_vs_cost.png)", ""]
     return lines, rows
 
 
 def write(root: Path, settings, profile: str) -> None:
     root = Path(root)
-    lines = ["# pickbench results", "",
-             f"Generated by `dvc repro` (stage `report`) from `reports/metrics/` on the `{profile}` profile. "
-             "The papers' numbers are their real-robot results, shown for reference.", ""]
     figures, plots = root / "reports" / "figures", root / "reports" / "plots" / "report"
-    metrics = load_metrics(root, "guide_pick", GUIDE_PICK_BACKBONES)
-    section, rows = guide_pick_section(metrics, settings.decimals)
-    lines += section
-    success_figure(metrics, figures / "guide_pick_success_by_distance.png")
+    guide = load_metrics(root, "guide_pick", BACKBONES)
+    cobot = load_metrics(root, "cobot_grasp", BACKBONES)
+    random_weights = any(m["features"][b]["weights"] == "random" for m in (guide, cobot) for b in BACKBONES)
+
+    overview, rows = comparison_section(guide, cobot, settings.decimals)
+    cost_figure(guide, cobot, figures / "comparison_success_vs_cost.png")
+    store.write_csv(plots / "comparison.csv", rows)
+
+    guide_lines, rows = guide_pick_section(guide, settings.decimals)
+    success_figure(guide, figures / "guide_pick_success_by_distance.png")
     store.write_csv(plots / "guide_pick_success_by_distance.csv", rows)
-    metrics = load_metrics(root, "cobot_grasp", COBOT_BACKBONES)
-    section, rows = cobot_section(metrics, settings.decimals)
-    lines += section
-    cobot_sets_figure(metrics, figures / "cobot_grasp_seen_unseen.png")
-    cobot_curves_figure(root, metrics, figures / "cobot_grasp_learning_curves.png")
+    ev = guide["evaluate"]
+    ranked = sorted(ev, key=lambda b: -ev[b]["success_rate"])
+    pairs = compare.pairwise(compare.outcomes(root, "guide_pick", ranked, {b: ev[b]["pick_head"] for b in ranked}))
+    guide_lines += significance_lines("guide_pick", ranked, pairs, settings.decimals)
+    guide_lines += ranking_lines(ranked, PAPER_GUIDE_PICK_RANKING, "paper 1's Table 1 (test MSE of the picking head)",
+                                 random_weights)
+    confusion_figure(guide["train"][ranked[0]], ranked[0], figures / "guide_pick_confusion.png")
+    guide_lines += ["Guiding confusion of the best backbone on held-out episodes:", "",
+                    "![guiding confusion](figures/guide_pick_confusion.png)", ""]
+    store.write_csv(plots / "guide_pick_pairwise.csv", pairs)
+
+    cobot_lines, rows = cobot_section(cobot, settings.decimals)
+    cobot_sets_figure(cobot, figures / "cobot_grasp_seen_unseen.png")
+    cobot_curves_figure(root, cobot, figures / "cobot_grasp_learning_curves.png")
     store.write_csv(plots / "cobot_grasp_by_object_set.csv", rows)
+    ev = cobot["evaluate"]
+    ranked = sorted(ev, key=lambda b: -ev[b]["success_rate"])
+    pairs = compare.pairwise(compare.outcomes(root, "cobot_grasp", ranked, {b: ev[b]["head"] for b in ranked}))
+    cobot_lines += significance_lines("cobot_grasp", ranked, pairs, settings.decimals)
+    cobot_lines += ranking_lines(ranked, PAPER_COBOT_RANKING,
+                                 "paper 2's real robot (accuracy over its seen and unseen episodes)", random_weights)
+    store.write_csv(plots / "cobot_grasp_pairwise.csv", pairs)
+
+    lines = ["# pickbench results", "",
+             f"Generated by `dvc repro` (stage `report`) from `reports/metrics/` and the per-trial outcomes in "
+             f"`reports/plots/evaluate/`, on the `{profile}` profile. The papers' numbers are their real-robot "
+             "results, shown for reference.", ""]
+    lines += overview + guide_lines + cobot_lines
     store.atomic_write_bytes(root / "reports" / "README.md", ("\n".join(lines) + "\n").encode())

@@ -1,6 +1,10 @@
 """Shared fixtures: the repository root and a scene of the guide_pick world as committed in conf/."""
 from __future__ import annotations
 
+import os
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -38,3 +42,67 @@ def scene(world):
     s = GuidePickScene(world)
     yield s
     s.close()
+
+
+def run(cmd, cwd, env=None):
+    done = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True)
+    assert done.returncode == 0, f"{' '.join(cmd)} failed:\n{done.stdout[-3000:]}\n{done.stderr[-3000:]}"
+    return done.stdout
+
+
+def fresh_copy(root: Path, dest: Path, *overrides: str) -> Path:
+    """A copy of the working tree (tracked and untracked-but-not-ignored files) as a fresh git repo, without
+    dvc.lock or reports, with params.yaml composed on the tiny profile (and the overrides)."""
+    listed = run(["git", "ls-files", "--cached", "--others", "--exclude-standard"], root).splitlines()
+    for name in listed:
+        src = root / name
+        if src.is_file():
+            (dest / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dest / name)
+    for generated in ("dvc.lock", "reports"):
+        if (dest / generated).is_dir():
+            shutil.rmtree(dest / generated)
+        elif (dest / generated).exists():
+            (dest / generated).unlink()
+    git = ["git", "-c", "user.email=test@pickbench", "-c", "user.name=test"]
+    run(["git", "init", "-q"], dest)
+    run(git + ["add", "-A"], dest)
+    run(git + ["commit", "-q", "-m", "copy"], dest)
+    run([sys.executable, "-m", "pickbench.params", "profile=tiny", *overrides], dest)
+    return dest
+
+
+def untimed(value):
+    """A metrics value without its timing keys (names ending in seconds or per_second)."""
+    if isinstance(value, dict):
+        return {k: untimed(v) for k, v in value.items() if not k.endswith(("seconds", "per_second"))}
+    return value
+
+
+def stage_result(repo: Path, stage: str) -> dict:
+    """What a stage produced, from dvc.lock: data outputs by hash, metrics JSON without timings."""
+    import json
+
+    import yaml
+
+    out = {}
+    for entry in yaml.safe_load((repo / "dvc.lock").read_text())["stages"][stage]["outs"]:
+        path = entry["path"]
+        out[path] = untimed(json.loads((repo / path).read_text())) if path.endswith(".json") else entry["md5"]
+    return out
+
+
+@pytest.fixture(scope="session")
+def repo(root, tmp_path_factory) -> Path:
+    return fresh_copy(root, tmp_path_factory.mktemp("clone") / "pickbench")
+
+
+@pytest.fixture(scope="session")
+def env():
+    return {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
+
+
+@pytest.fixture(scope="session")
+def reproduced(repo, env) -> Path:
+    run(["dvc", "repro"], repo, env)
+    return repo

@@ -1,9 +1,16 @@
 """Same params, same results: whatever the number of worker processes, and never a demo's seed in evaluation."""
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import random
+import shutil
 
 import numpy as np
+import pytest
+import torch
+
+from conftest import fresh_copy, run, stage_result
 
 from pickbench import cobot_scenes, config, demos, rollout, seeding, store
 from pickbench.sim import cobot_grasp
@@ -55,3 +62,63 @@ def test_cobot_evaluation_scenes_never_repeat_a_demo_scene(paper_params):
         scenes = {tuple(seeding.rng(evaluate_seed, cobot_rollout.STAGE, cobot_scenes.TASK, i).integers(0, 2**62, 4))
                   for i in range(300)}
         assert cobot_rollout.STAGE != "demos" and not demo & scenes
+
+
+@contextlib.contextmanager
+def global_rngs_untouched():
+    """Fails when the block draws from Python's, numpy's or torch's global generator (every draw must come from
+    a generator seeded from (seed, stage, task, index), so that a result never depends on what ran before)."""
+    random.seed(1234)
+    np.random.seed(1234)
+    torch.manual_seed(1234)
+    python, numpy_state, torch_state = random.getstate(), np.random.get_state(), torch.get_rng_state()
+    yield
+    assert random.getstate() == python, "a draw from Python's global random"
+    assert np.array_equal(np.random.get_state()[1], numpy_state[1]) and np.random.get_state()[2] == numpy_state[2], \
+        "a draw from numpy's global generator (np.random.<function>)"
+    assert torch.equal(torch.get_rng_state(), torch_state), "a draw from torch's global generator (no generator=)"
+
+
+# The stages' main processes, on the tiny copy's data (the worker processes start fresh under spawn: a global
+# draw there would show in the 1-versus-2-workers tests above).
+IN_PROCESS = [("features", "cobot_grasp", "mnasnet1_0", ["data/demos/cobot_grasp"]),
+              ("train", "cobot_grasp", "mnasnet1_0", ["data/demos/cobot_grasp", "data/features/cobot_grasp/mnasnet1_0"]),
+              ("evaluate", "cobot_grasp", "mnasnet1_0", ["data/features/cobot_grasp/mnasnet1_0",
+                                                         "data/models/cobot_grasp/mnasnet1_0.pt"]),
+              ("train", "guide_pick", "mobilenet_v2", ["data/demos/guide_pick", "data/features/guide_pick/mobilenet_v2"]),
+              ("evaluate", "guide_pick", "mobilenet_v2", ["data/features/guide_pick/mobilenet_v2",
+                                                          "data/models/guide_pick/mobilenet_v2.pt"])]
+
+
+@pytest.mark.parametrize("stage,task,backbone,inputs", IN_PROCESS, ids=[f"{s}-{t}" for s, t, _, _ in IN_PROCESS])
+def test_no_stage_draws_from_a_global_generator(stage, task, backbone, inputs, reproduced, root, tmp_path,
+                                                monkeypatch):
+    import importlib
+
+    for path in inputs:
+        (tmp_path / path).parent.mkdir(parents=True, exist_ok=True)
+        copy = shutil.copytree if (reproduced / path).is_dir() else shutil.copy2
+        copy(reproduced / path, tmp_path / path)
+    shutil.copy2(reproduced / "params.yaml", tmp_path / "params.yaml")
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.syspath_prepend(str(root))  # the stages package
+    main = importlib.import_module(f"stages.{stage}").main
+    with global_rngs_untouched():
+        main(task, backbone)
+
+
+# One branch of each task. This file runs before test_interrupt.py and test_pipeline.py (pytest's file order),
+# which rerun or change stages of the reproduced copy.
+BRANCHES = ["demos@guide_pick", "features@guide_pick-mobilenet_v2", "train@guide_pick-mobilenet_v2",
+            "evaluate@guide_pick-mobilenet_v2", "demos@cobot_grasp", "features@cobot_grasp-mnasnet1_0",
+            "train@cobot_grasp-mnasnet1_0", "evaluate@cobot_grasp-mnasnet1_0"]
+
+
+def test_a_second_fresh_copy_with_one_worker_gives_the_same_results(reproduced, root, env, tmp_path):
+    """The tiny pipeline again, in another fresh copy, with one worker process where the first had two: every
+    output byte-identical and every metric equal, timings aside."""
+    second = fresh_copy(root, tmp_path / "pickbench", "demos.guide_pick.workers=1", "demos.cobot_grasp.workers=1",
+                        "evaluate.cobot_grasp.workers=1")
+    run(["dvc", "repro", "evaluate@guide_pick-mobilenet_v2", "evaluate@cobot_grasp-mnasnet1_0"], second, env)
+    for stage in BRANCHES:
+        assert stage_result(second, stage) == stage_result(reproduced, stage), f"{stage} differs"

@@ -2,57 +2,14 @@
 from __future__ import annotations
 
 import json
-import os
-import shutil
-import subprocess
-import sys
-from pathlib import Path
+import re
 
 import pytest
 import yaml
 
-BACKBONES = ("resnet50", "vgg16", "vgg19")
-COBOT_BACKBONES = ("mobilenet_v2", "densenet121", "resnext50_32x4d", "mnasnet1_0")
+from conftest import run
 
-
-def _run(cmd, cwd, env=None):
-    done = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True)
-    assert done.returncode == 0, f"{' '.join(cmd)} failed:\n{done.stdout[-3000:]}\n{done.stderr[-3000:]}"
-    return done.stdout
-
-
-@pytest.fixture(scope="module")
-def repo(root, tmp_path_factory) -> Path:
-    """A copy of the working tree (tracked and untracked-but-not-ignored files), as a fresh git repo."""
-    dest = tmp_path_factory.mktemp("clone") / "pickbench"
-    listed = _run(["git", "ls-files", "--cached", "--others", "--exclude-standard"], root).splitlines()
-    for name in listed:
-        src = root / name
-        if src.is_file():
-            (dest / name).parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(src, dest / name)
-    for generated in ("dvc.lock", "reports"):
-        if (dest / generated).is_dir():
-            shutil.rmtree(dest / generated)
-        elif (dest / generated).exists():
-            (dest / generated).unlink()
-    git = ["git", "-c", "user.email=test@pickbench", "-c", "user.name=test"]
-    _run(["git", "init", "-q"], dest)
-    _run(git + ["add", "-A"], dest)
-    _run(git + ["commit", "-q", "-m", "copy"], dest)
-    _run([sys.executable, "-m", "pickbench.params", "profile=tiny"], dest)
-    return dest
-
-
-@pytest.fixture(scope="module")
-def env():
-    return {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
-
-
-@pytest.fixture(scope="module")
-def reproduced(repo, env) -> Path:
-    _run(["dvc", "repro"], repo, env)
-    return repo
+from pickbench.config import BACKBONES  # every backbone runs on both tasks
 
 
 def _metrics(repo, stage, name):
@@ -90,7 +47,7 @@ def test_cobot_demos_metrics(reproduced):
     assert demos["expert_success_rate"] >= 0.9 and sum(demos["oracle_outcomes"].values()) == 24
 
 
-@pytest.mark.parametrize("backbone", COBOT_BACKBONES)
+@pytest.mark.parametrize("backbone", BACKBONES)
 def test_cobot_features_train_and_evaluate_metrics(reproduced, backbone):
     f = _metrics(reproduced, "features", f"cobot_grasp-{backbone}")
     assert f["weights"] in ("imagenet", "random") and f["dtype"] == "float16" and f["samples"] == 24
@@ -109,23 +66,39 @@ def test_cobot_features_train_and_evaluate_metrics(reproduced, backbone):
 
 def test_report_shows_every_backbone_beside_the_paper(reproduced):
     text = (reproduced / "reports" / "README.md").read_text()
+    overview = text.split("## Backbone comparison across both tasks")[1].split("\n## ")[0]
     for backbone in BACKBONES:
-        assert f"| {backbone} |" in text
+        assert f"| {backbone} |" in overview
     assert "paper 1, real robot" in text and "43/55" in text
-    for backbone in COBOT_BACKBONES:
-        assert f"| {backbone} |" in text
     assert "76.3 % / 89.9 %" in text  # paper 2's MobileNet, seen / unseen
-    for name in ("guide_pick_success_by_distance", "cobot_grasp_seen_unseen", "cobot_grasp_learning_curves"):
+    assert text.count("not tested") >= 2 * 3  # each paper's table marks the backbones it did not compare
+    for task in ("guide_pick", "cobot_grasp"):
+        assert f"### Which gaps are real ({task})" in text
+    for name in ("comparison_success_vs_cost", "guide_pick_success_by_distance", "guide_pick_confusion",
+                 "cobot_grasp_seen_unseen", "cobot_grasp_learning_curves"):
         assert (reproduced / "reports" / "figures" / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
+        assert f"figures/{name}.png" in text
+
+
+@pytest.mark.parametrize("task", ["guide_pick", "cobot_grasp"])
+def test_report_pairwise_tests_read_the_per_trial_outcomes(reproduced, task):
+    import pandas as pd
+
+    pairs = pd.read_csv(reproduced / "reports" / "plots" / "report" / f"{task}_pairwise.csv")
+    assert len(pairs) == len(BACKBONES) * (len(BACKBONES) - 1) // 2
+    trials = len(pd.read_csv(reproduced / "reports" / "plots" / "evaluate" / f"{task}-{BACKBONES[0]}.csv"))
+    assert ((pairs["a_only"] + pairs["b_only"]) <= trials).all()
+    assert ((pairs["p_holm"] >= pairs["p"]) & (pairs["p_holm"] <= 1)).all()
 
 
 def test_repro_is_then_up_to_date_and_a_head_change_reruns_only_its_branch(reproduced, env):
-    assert "up to date" in _run(["dvc", "status"], reproduced, env)
-    params = reproduced / "params.yaml"
-    data = yaml.safe_load(params.read_text())
-    data["train"]["guide_pick"]["lr"] = 0.002
-    params.write_text(yaml.safe_dump(data, sort_keys=False))
-    status = _run(["dvc", "status"], reproduced, env)
-    for backbone in BACKBONES:
-        assert f"train@guide_pick-{backbone}" in status
-    assert "demos@" not in status and "features@" not in status and "cobot_grasp" not in status
+    """Last in this file: it changes the copy's params through an experiment, as a user would."""
+    assert "up to date" in run(["dvc", "status"], reproduced, env)
+    out = run(["dvc", "exp", "run", "-n", "lr-test", "-S", "profile=tiny", "-S", "train.guide_pick.lr=0.002"],
+               reproduced, env)
+    ran = set(re.findall(r"Running stage '([^']+)'", out))
+    expected = {f"{stage}@guide_pick-{backbone}" for stage in ("train", "evaluate") for backbone in BACKBONES}
+    assert ran == expected | {"report"}, f"unexpected stages ran: {sorted(ran ^ (expected | {'report'}))}"
+    assert yaml.safe_load((reproduced / "params.yaml").read_text())["train"]["guide_pick"]["lr"] == 0.002
+    shown = run(["dvc", "exp", "show", "--md", "--no-pager"], reproduced, env)
+    assert "lr-test" in shown

@@ -159,7 +159,8 @@ def train(demos_dir, features_dir, settings, camera, object_names, seed: int, me
 
         # The projection picking head on the raw maps.
         xs, ys, grid_left, grid_right = floor_grid(camera, settings.grid_cell)
-        head = ProjectionPickHead(channels // 2, grid_left, grid_right, settings.yaw_bins)
+        with seeding.torch_init(seeding.torch_seed(seed, STAGE, TASK, 3)):
+            head = ProjectionPickHead(channels // 2, grid_left, grid_right, settings.yaw_bins)
         cell_i = np.clip(np.rint((data.grasp[:, 0] - xs[0]) / settings.grid_cell), 0, len(xs) - 1).astype(int)
         cell_j = np.clip(np.rint((data.grasp[:, 1] - ys[0]) / settings.grid_cell), 0, len(ys) - 1).astype(int)
         # A soft target around the true grasp (sd one cell), so that near misses cost less than far ones.

@@ -8,6 +8,8 @@ import time
 import torch
 from tqdm import tqdm
 
+from pickbench import seeding
+
 
 class TrainingError(FloatingPointError):
     """A loss that became NaN or exploded; the message says where and what to try."""
@@ -31,24 +33,27 @@ def fit(model: torch.nn.Module, parameters, batch_loss, held_out_loss, n_train: 
     best, best_state, stale, seconds = math.inf, copy.deepcopy(model.state_dict()), 0, []
     history = []
     bar = tqdm(range(epochs), desc=desc, unit="epoch")
-    for epoch in bar:
-        model.train()
-        start = time.perf_counter()
-        total = 0.0
-        for batch in torch.randperm(n_train, generator=generator).split(batch_size):
-            total += step(optimiser, batch_loss(batch), f"{desc}: epoch {epoch + 1}", "train.*.lr", lr) * len(batch)
-        seconds.append(time.perf_counter() - start)
-        model.eval()
-        with torch.no_grad():
-            held = float(held_out_loss())
-        history.append({"epoch": epoch + 1, "train_loss": total / n_train, "held_out_loss": held})
-        bar.set_postfix(train=f"{total / n_train:.4f}", held_out=f"{held:.4f}")
-        if held < best - 1e-7:
-            best, best_state, stale = held, copy.deepcopy(model.state_dict()), 0
-        else:
-            stale += 1
-            if stale >= patience:
-                break
+    # Dropout draws its masks from torch's global generator: seed that from this head's own generator for the
+    # loop and restore it afterwards, so that the result never depends on what ran before in the process.
+    with seeding.torch_init(int(torch.randint(0, 2**62, (1,), generator=generator))):
+        for epoch in bar:
+            model.train()
+            start = time.perf_counter()
+            total = 0.0
+            for batch in torch.randperm(n_train, generator=generator).split(batch_size):
+                total += step(optimiser, batch_loss(batch), f"{desc}: epoch {epoch + 1}", "train.*.lr", lr) * len(batch)
+            seconds.append(time.perf_counter() - start)
+            model.eval()
+            with torch.no_grad():
+                held = float(held_out_loss())
+            history.append({"epoch": epoch + 1, "train_loss": total / n_train, "held_out_loss": held})
+            bar.set_postfix(train=f"{total / n_train:.4f}", held_out=f"{held:.4f}")
+            if held < best - 1e-7:
+                best, best_state, stale = held, copy.deepcopy(model.state_dict()), 0
+            else:
+                stale += 1
+                if stale >= patience:
+                    break
     model.load_state_dict(best_state)
     return {"epochs": len(history), "best_held_out_loss": best, "epoch_seconds": sum(seconds) / len(seconds),
             "history": history}

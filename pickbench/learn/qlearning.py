@@ -226,8 +226,9 @@ def heads_from_checkpoint(checkpoint: dict, world: CobotWorld) -> dict[str, QMap
     """The trained heads of a checkpoint, ready to act (eval mode)."""
     out = {}
     for variant, state in checkpoint["heads"].items():
-        head = QMapHead(checkpoint["channels"], variant.split("-")[0],
-                        *grids_for(world, checkpoint["yaws"][variant]), checkpoint["width"])
+        with seeding.torch_init(0):  # the initial weights are replaced by the checkpoint's; never a global draw
+            head = QMapHead(checkpoint["channels"], variant.split("-")[0],
+                            *grids_for(world, checkpoint["yaws"][variant]), checkpoint["width"])
         head.load_state_dict(state)
         out[variant] = head.eval()
     return out

@@ -1,0 +1,86 @@
+"""pickbench.bench's arithmetic and counting (never its speeds)."""
+from __future__ import annotations
+
+import json
+
+import pytest
+import torch
+from torch import nn
+
+from pickbench import bench
+
+
+def test_machine_keys():
+    m = bench.machine()
+    assert set(m) == {"cpu", "threads", "amx", "avx512_bf16", "torch"}
+    assert m["threads"] == torch.get_num_threads()
+    assert isinstance(m["amx"], bool) and isinstance(m["avx512_bf16"], bool)
+
+
+def test_conv_flops_are_exact():
+    # 2 FLOPs per multiply-add: 2 * Cin * Cout * k * k * H_out * W_out (no bias counted).
+    conv = nn.Conv2d(3, 8, kernel_size=3, padding=1, bias=False)
+    assert bench.gflops_per_image(conv, size=16) * 1e9 == pytest.approx(2 * 3 * 8 * 3 * 3 * 16 * 16)
+
+
+def test_rate_median_and_spread():
+    r = bench.rate("images_per_second", 10, [2.0, 1.0, 4.0])
+    assert r == {"images_per_second": 5.0, "images_per_second_spread": [2.5, 10.0]}
+
+
+def _entry(precision):
+    return {"images_per_second": 100.0, "gflops_per_image": 2.0, "precision": precision,
+            "anchors": {"fp32_eager_images_per_second": 10.0, "fp32_eager_images_per_second_spread": [9.0, 11.0],
+                        "fp32_eager_batched_images_per_second": 20.0,
+                        "bf16_eager_batched_images_per_second": None,
+                        "bf16_compiled_frozen_images_per_second": 125.0,
+                        "bf16_compiled_frozen_images_per_second_spread": [1.0, 1000.0]}}
+
+
+def test_derived_figures():
+    peak = {"fp32_gflops": 400.0, "bf16_gflops": 1000.0}
+    bf16 = bench.derived(_entry("bf16"), peak)
+    assert bf16["gflops"] == 200.0
+    assert bf16["efficiency"] == pytest.approx(0.2)  # against the bf16 peak
+    assert bf16["speedup_vs_fp32_eager"] == 10.0
+    assert bf16["ratio_vs_best_anchor"] == 0.8  # 100 / 125: spreads and nulls are not anchors
+    assert bench.derived(_entry("fp32"), peak)["efficiency"] == pytest.approx(0.5)
+
+
+def _write(path, data):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(data))
+
+
+def test_pipeline_floor(tmp_path):
+    m = tmp_path / "metrics"
+    _write(m / "demos/guide_pick.json", {"samples": 100, "episodes": 10, "seconds": 60.0})
+    _write(m / "demos/cobot_grasp.json", {"samples": 50, "episodes": 50, "seconds": 30.0})
+    _write(m / "features/guide_pick-vgg16.json", {"samples": 100, "seconds": 120.0})
+    _write(m / "features/cobot_grasp-vgg16.json", {"samples": 50, "seconds": 30.0})
+    _write(m / "features/cobot_grasp-resnet50.json", {"samples": 50, "seconds": 30.0})
+    _write(m / "train/guide_pick-vgg16.json", {"epoch_seconds": 1.0})  # no "seconds"
+    _write(m / "train/cobot_grasp-vgg16.json", {"seconds": 90.0})
+    _write(m / "evaluate/guide_pick-vgg16.json", {"trials": 5, "steps_mean": 3.0, "seconds": 60.0})
+    _write(m / "evaluate/cobot_grasp-vgg16.json", {"trials": 25, "seconds": 60.0})
+    out = bench.pipeline_floor(m, {"vgg16": 10.0}, guide_pick_images_per_second=4.0, cobot_images_per_second=2.0)
+    assert out["paper_repro_minutes"] == pytest.approx((60 + 30 + 120 + 30 + 30 + 90 + 60 + 60) / 60)
+    assert out["missing"] == ["train/guide_pick-vgg16"]
+    assert out["unmeasured"] == ["features/cobot_grasp-resnet50"]
+    features_s = (2 * 100 + 2 * 50) / 10.0  # vgg16's files only
+    guide = 2 * 100 + 2 * 5 * (3 + 1)  # demos pairs, then a pair per step and one at the stop
+    cobot = 2 * (50 + 25)  # RGB + depth of every demo and evaluation scene
+    assert out["guide_pick_render_images"] == guide and out["cobot_render_images"] == cobot
+    assert out["floor_minutes"] == pytest.approx((features_s + guide / 4.0 + cobot / 2.0) / 60)
+    assert out["source"] == "reports/metrics (the last dvc repro)"
+
+
+def test_pipeline_floor_without_metrics(tmp_path):
+    assert bench.pipeline_floor(tmp_path / "none", {}, 1.0, 1.0) is None
+
+
+def test_warm_up_runs_until_calls_stop_getting_faster():
+    import time
+
+    durations = iter([0.2, 0.02, 0.02, 0.02, 0.02])
+    assert bench.warm_up(lambda: time.sleep(next(durations))) == 3

@@ -1,0 +1,141 @@
+"""Bad input, answered as a newcomer needs: the real command exits non-zero with a message that says what is
+wrong and what would be valid, no traceback, and nothing in the working folder changed. The README's
+troubleshooting table shows every one of these messages (checked here).
+
+Each case runs in its own folder holding the tiny profile's params.yaml (with the case's edit) and only the
+data the command reads, copied from the tiny pipeline's reproduced copy.
+"""
+from __future__ import annotations
+
+import argparse
+import hashlib
+import os
+import re
+import shutil
+import subprocess
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pytest
+import yaml
+
+COBOT = "data/demos/cobot_grasp"
+COBOT_FEATURES = "data/features/cobot_grasp/mnasnet1_0"
+COBOT_MODEL = "data/models/cobot_grasp/mnasnet1_0.pt"
+
+
+@dataclass
+class Case:
+    command: list[str]  # python -m <module> <args>
+    message: str  # what stderr must say; the README's troubleshooting table shows it too
+    params: dict = field(default_factory=dict)  # dotted key -> value, set in params.yaml
+    data: tuple[str, ...] = ()  # paths copied from the reproduced tiny copy
+    damage: object = None  # (work folder) -> None: breaks a copied file
+
+
+def _truncate_first_shard(work: Path) -> None:
+    shard = work / COBOT / "shard-0000.npz"
+    shard.write_bytes(shard.read_bytes()[: shard.stat().st_size // 2])
+
+
+def _garbage_model(work: Path) -> None:
+    (work / COBOT_MODEL).write_bytes(b"not a checkpoint")
+
+
+def _model_that_runs_code(work: Path) -> None:
+    import torch
+
+    torch.save({"head": argparse.Namespace(note="unpickling this would run code")}, work / COBOT_MODEL)
+
+
+TRAIN, EVALUATE, DEMOS, FEATURES = "stages.train", "stages.evaluate", "stages.demos", "stages.features"
+COBOT_TRAIN = [TRAIN, "cobot_grasp", "mnasnet1_0"]
+COBOT_EVALUATE = [EVALUATE, "cobot_grasp", "mnasnet1_0"]
+CASES = {
+    "unknown task": Case([TRAIN, "pick_anything", "vgg16"],
+                         "unknown task 'pick_anything'; valid tasks: guide_pick, cobot_grasp"),
+    "unknown backbone": Case([FEATURES, "guide_pick", "alexnet"], "unknown backbone 'alexnet'; valid backbones: "),
+    "unknown profile": Case(["pickbench.params", "profile=fast"], "unknown profile 'fast'; valid profiles: paper, tiny"),
+    "misspelt key": Case([EVALUATE, "guide_pick", "vgg16"],
+                         "params: evaluate.guide_pick.trials: unknown key; valid keys of evaluate.guide_pick: ",
+                         {"evaluate.guide_pick.trials": 3}),
+    "wrong type": Case(COBOT_TRAIN, "params: train.cobot_grasp.lr: expected a number, got 'fast'",
+                       {"train.cobot_grasp.lr": "fast"}, (COBOT, COBOT_FEATURES)),
+    "negative count": Case([EVALUATE, "guide_pick", "vgg16"],
+                           "params: evaluate.guide_pick.trials_per_distance: -1 is out of range; valid: 1 to ",
+                           {"evaluate.guide_pick.trials_per_distance": -1}),
+    "probability above 1": Case([DEMOS, "guide_pick"],
+                                "params: demos.guide_pick.noise_prob: 1.5 is out of range; valid: 0.0 to 1.0",
+                                {"demos.guide_pick.noise_prob": 1.5}),
+    "empty object set": Case([DEMOS, "cobot_grasp"], "params: cobot_grasp.unseen: expected a non-empty list",
+                             {"cobot_grasp.unseen": []}),
+    "objects in both sets": Case([DEMOS, "cobot_grasp"],
+                                 "params: cobot_grasp: the seen and unseen object sets share duck; they must not mix",
+                                 {"cobot_grasp.unseen": ["duck"]}),
+    "grid too coarse": Case([DEMOS, "cobot_grasp"], "params: cobot_grasp.grid_cells: 8 cells over ",
+                            {"cobot_grasp.grid_cells": 8}),
+    "missing demos": Case([FEATURES, "cobot_grasp", "mnasnet1_0"],
+                          f"{COBOT}/manifest.json is missing (the shard manifest); run the stage that writes it"),
+    "truncated shard": Case([FEATURES, "cobot_grasp", "mnasnet1_0"],
+                            f"{COBOT}/shard-0000.npz is truncated or corrupt (checksum differs from manifest.json)",
+                            data=(COBOT,), damage=_truncate_first_shard),
+    "missing model": Case(COBOT_EVALUATE, f"{COBOT_MODEL} is missing; run the train stage that writes it",
+                          data=(COBOT_FEATURES,)),
+    "corrupt model": Case(COBOT_EVALUATE, f"{COBOT_MODEL} does not load as a safe checkpoint (weights_only=True)",
+                          data=(COBOT_FEATURES, COBOT_MODEL), damage=_garbage_model),
+    "model that runs code": Case(COBOT_EVALUATE,
+                                 f"{COBOT_MODEL} does not load as a safe checkpoint (weights_only=True)",
+                                 data=(COBOT_FEATURES, COBOT_MODEL), damage=_model_that_runs_code),
+    "exploding loss": Case(COBOT_TRAIN, "the loss became ", {"train.cobot_grasp.lr": 1.0},
+                           (COBOT, COBOT_FEATURES)),
+}
+
+
+def _snapshot(folder: Path) -> dict[str, str]:
+    return {str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest()
+            for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def _set(data: dict, dotted: str, value) -> None:
+    *parents, last = dotted.split(".")
+    for key in parents:
+        data = data[key]
+    data[last] = value
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_bad_input_stops_with_a_clear_message_and_changes_nothing(name, reproduced, root, tmp_path):
+    case = CASES[name]
+    work = tmp_path / "work"
+    work.mkdir()
+    params = yaml.safe_load((reproduced / "params.yaml").read_text())
+    for key, value in case.params.items():
+        _set(params, key, value)
+    (work / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+    shutil.copytree(root / "conf", work / "conf")
+    for path in case.data:
+        copy = shutil.copytree if (reproduced / path).is_dir() else shutil.copy2
+        (work / path).parent.mkdir(parents=True, exist_ok=True)
+        copy(reproduced / path, work / path)
+    if case.damage:
+        case.damage(work)
+    before = _snapshot(work)
+
+    env = {**os.environ, "PYTHONPATH": str(root)}
+    done = subprocess.run([sys.executable, "-m", *case.command], cwd=work, env=env, capture_output=True, text=True,
+                          timeout=600)
+    assert done.returncode != 0, f"{name}: exited 0\n{done.stdout[-2000:]}"
+    assert "Traceback" not in done.stderr, f"{name}: a traceback instead of a message:\n{done.stderr[-3000:]}"
+    assert case.message in done.stderr, f"{name}: expected {case.message!r} in:\n{done.stderr[-2000:]}"
+    assert _snapshot(work) == before, f"{name}: the failed command changed files"
+
+
+def test_the_readme_troubleshooting_table_shows_every_message(root):
+    readme = (root / "README.md").read_text()
+    table = readme.split("## Troubleshooting", 1)[1]
+    shown = [re.sub(r"[^a-z0-9]+", " ", row.lower()) for row in table.splitlines() if row.startswith("| `")]
+    for name, case in CASES.items():
+        wanted = re.sub(r"[^a-z0-9]+", " ", case.message.lower()).strip()
+        # The README shows the message with this repository's example names; its words must be there.
+        assert any(wanted in row for row in shown), f"the README's troubleshooting table lacks {name!r}: {case.message}"
