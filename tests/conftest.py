@@ -73,9 +73,10 @@ def fresh_copy(root: Path, dest: Path, *overrides: str) -> Path:
 
 
 def untimed(value):
-    """A metrics value without its timing keys (names ending in seconds or per_second)."""
+    """A metrics value without its timing keys (names that measure seconds: ending in per_second, or holding
+    'seconds', as policy_seconds_per_scene does)."""
     if isinstance(value, dict):
-        return {k: untimed(v) for k, v in value.items() if not k.endswith(("seconds", "per_second"))}
+        return {k: untimed(v) for k, v in value.items() if "seconds" not in k and not k.endswith("per_second")}
     return value
 
 
