@@ -72,6 +72,14 @@ def fresh_copy(root: Path, dest: Path, *overrides: str) -> Path:
     return dest
 
 
+def copy_paths(source: Path, dest: Path, paths) -> None:
+    """Copy files and folders, each to the same relative path under dest."""
+    for path in paths:
+        (dest / path).parent.mkdir(parents=True, exist_ok=True)
+        copy = shutil.copytree if (source / path).is_dir() else shutil.copy2
+        copy(source / path, dest / path)
+
+
 def untimed(value):
     """A metrics value without its timing keys (names that measure seconds: ending in per_second, or holding
     'seconds', as policy_seconds_per_scene does)."""

@@ -4,13 +4,12 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import random
-import shutil
 
 import numpy as np
 import pytest
 import torch
 
-from conftest import fresh_copy, run, stage_result
+from conftest import copy_paths, fresh_copy, run, stage_result
 
 from pickbench import cobot_scenes, config, demos, rollout, seeding, store
 from pickbench.sim import cobot_grasp
@@ -95,11 +94,7 @@ def test_no_stage_draws_from_a_global_generator(stage, task, backbone, inputs, r
                                                 monkeypatch):
     import importlib
 
-    for path in inputs:
-        (tmp_path / path).parent.mkdir(parents=True, exist_ok=True)
-        copy = shutil.copytree if (reproduced / path).is_dir() else shutil.copy2
-        copy(reproduced / path, tmp_path / path)
-    shutil.copy2(reproduced / "params.yaml", tmp_path / "params.yaml")
+    copy_paths(reproduced, tmp_path, [*inputs, "params.yaml"])
     monkeypatch.chdir(tmp_path)
     monkeypatch.syspath_prepend(str(root))  # the stages package
     main = importlib.import_module(f"stages.{stage}").main

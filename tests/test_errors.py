@@ -11,7 +11,6 @@ import argparse
 import hashlib
 import os
 import re
-import shutil
 import subprocess
 import sys
 from dataclasses import dataclass, field
@@ -19,6 +18,8 @@ from pathlib import Path
 
 import pytest
 import yaml
+
+from conftest import copy_paths
 
 COBOT = "data/demos/cobot_grasp"
 COBOT_FEATURES = "data/features/cobot_grasp/mnasnet1_0"
@@ -113,11 +114,8 @@ def test_bad_input_stops_with_a_clear_message_and_changes_nothing(name, reproduc
     for key, value in case.params.items():
         _set(params, key, value)
     (work / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
-    shutil.copytree(root / "conf", work / "conf")
-    for path in case.data:
-        copy = shutil.copytree if (reproduced / path).is_dir() else shutil.copy2
-        (work / path).parent.mkdir(parents=True, exist_ok=True)
-        copy(reproduced / path, work / path)
+    copy_paths(root, work, ["conf"])
+    copy_paths(reproduced, work, case.data)
     if case.damage:
         case.damage(work)
     before = _snapshot(work)
