@@ -29,6 +29,7 @@ vars:
       guide_pick-resnext50_32x4d: {task: guide_pick, backbone: resnext50_32x4d, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
       guide_pick-mobilenet_v2: {task: guide_pick, backbone: mobilenet_v2, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
       guide_pick-mnasnet1_0: {task: guide_pick, backbone: mnasnet1_0, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
+      guide_pick-pixels: {task: guide_pick, backbone: pixels, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
       cobot_grasp-resnet50: {task: cobot_grasp, backbone: resnet50, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
       cobot_grasp-vgg16: {task: cobot_grasp, backbone: vgg16, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
       cobot_grasp-vgg19: {task: cobot_grasp, backbone: vgg19, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
@@ -36,6 +37,7 @@ vars:
       cobot_grasp-resnext50_32x4d: {task: cobot_grasp, backbone: resnext50_32x4d, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
       cobot_grasp-mobilenet_v2: {task: cobot_grasp, backbone: mobilenet_v2, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
       cobot_grasp-mnasnet1_0: {task: cobot_grasp, backbone: mnasnet1_0, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp-pixels: {task: cobot_grasp, backbone: pixels, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
 
 stages:
   demos:
@@ -140,6 +142,7 @@ stages:
       - pickbench/features.py
       - pickbench/backbones.py
       - pickbench/stats.py
+      - pickbench/strips.py
       - ${item.sim}
       - pickbench/sim/world.py
       - pickbench/sim/xarm.py
@@ -160,6 +163,8 @@ stages:
       - backbones.${item.backbone}
       - evaluate.seed
       - evaluate.${item.task}
+      outs:
+      - data/strips/${item.task}/${item.backbone}.npz
       metrics:
       - reports/metrics/evaluate/${key}.json:
           cache: false
@@ -172,6 +177,7 @@ stages:
     deps:
       - stages/report.py
       - pickbench/report.py
+      - pickbench/strips.py
       - pickbench/stats.py
       - stages/_main.py
       - pickbench/config.py
@@ -184,6 +190,7 @@ stages:
       - reports/metrics/evaluate
       - reports/plots/train
       - reports/plots/evaluate
+      - data/strips
     params:
       - profile
       - report

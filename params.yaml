@@ -122,6 +122,7 @@ evaluate:
     - 1.5
     trials_per_distance: 50
     bearing_deg: 25.0
+    workers: 2
   cobot_grasp:
     seen_episodes: 200
     unseen_episodes: 100
@@ -142,5 +143,7 @@ backbones:
   resnext50_32x4d:
     weights: auto
   mnasnet1_0:
+    weights: auto
+  pixels:
     weights: auto
 profile: paper

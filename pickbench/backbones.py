@@ -1,4 +1,5 @@
-"""The seven pretrained CNN backbones: registry, weights, preprocessing and batched trunk extraction.
+"""The seven pretrained CNN backbones and the `pixels` control: registry, weights, preprocessing and batched
+trunk extraction.
 
 Weights come through torchvision's weights API, which reads TORCH_HOME's cache (hub/checkpoints/) and downloads
 where there is network. `auto` takes ImageNet weights where the cache has the file, else a seeded random init:
@@ -12,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 from pickbench import seeding
@@ -19,6 +21,8 @@ from pickbench.config import BACKBONES, ParamsError
 
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
+STRIDES = {"final": 32, "stride16": 16}
+PIXEL_BLOCK = 4  # the pixels control stacks 4 x 4 blocks of its downsampled image along channels
 
 
 def _resnet(model, layer):
@@ -42,10 +46,28 @@ def _mnasnet(model, layer):
     return list(model.layers) if layer == "final" else list(model.layers)[:12]
 
 
+class PixelGrid(nn.Module):
+    """The `pixels` control, no CNN: the image itself on the grid a CNN's map of `stride` would have. The image
+    is area-averaged to 4 x that grid and each 4 x 4 block is stacked along channels (space to depth), so that
+    at stride 16 the heads see a 56 x 56 image as a 14 x 14 map of 48 channels."""
+
+    def __init__(self, stride: int):
+        super().__init__()
+        self.pool = stride // PIXEL_BLOCK
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return F.pixel_unshuffle(F.avg_pool2d(x, self.pool), PIXEL_BLOCK)
+
+
+def _pixels(model, layer):
+    return [PixelGrid(STRIDES[layer])]
+
+
 @dataclass(frozen=True)
 class Spec:
     parts: object  # (model, layer) -> the trunk's modules, in order
     channels: dict  # layer -> channels of that map
+    torchvision: bool = True  # a torchvision model with ImageNet weights (not the pixels control)
 
 
 # Adding a backbone: one entry here (torchvision's name) and one block under `backbones:` in conf/backbones.yaml.
@@ -57,9 +79,9 @@ REGISTRY: dict[str, Spec] = {
     "mobilenet_v2": Spec(_mobilenet, {"final": 1280, "stride16": 96}),
     "densenet121": Spec(_densenet, {"final": 1024, "stride16": 1024}),
     "mnasnet1_0": Spec(_mnasnet, {"final": 1280, "stride16": 96}),
+    "pixels": Spec(_pixels, {"final": 3 * PIXEL_BLOCK ** 2, "stride16": 3 * PIXEL_BLOCK ** 2}, torchvision=False),
 }
 assert tuple(sorted(REGISTRY)) == tuple(sorted(BACKBONES)), "config.BACKBONES and REGISTRY must list the same names"
-STRIDES = {"final": 32, "stride16": 16}
 
 
 def cpu_has_bf16() -> bool:
@@ -86,13 +108,19 @@ def cached_weights_file(name: str) -> Path:
 
 
 def build(name: str, weights: str, seed: int) -> tuple[nn.Module, str]:
-    """The whole torchvision model and the weights it got ('imagenet' or 'random')."""
+    """The whole torchvision model and the weights it got ('imagenet' or 'random'; 'none' for the pixels control,
+    which has no model)."""
     from torchvision.models import get_model, get_model_weights
 
     if name not in REGISTRY:
         raise ParamsError(f"unknown backbone {name!r}; valid backbones: {', '.join(REGISTRY)}")
     if weights not in ("auto", "imagenet", "random"):
         raise ParamsError(f"backbones.{name}.weights: {weights!r}; valid: auto, imagenet, random")
+    if not REGISTRY[name].torchvision:
+        if weights != "auto":
+            raise ParamsError(f"backbones.{name}.weights: {weights!r}; the {name} control has no weights, so "
+                              f"the only valid value is auto")
+        return nn.Identity(), "none"
     use_imagenet = weights == "imagenet" or (weights == "auto" and cached_weights_file(name).exists())
     if use_imagenet:
         try:
@@ -125,15 +153,16 @@ class Trunk:
             parameter.requires_grad_(False)
         self.fingerprint = fingerprint(self.module)
         self.precision = resolve_precision(precision)
-        self.dtype = torch.bfloat16 if self.precision == "bf16" else torch.float32
-        self.module = self.module.to(dtype=self.dtype, memory_format=torch.channels_last)
+        # bf16 as autocast over fp32 weights, compiled with the weights frozen (folded and pre-packed in bf16):
+        # on the AMX machine 1.4x the same compiled on bf16 weights for resnet50 (make bench's anchors).
+        self.module = self.module.to(memory_format=torch.channels_last)
         self.compiled = compile
         if compile:
-            # Inductor with frozen weights: about 3x eager bf16 on the AMX machine. Batches are padded to
-            # one size so that it compiles once; its on-disk cache pays the compilation once per shape.
             import torch._inductor.config as inductor
 
             inductor.freezing = True
+            # Batches are padded to one size so that it compiles once; inductor's on-disk cache pays the
+            # compilation once per shape.
             self.module = torch.compile(self.module)
         self.channels = REGISTRY[name].channels[layer]
         self._mean = torch.tensor(IMAGENET_MEAN).view(1, 3, 1, 1)
@@ -142,7 +171,7 @@ class Trunk:
     def preprocess(self, images: np.ndarray) -> torch.Tensor:
         x = torch.from_numpy(np.ascontiguousarray(images)).permute(0, 3, 1, 2).float().div_(255.0)
         x = (x - self._mean) / self._std
-        return x.to(self.dtype).contiguous(memory_format=torch.channels_last)
+        return x.contiguous(memory_format=torch.channels_last)
 
     @torch.inference_mode()
     def __call__(self, images: np.ndarray, batch_size: int = 32) -> torch.Tensor:
@@ -154,5 +183,6 @@ class Trunk:
             if self.compiled and n < batch_size:
                 x = torch.cat([x, x[-1:].expand(batch_size - n, *x.shape[1:])]).contiguous(
                     memory_format=torch.channels_last)
-            out.append(self.module(x)[:n].float().contiguous())
+            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=self.precision == "bf16"):
+                out.append(self.module(x)[:n].float().contiguous())
         return torch.cat(out)

@@ -327,10 +327,10 @@ def main(argv: list[str] | None = None) -> dict:
     from pickbench.sim.guide_pick import GuidePickScene, world_settings
 
     parser = argparse.ArgumentParser(prog="python -m pickbench.bench", description=__doc__.split("\n")[0])
-    parser.add_argument("backbones", nargs="*", help=f"default: all of {', '.join(config.BACKBONES)}")
+    parser.add_argument("backbones", nargs="*", help=f"default: all of {', '.join(config.CNN_BACKBONES)}")
     parser.add_argument("--repeats", type=int, default=REPEATS, help="timed runs per figure (median, spread)")
     args = parser.parse_args(argv)
-    names = args.backbones or list(config.BACKBONES)
+    names = args.backbones or list(config.CNN_BACKBONES)
     for name in names:
         config.check_backbone(name)
     if args.repeats < 1:

@@ -14,7 +14,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from pickbench import stats, store
+from pickbench import stats, store, strips
 from pickbench.cobot_scenes import grasp_job, pool, render_job
 from pickbench.features import PairEncoder
 from pickbench.learn.qlearning import choose
@@ -40,9 +40,10 @@ def summary(outcomes: list[str], sets: list[str], names: list[str]) -> dict:
 
 
 def evaluate(world: CobotWorld, encoder: PairEncoder, heads: dict, checkpoint: dict, settings, seed: int,
-             primary: str) -> tuple[dict, list[dict]]:
+             primary: str) -> tuple[dict, list[dict], dict]:
     """settings.seen_episodes scenes of the seen set and settings.unseen_episodes of the unseen set; every head
-    in `heads` ({variant: QMapHead}, primary first) grasps each. Returns (metrics, per-episode rows)."""
+    in `heads` ({variant: QMapHead}, primary first) grasps each. Returns (metrics, per-episode rows, the
+    observation strips of the primary head's first success and first failure)."""
     start = time.perf_counter()
     jobs = ([(seed, STAGE, i, world.seen) for i in range(settings.seen_episodes)]
             + [(seed, STAGE, settings.seen_episodes + i, world.unseen) for i in range(settings.unseen_episodes)])
@@ -80,8 +81,14 @@ def evaluate(world: CobotWorld, encoder: PairEncoder, heads: dict, checkpoint: d
                     f"{v}_outcome": reason}
         rows.append(row)
     by_head = {v: summary(outcomes[v], sets, targets[v]) for v in heads}
+    observed = {}
+    for kind, k in strips.pick(outcomes[primary]).items():
+        x, y, yaw = actions[primary][k]
+        observed[kind] = strips.Strip(k, outcomes[primary][k], scenes[k]["images"][None],
+                                      [f"grasp at ({x:.3f}, {y:.3f}) m, wrist {np.degrees(yaw):.0f} deg"],
+                                      world.table_pixels(np.array([[x, y]])))
     seconds = time.perf_counter() - start
     metrics = {**by_head[primary], "head": primary, "by_head": by_head,
                "policy_seconds_per_scene": policy_seconds / len(jobs), "seconds": seconds,
                "episodes_per_second": len(jobs) / seconds}
-    return metrics, rows
+    return metrics, rows, observed

@@ -18,7 +18,10 @@ from pickbench.sim.cobot_grasp import MAX_OBJECTS, REWARD_RADIUS
 from pickbench.sim.objects import CATALOGUE
 
 TASKS = ("guide_pick", "cobot_grasp")
-BACKBONES = ("resnet50", "vgg16", "vgg19", "mobilenet_v2", "densenet121", "resnext50_32x4d", "mnasnet1_0")
+CNN_BACKBONES = ("resnet50", "vgg16", "vgg19", "mobilenet_v2", "densenet121", "resnext50_32x4d", "mnasnet1_0")
+# The control: the same heads on the downsampled images themselves, no CNN (backbones.PixelGrid).
+CONTROLS = ("pixels",)
+BACKBONES = CNN_BACKBONES + CONTROLS
 OBJECTS = tuple(CATALOGUE)  # the objects the worlds can spawn
 COBOT_VARIANTS = ("paper-fixed", "paper-rotation", "projection-fixed", "projection-rotation")  # mapping-action
 
@@ -229,6 +232,7 @@ class GuidePickEvaluate:
     distances: tuple[float, ...] = bounded(0.45, 3.0)
     trials_per_distance: int = bounded(1, 100_000)
     bearing_deg: float = bounded(0.0, 90.0)
+    workers: int = bounded(1, 64)  # processes, one trunk thread each: results do not depend on their number
 
 
 @dataclass(frozen=True)

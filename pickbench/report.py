@@ -1,7 +1,8 @@
-"""reports/README.md, its figures and tables: generated from the metrics files alone, the papers' numbers beside.
+"""reports/README.md, its figures and tables: generated from the stages' outputs, the papers' numbers beside.
 
-Every number of ours in the report is read from reports/metrics/; the papers' numbers are the constants below,
-labelled as the papers' real-robot results.
+Every number of ours in the report is read from reports/metrics/ and the per-trial rows in reports/plots/ (the
+observation strips from data/strips/); the papers' numbers are the constants below, labelled as the papers'
+real-robot results.
 """
 from __future__ import annotations
 
@@ -9,12 +10,13 @@ from pathlib import Path
 
 import matplotlib
 import matplotlib.ticker
+import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from pickbench import compare, store  # noqa: E402
-from pickbench.config import BACKBONES  # noqa: E402
+from pickbench import compare, store, strips  # noqa: E402
+from pickbench.config import BACKBONES, CONTROLS  # noqa: E402
 
 # Paper 1 (guide_pick), real robot: Table 2 (trials by initial distance), Table 1 (backbones), text.
 PAPER_GUIDE_PICK = {
@@ -337,10 +339,32 @@ def significance_lines(task: str, ranked: list[str], pairs: list[dict], decimals
     return lines + [""]
 
 
+def control_lines(task: str, ranked: list[str], pairs: list[dict], rates: dict, decimals: int) -> list[str]:
+    """What a CNN adds over the control that has none: which backbones beat the pixels control significantly."""
+    lines = []
+    for control in (c for c in CONTROLS if c in ranked):
+        above, below = [], []
+        for r in pairs:
+            if r["significant"] and control in (r["a"], r["b"]):
+                other = r["b"] if r["a"] == control else r["a"]
+                (above if rates[other] > rates[control] else below).append(other)
+        same = [b for b in ranked if b != control and b not in above + below]
+        text = (f"**What a CNN adds ({task}).** The {control} control, the same heads on the downsampled images "
+                f"with no CNN, reached {_pct(rates[control], decimals)} (number {ranked.index(control) + 1} of "
+                f"{len(ranked)}). ")
+        text += (f"Significantly above it: {', '.join(above)}. " if above else "No backbone is significantly above it. ")
+        if below:
+            text += f"Significantly below it: {', '.join(below)}. "
+        if same:
+            text += f"Not distinguishable from it on these trials: {', '.join(same)}."
+        lines += [text.strip(), ""]
+    return lines
+
+
 def ranking_lines(ranked: list[str], paper_ranking: list[str], paper: str, random_weights: bool) -> list[str]:
     """Our ranking beside the paper's, in a plain sentence on what differs."""
     ours = [b for b in ranked if b in paper_ranking]
-    text = (f"Ranking here: {' > '.join(ranked)}. Of the backbones the paper compared, ours rank "
+    text = (f"Ranking here (the {', '.join(CONTROLS)} control included): {' > '.join(ranked)}. Of the backbones the paper compared, ours rank "
             f"{' > '.join(ours)}; {paper} ranked them {' > '.join(paper_ranking)}: ")
     if ours == paper_ranking:
         text += "the same order."
@@ -391,6 +415,29 @@ def confusion_figure(train: dict, backbone: str, path: Path) -> None:
     _save(fig, path)
 
 
+def strips_figure(task: str, backbone: str, observed: dict, path: Path) -> None:
+    """What the policy saw in a successful and a failed trial: both images of each kept frame side by side
+    (left | right, or RGB | depth), the action taken under each, the chosen grasp marked on cobot_grasp's RGB."""
+    columns = max(len(strip.frames) for strip, _ in observed.values())
+    fig, axes = plt.subplots(len(observed), columns, figsize=(2.6 * columns + 1, 2.2 * len(observed)), squeeze=False)
+    for row, (kind, (strip, steps)) in zip(axes, observed.items()):
+        for k, ax in enumerate(row):
+            ax.axis("off")
+            if k >= len(strip.frames):
+                continue
+            ax.imshow(np.concatenate(list(strip.frames[k]), axis=1))
+            if np.isfinite(strip.marks[k]).all():
+                ax.plot(*strip.marks[k], marker="+", color="red", markersize=14, markeredgewidth=2)
+            label = f"step {steps[k]}: {strip.actions[k]}" if len(strip.frames) > 1 or task == "guide_pick" \
+                else strip.actions[k]
+            ax.set_title(label, fontsize=7)
+        row[0].text(-0.05, 0.5, f"{kind}\ntrial {strip.trial}\n{strip.outcome}", transform=row[0].transAxes,
+                    ha="right", va="center", fontsize=8)
+    fig.suptitle(f"{task}, {backbone}: what the policy saw ({'left | right' if task == 'guide_pick' else 'RGB | depth'})"
+                 ", and what it did", fontsize=9)
+    _save(fig, path)
+
+
 def comparison_section(guide: dict, cobot: dict, decimals: int) -> tuple[list[str], list[dict]]:
     """All backbones on both tasks in one table, ranked by their mean rank over the two tasks."""
     ranks = {}
@@ -417,7 +464,7 @@ def comparison_section(guide: dict, cobot: dict, decimals: int) -> tuple[list[st
                      f"{_pct(sets['seen']['success_rate'], decimals)} / {_pct(sets['unseen']['success_rate'], decimals)} "
                      f"| {_cell(c, decimals)} | {ranks['cobot_grasp'][b]} | {mean_rank[b]:.1f} | "
                      f"{fg['images_per_second']:.0f} / {fc['images_per_second']:.0f} | "
-                     f"{', '.join('paper ' + p for p in papers) or 'no'} |")
+                     f"{', '.join('paper ' + p for p in papers) or ('control, no CNN' if b in CONTROLS else 'no')} |")
         rows.append({"backbone": b, "weights": fg["weights"], "guide_pick_success_rate": g["success_rate"],
                      "guide_pick_rank": ranks["guide_pick"][b], "cobot_grasp_success_rate": c["success_rate"],
                      "cobot_grasp_rank": ranks["cobot_grasp"][b], "mean_rank": mean_rank[b],
@@ -425,6 +472,18 @@ def comparison_section(guide: dict, cobot: dict, decimals: int) -> tuple[list[st
                      "cobot_grasp_images_per_second": fc["images_per_second"]})
     lines += ["", "![success against feature cost](figures/comparison_success_vs_cost.png)", ""]
     return lines, rows
+
+
+def strips_lines(root: Path, task: str, backbone: str, figures: Path) -> list[str]:
+    """The best backbone's observation strips as a figure, and the line that shows it."""
+    observed = strips.load(root / "data" / "strips" / task / f"{backbone}.npz")
+    if not observed:
+        return []
+    name = f"{task}_observations"
+    strips_figure(task, backbone, observed, figures / f"{name}.png")
+    trials = ", ".join(f"{kind} trial {strip.trial} ({strip.outcome})" for kind, (strip, _) in observed.items())
+    return [f"What the best backbone's policy ({backbone}, evaluated head) saw and did, in the first successful and "
+            f"the first failed trial ({trials}):", "", f"![observations](figures/{name}.png)", ""]
 
 
 def write(root: Path, settings, profile: str) -> None:
@@ -445,11 +504,14 @@ def write(root: Path, settings, profile: str) -> None:
     ranked = sorted(ev, key=lambda b: -ev[b]["success_rate"])
     pairs = compare.pairwise(compare.outcomes(root, "guide_pick", ranked, {b: ev[b]["pick_head"] for b in ranked}))
     guide_lines += significance_lines("guide_pick", ranked, pairs, settings.decimals)
+    guide_lines += control_lines("guide_pick", ranked, pairs, {b: ev[b]["success_rate"] for b in ranked},
+                                 settings.decimals)
     guide_lines += ranking_lines(ranked, PAPER_GUIDE_PICK_RANKING, "paper 1's Table 1 (test MSE of the picking head)",
                                  random_weights)
     confusion_figure(guide["train"][ranked[0]], ranked[0], figures / "guide_pick_confusion.png")
     guide_lines += ["Guiding confusion of the best backbone on held-out episodes:", "",
                     "![guiding confusion](figures/guide_pick_confusion.png)", ""]
+    guide_lines += strips_lines(root, "guide_pick", ranked[0], figures)
     store.write_csv(plots / "guide_pick_pairwise.csv", pairs)
 
     cobot_lines, rows = cobot_section(cobot, settings.decimals)
@@ -460,8 +522,11 @@ def write(root: Path, settings, profile: str) -> None:
     ranked = sorted(ev, key=lambda b: -ev[b]["success_rate"])
     pairs = compare.pairwise(compare.outcomes(root, "cobot_grasp", ranked, {b: ev[b]["head"] for b in ranked}))
     cobot_lines += significance_lines("cobot_grasp", ranked, pairs, settings.decimals)
+    cobot_lines += control_lines("cobot_grasp", ranked, pairs, {b: ev[b]["success_rate"] for b in ranked},
+                                 settings.decimals)
     cobot_lines += ranking_lines(ranked, PAPER_COBOT_RANKING,
                                  "paper 2's real robot (accuracy over its seen and unseen episodes)", random_weights)
+    cobot_lines += strips_lines(root, "cobot_grasp", ranked[0], figures)
     store.write_csv(plots / "cobot_grasp_pairwise.csv", pairs)
 
     lines = ["# pickbench results", "",

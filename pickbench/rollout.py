@@ -1,44 +1,107 @@
 """Closed-loop guide_pick trials: the policy sees only the stereo pair; physics judges the pick.
 
-Each trial draws from its own generator (seeded by evaluate.seed and its index), so results do not depend on
-the order or the number of processes. At the stop pose every picking head is tried from the same physical
-state (pybullet saveState / restoreState), so the heads are compared on identical trials.
+Trials run in a pool of worker processes, each with its own scene, trunk and policy. Each trial draws from its
+own generator (seeded by evaluate.seed and its index) and every worker runs its trunk on one thread, so results
+do not depend on the order or the number of processes. At the stop pose every picking head is tried from the
+same physical state (pybullet saveState / restoreState), so the heads are compared on identical trials.
 """
 from __future__ import annotations
 
+import multiprocessing as mp
 import time
+from dataclasses import dataclass
 
+import numpy as np
 import pybullet as p
+import torch
 from tqdm import tqdm
 
-from pickbench import seeding, stats
+from pickbench import seeding, stats, strips
+from pickbench.backbones import Trunk
 from pickbench.features import PairEncoder
 from pickbench.policy import PICK_HEADS, GuidePickPolicy
+from pickbench.sim import xarm
 from pickbench.sim.guide_pick import GuidePickScene, WorldSettings
+from pickbench.sim.mobile import ARM_MOUNT
 
 STAGE, TASK = "evaluate", "guide_pick"
 
 
+@dataclass(frozen=True)
+class PolicySpec:
+    """Everything a worker needs to build the policy: the trunk the features stage used (its params), the
+    channel statistics stored beside the features, and the trained checkpoint."""
+
+    backbone: str
+    weights: str
+    layer: str
+    precision: str
+    seed: int
+    compile: bool
+    stats: np.ndarray
+    checkpoint: dict
+
+    def build(self) -> tuple[PairEncoder, GuidePickPolicy]:
+        trunk = Trunk(self.backbone, self.weights, self.layer, self.precision, self.seed, self.compile)
+        # One stereo pair per step: batches of 2, so a compiled trunk is compiled for that size.
+        return PairEncoder(trunk, self.stats, batch_size=2), GuidePickPolicy(self.checkpoint, xarm.Kinematics(ARM_MOUNT))
+
+
+_worker: dict = {}
+
+
+def _init_worker(world: WorldSettings, spec: PolicySpec, seed: int, bearing_deg: float, heads) -> None:
+    # One thread per worker whatever their number: the trunk's arithmetic, and so every decision, is the same
+    # with 1 or 8 workers.
+    torch.set_num_threads(1)
+    encoder, policy = spec.build()
+    _worker.update(scene=GuidePickScene(world), encoder=encoder, policy=policy, seed=seed, bearing_deg=bearing_deg,
+                   heads=heads)
+
+
+def _trial_job(job: tuple[int, float], record: bool = False) -> dict:
+    index, distance = job
+    w = _worker
+    rng = seeding.rng(w["seed"], STAGE, TASK, index)
+    return {"trial": index, **run_trial(w["scene"], w["policy"], w["encoder"], rng, distance, w["bearing_deg"],
+                                        w["heads"], record)}
+
+
+def _recorded_trial_job(job: tuple[int, float]) -> dict:
+    return _trial_job(job, record=True)
+
+
 def run_trial(scene: GuidePickScene, policy: GuidePickPolicy, encoder: PairEncoder, rng, distance: float,
-              bearing_deg: float, heads: tuple[str, ...]) -> dict:
+              bearing_deg: float, heads: tuple[str, ...], record: bool = False) -> dict:
     """One trial from `distance`; returns the drawn set-up, the steps and each head's outcome ('success' or a
-    failure reason: collision, lost_view, step_limit, stopped_out_of_reach, unreachable, missed, dropped)."""
+    failure reason: collision, lost_view, step_limit, stopped_out_of_reach, unreachable, self_collision, missed,
+    dropped, through_floor). With `record`, also the stereo pairs the policy saw and the motion it chose after
+    each ("frames", "actions")."""
     drawn = scene.reset(rng, distance, bearing_deg)
     steps = 0
+    frames, actions = [], []
+
+    def end(outcomes: dict) -> dict:
+        return {**drawn, "steps": steps, "outcomes": outcomes, **({"frames": frames, "actions": actions} if record else {})}
+
     while True:
-        maps = encoder(scene.observe()[None])
+        pair = scene.observe()
+        maps = encoder(pair[None])
         motion = policy.motion(maps)
+        if record:
+            frames.append(pair)
+            actions.append(motion)
         if motion == "stop":
             break
         if steps >= scene.settings.step_limit:
             reason = "step_limit" if scene.object_in_view() else "lost_view"
-            return {**drawn, "steps": steps, "outcomes": {h: reason for h in heads}}
+            return end({h: reason for h in heads})
         scene.drive(motion, rng)
         steps += 1
         if scene.collided:
-            return {**drawn, "steps": steps, "outcomes": {h: "collision" for h in heads}}
+            return end({h: "collision" for h in heads})
     if not scene.object_in_reach():
-        return {**drawn, "steps": steps, "outcomes": {h: "stopped_out_of_reach" for h in heads}}
+        return end({h: "stopped_out_of_reach" for h in heads})
     outcomes = {}
     state = p.saveState(physicsClientId=scene.client)
     for head in heads:
@@ -47,7 +110,7 @@ def run_trial(scene: GuidePickScene, policy: GuidePickPolicy, encoder: PairEncod
         angles, reached = policy.grasp_angles(maps, head)
         outcomes[head] = scene.pick(angles).reason if reached else "unreachable"
     p.removeState(state, physicsClientId=scene.client)
-    return {**drawn, "steps": steps, "outcomes": outcomes}
+    return end(outcomes)
 
 
 def distance_key(distance: float) -> str:
@@ -73,25 +136,31 @@ def _summary(rows: list[dict], head: str, distances) -> dict:
             "by_distance": by_distance, "by_object": by_object}
 
 
-def evaluate(world: WorldSettings, policy: GuidePickPolicy, encoder: PairEncoder, settings, seed: int,
-             primary: str) -> tuple[dict, list[dict]]:
-    """All trials (settings.trials_per_distance at each of settings.distances); returns (metrics, per-trial rows)."""
+def evaluate(world: WorldSettings, spec: PolicySpec, settings, seed: int,
+             primary: str) -> tuple[dict, list[dict], dict]:
+    """All trials (settings.trials_per_distance at each of settings.distances) in settings.workers processes;
+    returns (metrics, per-trial rows, the observation strips of a success and a failure)."""
     start = time.perf_counter()
     heads = (primary,) + tuple(h for h in PICK_HEADS if h != primary)
-    scene = GuidePickScene(world)
-    rows = []
-    jobs = [(d, i) for d in settings.distances for i in range(settings.trials_per_distance)]
-    try:
-        for index, (distance, _) in enumerate(tqdm(jobs, desc="evaluate guide_pick", unit="trial")):
-            rng = seeding.rng(seed, STAGE, TASK, index)
-            row = run_trial(scene, policy, encoder, rng, distance, settings.bearing_deg, heads)
-            rows.append({"trial": index, **row})
-    finally:
-        scene.close()
+    jobs = list(enumerate(d for d in settings.distances for _ in range(settings.trials_per_distance)))
+    with mp.get_context("spawn").Pool(settings.workers, initializer=_init_worker,
+                                      initargs=(world, spec, seed, settings.bearing_deg, heads)) as workers:
+        rows = list(tqdm(workers.imap(_trial_job, jobs), total=len(jobs), desc="evaluate guide_pick", unit="trial"))
+        # The first success and the first failure of the primary head again, recording what the policy saw:
+        # a trial is a function of its seed, so the replay must end as the trial did.
+        picked = strips.pick([r["outcomes"][primary] for r in rows])
+        replays = workers.map(_recorded_trial_job, [jobs[i] for i in picked.values()])
+    for (kind, i), replay in zip(picked.items(), replays):
+        if (replay["outcomes"], replay["steps"]) != (rows[i]["outcomes"], rows[i]["steps"]):
+            raise RuntimeError(f"trial {i} replayed differently ({replay['outcomes']} after {replay['steps']} steps, "
+                               f"first {rows[i]['outcomes']} after {rows[i]['steps']}): the simulation is not "
+                               f"deterministic here")
+    observed = {kind: strips.Strip(i, replay["outcomes"][primary], np.stack(replay["frames"]), replay["actions"])
+                for (kind, i), replay in zip(picked.items(), replays)}
     metrics = {**_summary(rows, primary, settings.distances), "pick_head": primary,
                "by_pick_head": {h: _summary(rows, h, settings.distances) for h in heads},
                "steps_mean": sum(r["steps"] for r in rows) / len(rows), "seconds": time.perf_counter() - start}
     table = [{"trial": r["trial"], "distance": r["distance"], "object": r["object"],
               "bearing_deg": round(r["bearing_deg"], 3), "steps": r["steps"],
               **{f"outcome_{h}": r["outcomes"][h] for h in heads}} for r in rows]
-    return metrics, table
+    return metrics, table, observed

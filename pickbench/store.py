@@ -6,9 +6,11 @@ their sample counts and sha256, which the next stage checks before it trusts a s
 from __future__ import annotations
 
 import contextlib
+import glob
 import hashlib
 import json
 import os
+import resource
 import shutil
 import tempfile
 from pathlib import Path
@@ -22,11 +24,22 @@ class DataError(RuntimeError):
     """A missing, truncated or corrupt input; the message says which file and what to run."""
 
 
+def remove_stale_temporaries(path: Path) -> None:
+    """Remove the temporaries an earlier writer of `path` left when it was killed (SIGKILL skips its cleanup):
+    otherwise they pile up, and in a folder another stage depends on they would change its hash."""
+    for stale in path.parent.glob(f".{glob.escape(path.name)}.tmp-*"):
+        if stale.is_dir():
+            shutil.rmtree(stale, ignore_errors=True)
+        else:
+            stale.unlink(missing_ok=True)
+
+
 @contextlib.contextmanager
 def atomic_dir(path: str | Path):
     """Yield a temporary folder beside `path`; when the block ends without error it replaces `path`."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    remove_stale_temporaries(path)
     tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.tmp-", dir=path.parent))
     os.chmod(tmp, 0o755)
     try:
@@ -42,6 +55,7 @@ def atomic_dir(path: str | Path):
 def atomic_write_bytes(path: str | Path, data: bytes) -> None:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    remove_stale_temporaries(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.tmp-", dir=path.parent)
     os.chmod(tmp, 0o644)
     try:
@@ -57,6 +71,17 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> None:
 
 def write_json(path: str | Path, data) -> None:
     atomic_write_bytes(path, (json.dumps(data, indent=2, sort_keys=True) + "\n").encode())
+
+
+def peak_rss_mib() -> float:
+    """The largest resident memory of this process or of any child it has waited for (its pool workers), MiB."""
+    kib = max(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
+    return round(kib / 1024, 1)  # Linux reports ru_maxrss in KiB
+
+
+def write_metrics(path: str | Path, metrics: dict) -> None:
+    """A stage's metrics, with the peak memory it took: a measurement of the machine, like its seconds."""
+    write_json(path, {**metrics, "peak_rss_mib": peak_rss_mib()})
 
 
 def read_json(path: str | Path, what: str = "file"):
@@ -77,7 +102,7 @@ def _sha256(path: Path) -> str:
     return h.hexdigest()
 
 
-def write_npz(path: Path, arrays: dict[str, np.ndarray]) -> None:
+def write_npz(path, arrays: dict[str, np.ndarray]) -> None:
     """An .npz that np.load reads, byte for byte the same for the same arrays: np.savez stamps every entry
     with the current time, so equal data gave different files (and different DVC hashes)."""
     import zipfile
@@ -87,6 +112,29 @@ def write_npz(path: Path, arrays: dict[str, np.ndarray]) -> None:
             info = zipfile.ZipInfo(f"{key}.npy", date_time=(1980, 1, 1, 0, 0, 0))
             with archive.open(info, "w", force_zip64=True) as entry:
                 np.lib.format.write_array(entry, np.asanyarray(array), allow_pickle=False)
+
+
+def save_arrays(path: str | Path, arrays: dict[str, np.ndarray]) -> None:
+    """A few arrays in one .npz (write_npz's bytes), written atomically."""
+    import io
+
+    buffer = io.BytesIO()
+    write_npz(buffer, arrays)
+    atomic_write_bytes(path, buffer.getvalue())
+
+
+def load_arrays(path: str | Path) -> dict[str, np.ndarray]:
+    """The arrays save_arrays wrote; a missing or damaged file says which stage to rerun."""
+    path = Path(path)
+    if not path.exists():
+        raise DataError(f"{path} is missing; run the stage that writes it (dvc repro)")
+    import zipfile
+
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return {k: data[k] for k in data.files}
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as error:
+        raise DataError(f"{path} is truncated or corrupt ({error}); rerun the stage that writes it") from None
 
 
 class ShardWriter:

@@ -13,7 +13,7 @@ def main(task: str) -> None:
         params = config.load(["seed", "cobot_grasp", "demos"])
         metrics = cobot_scenes.record(cobot_grasp.world_settings(params.cobot_grasp), params.demos.cobot_grasp,
                                       params.seed, f"data/demos/{task}")
-    store.write_json(f"reports/metrics/demos/{task}.json", metrics)
+    store.write_metrics(f"reports/metrics/demos/{task}.json", metrics)
     print(f"demos {task}: {metrics['episodes']} episodes, {metrics['samples']} samples, "
           f"expert success {metrics['expert_success_rate']:.1%}")
 

@@ -1,11 +1,10 @@
-"""evaluate@<task>-<backbone>: trials in pybullet with fresh seeds, judged by physics -> reports/metrics/evaluate/."""
-from pickbench import cobot_rollout, config, rollout, store
+"""evaluate@<task>-<backbone>: trials in pybullet with fresh seeds, judged by physics -> reports/metrics/evaluate/,
+the per-trial rows, and the observation strips of a success and a failure (data/strips/)."""
+from pickbench import cobot_rollout, config, rollout, store, strips
 from pickbench.backbones import Trunk
 from pickbench.features import PairEncoder, load_stats
 from pickbench.learn import qlearning
-from pickbench.policy import GuidePickPolicy
-from pickbench.sim import cobot_grasp, guide_pick, xarm
-from pickbench.sim.mobile import ARM_MOUNT
+from pickbench.sim import cobot_grasp, guide_pick
 from stages._main import run
 
 
@@ -29,13 +28,11 @@ def main(task: str, backbone: str) -> None:
     stats = load_stats(f"data/features/{task}/{backbone}", trunk.channels)
     name = f"{task}-{backbone}"
     if task == "guide_pick":
-        # One stereo pair per step: batches of 2, so a compiled trunk is compiled for that size.
-        encoder = PairEncoder(trunk, stats, batch_size=2)
-        kinematics = xarm.Kinematics(ARM_MOUNT)
-        policy = GuidePickPolicy(checkpoint, kinematics)
-        metrics, rows = rollout.evaluate(guide_pick.world_settings(params.guide_pick), policy, encoder,
+        f = params.features
+        spec = rollout.PolicySpec(backbone, params.backbones[backbone].weights, f.layer, f.precision, params.seed,
+                                  f.compile, stats, checkpoint)
+        metrics, rows, observed = rollout.evaluate(guide_pick.world_settings(params.guide_pick), spec,
                                          params.evaluate.guide_pick, params.evaluate.seed, checkpoint["primary"])
-        kinematics.close()
         by = ", ".join(f"{d} m {v['success_rate']:.0%}" for d, v in metrics["by_distance"].items())
     else:
         world = cobot_grasp.world_settings(params.cobot_grasp)
@@ -43,12 +40,13 @@ def main(task: str, backbone: str) -> None:
         trained = qlearning.heads_from_checkpoint(checkpoint, world)
         primary = checkpoint["primary"]
         heads = {primary: trained[primary]} | {v: h for v, h in trained.items() if v != primary}
-        metrics, rows = cobot_rollout.evaluate(world, encoder, heads, checkpoint, params.evaluate.cobot_grasp,
+        metrics, rows, observed = cobot_rollout.evaluate(world, encoder, heads, checkpoint, params.evaluate.cobot_grasp,
                                                params.evaluate.seed, primary)
         by = ", ".join(f"{s} {v['success_rate']:.0%}" for s, v in metrics["by_object_set"].items())
     metrics["weights"] = trunk.weights_used
-    store.write_json(f"reports/metrics/evaluate/{name}.json", metrics)
+    store.write_metrics(f"reports/metrics/evaluate/{name}.json", metrics)
     store.write_csv(f"reports/plots/evaluate/{name}.csv", rows)
+    strips.save(f"data/strips/{task}/{backbone}.npz", observed)
     print(f"evaluate {name}: success {metrics['success_rate']:.1%} of {metrics['trials']} ({by})")
 
 

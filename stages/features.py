@@ -13,7 +13,7 @@ def main(task: str, backbone: str) -> None:
             "precision": trunk.precision, "fingerprint": trunk.fingerprint}
     metrics = features.extract(f"data/demos/{task}", f"data/features/{task}/{backbone}", trunk, f.batch_size,
                                f.scale_images, meta)
-    store.write_json(f"reports/metrics/features/{task}-{backbone}.json", metrics)
+    store.write_metrics(f"reports/metrics/features/{task}-{backbone}.json", metrics)
     print(f"features {task}-{backbone}: {metrics['weights']} weights, {metrics['feature_shape']} "
           f"{metrics['precision']}, {metrics['images_per_second']:.1f} images/s")
 

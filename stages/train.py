@@ -28,7 +28,7 @@ def main(task: str, backbone: str) -> None:
         summary = (f"{metrics['head']} greedy hit rate on held-out scenes {metrics['train_success_rate']:.1%} "
                    f"after {metrics['episodes']} episodes")
     store.save_torch(f"data/models/{task}/{backbone}.pt", checkpoint)
-    store.write_json(f"reports/metrics/train/{name}.json", metrics)
+    store.write_metrics(f"reports/metrics/train/{name}.json", metrics)
     print(f"train {name}: {summary}")
 
 

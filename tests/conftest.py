@@ -80,11 +80,16 @@ def copy_paths(source: Path, dest: Path, paths) -> None:
         copy(source / path, dest / path)
 
 
+def is_measurement(key: str) -> bool:
+    """Keys that measure the machine, not the results: timings (names ending in per_second, or holding
+    'seconds', as policy_seconds_per_scene does) and the peak memory every stage records."""
+    return "seconds" in key or key.endswith("per_second") or key == "peak_rss_mib"
+
+
 def untimed(value):
-    """A metrics value without its timing keys (names that measure seconds: ending in per_second, or holding
-    'seconds', as policy_seconds_per_scene does)."""
+    """A metrics value without its machine measurements (is_measurement)."""
     if isinstance(value, dict):
-        return {k: untimed(v) for k, v in value.items() if "seconds" not in k and not k.endswith("per_second")}
+        return {k: untimed(v) for k, v in value.items() if not is_measurement(k)}
     return value
 
 

@@ -54,6 +54,23 @@ def test_every_backbone_gives_the_map_it_promises(torch_home, name, layer, shape
     assert torch.isfinite(out).all()
 
 
+def test_the_pixels_control_is_the_downsampled_image_itself(torch_home):
+    images = np.random.default_rng(2).integers(0, 256, (2, 224, 224, 3), dtype=np.uint8)
+    trunk = Trunk("pixels", "auto", "stride16", "fp32", seed=0)
+    assert trunk.weights_used == "none" and trunk.channels == 48
+    out = trunk(images)
+    assert tuple(out.shape) == (2, 48, 14, 14)
+    # Channel c * 16 + 4 * i + j of cell (r, q): the mean of the 4 x 4 pixel block at (4 (4 r + i), 4 (4 q + j))
+    # of colour c, standardised as every trunk's input is.
+    r, q, c, i, j = 3, 5, 1, 2, 3
+    top, left = 4 * (4 * r + i), 4 * (4 * q + j)
+    block = images[0, top:top + 4, left:left + 4, c] / 255.0
+    expected = (block.mean() - backbones.IMAGENET_MEAN[c]) / backbones.IMAGENET_STD[c]
+    assert out[0, c * 16 + 4 * i + j, r, q].item() == pytest.approx(expected, abs=1e-5)
+    with pytest.raises(backbones.ParamsError, match="no weights"):
+        Trunk("pixels", "imagenet", "stride16", "fp32", seed=0)
+
+
 def test_bf16_features_agree_with_fp32(torch_home):
     images = np.random.default_rng(1).integers(0, 256, (4, 224, 224, 3), dtype=np.uint8)
     fp32 = Trunk("resnet50", "random", "stride16", "fp32", seed=0)(images)

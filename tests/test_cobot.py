@@ -56,6 +56,20 @@ def test_a_fixed_wrist_along_the_screwdriver_fails_and_turned_across_it_lifts_it
     assert scene.grasp(x, y, across).reason == "success"
 
 
+@pytest.mark.parametrize("tunnels, reason", [(False, "off_table"), (True, "through_floor")])
+def test_an_object_off_the_table_or_under_the_floor_ends_the_grasp_with_that_fault(scene, tunnels, reason):
+    import pybullet as p
+
+    state = _duck_scene(scene, 0)
+    x, y, _ = state["centres"][0]
+    body = scene.bodies[0]
+    p.resetBasePositionAndOrientation(body, (1.6, 0.0, 0.05), (0, 0, 0, 1), physicsClientId=scene.client)  # on the floor
+    if tunnels:  # made to happen: no contact between the duck and the floor plane (body 0, loaded first)
+        assert p.getBodyInfo(0, physicsClientId=scene.client)[1] == b"plane"
+        p.setCollisionFilterPair(0, body, -1, -1, 0, physicsClientId=scene.client)
+    assert scene.grasp(x, y, 0.0).reason == reason  # the fingers close on nothing where the duck was
+
+
 def test_the_same_seed_rebuilds_the_same_scene_and_images(scene):
     a = scene.reset(np.random.default_rng(7), ("duck", "cube", "cylinder"))
     rgb_a, depth_a = scene.observe()

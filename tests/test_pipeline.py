@@ -4,12 +4,16 @@ from __future__ import annotations
 import json
 import re
 
+import numpy as np
+import pandas as pd
 import pytest
 import yaml
 
 from conftest import run
 
-from pickbench.config import BACKBONES  # every backbone runs on both tasks
+from pickbench import strips
+from pickbench.config import BACKBONES, CONTROLS  # every backbone runs on both tasks
+from pickbench.sim import cobot_grasp
 
 
 def _metrics(repo, stage, name):
@@ -27,7 +31,7 @@ def test_demos_metrics(reproduced):
 @pytest.mark.parametrize("backbone", BACKBONES)
 def test_features_train_and_evaluate_metrics(reproduced, backbone):
     f = _metrics(reproduced, "features", f"guide_pick-{backbone}")
-    assert f["weights"] in ("imagenet", "random") and f["dtype"] == "float16"
+    assert f["weights"] in (("none",) if backbone in CONTROLS else ("imagenet", "random")) and f["dtype"] == "float16"
     assert f["images_per_second"] > 0 and len(f["feature_shape"]) == 3
     t = _metrics(reproduced, "train", f"guide_pick-{backbone}")
     for key in ("guide_accuracy", "pick_joint_mae_deg", "pick_mse", "epoch_seconds"):
@@ -50,7 +54,7 @@ def test_cobot_demos_metrics(reproduced):
 @pytest.mark.parametrize("backbone", BACKBONES)
 def test_cobot_features_train_and_evaluate_metrics(reproduced, backbone):
     f = _metrics(reproduced, "features", f"cobot_grasp-{backbone}")
-    assert f["weights"] in ("imagenet", "random") and f["dtype"] == "float16" and f["samples"] == 24
+    assert f["weights"] in (("none",) if backbone in CONTROLS else ("imagenet", "random")) and f["dtype"] == "float16" and f["samples"] == 24
     t = _metrics(reproduced, "train", f"cobot_grasp-{backbone}")
     for key in ("episodes", "final_loss", "train_success_rate", "forward_seconds", "backward_seconds"):
         assert key in t
@@ -60,8 +64,32 @@ def test_cobot_features_train_and_evaluate_metrics(reproduced, backbone):
     assert curve.read_text().splitlines()[0] == "session,episode,loss,accuracy,epsilon"
     e = _metrics(reproduced, "evaluate", f"cobot_grasp-{backbone}")
     assert e["trials"] == 5 and e["by_object_set"]["seen"]["trials"] == 3 and e["by_object_set"]["unseen"]["trials"] == 2
-    assert set(e["failures"]) <= {"closed_on_nothing", "dropped", "unreachable", "collision"}
+    assert set(e["failures"]) <= set(cobot_grasp.REASONS) - {"success"}
     assert set(e["by_head"]) == set(t["by_head"])
+
+
+def test_every_stage_records_its_peak_memory(reproduced):
+    files = sorted((reproduced / "reports" / "metrics").glob("*/*.json"))
+    assert len(files) == 2 + 3 * 2 * len(BACKBONES)  # demos per task; features, train, evaluate per pair
+    for path in files:
+        assert 50 < json.loads(path.read_text())["peak_rss_mib"] < 4096, path
+
+
+@pytest.mark.parametrize("task", ["guide_pick", "cobot_grasp"])
+def test_evaluate_keeps_what_the_policy_saw_in_a_success_and_a_failure(reproduced, task):
+    trials = pd.read_csv(reproduced / "reports" / "plots" / "evaluate" / f"{task}-mobilenet_v2.csv")
+    head = _metrics(reproduced, "evaluate", f"{task}-mobilenet_v2")["pick_head" if task == "guide_pick" else "head"]
+    outcomes = list(trials[f"outcome_{head}" if task == "guide_pick" else f"{head}_outcome"])
+    observed = strips.load(reproduced / "data" / "strips" / task / "mobilenet_v2.npz")
+    assert set(observed) == {"success" if o == "success" else "failure" for o in outcomes}
+    for kind, (strip, steps) in observed.items():
+        assert outcomes[strip.trial] == strip.outcome and (strip.outcome == "success") == (kind == "success")
+        assert strip.frames.dtype == np.uint8 and strip.frames.shape[1:] == (2, 112, 112, 3)
+        assert len(strip.frames) == len(strip.actions) == len(steps) <= strips.MAX_FRAMES
+        if task == "guide_pick":  # a frame per step (thinned evenly), the last where the trial ended
+            assert list(steps) == sorted(set(steps)) and steps[-1] - trials["steps"][strip.trial] in (-1, 0)
+        else:  # the chosen cell marked inside the image
+            assert ((0 <= strip.marks) & (strip.marks < 112)).all()
 
 
 def test_report_shows_every_backbone_beside_the_paper(reproduced):
@@ -74,16 +102,16 @@ def test_report_shows_every_backbone_beside_the_paper(reproduced):
     assert text.count("not tested") >= 2 * 3  # each paper's table marks the backbones it did not compare
     for task in ("guide_pick", "cobot_grasp"):
         assert f"### Which gaps are real ({task})" in text
+        assert f"**What a CNN adds ({task}).** The pixels control" in text
     for name in ("comparison_success_vs_cost", "guide_pick_success_by_distance", "guide_pick_confusion",
-                 "cobot_grasp_seen_unseen", "cobot_grasp_learning_curves"):
+                 "cobot_grasp_seen_unseen", "cobot_grasp_learning_curves", "guide_pick_observations",
+                 "cobot_grasp_observations"):
         assert (reproduced / "reports" / "figures" / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
         assert f"figures/{name}.png" in text
 
 
 @pytest.mark.parametrize("task", ["guide_pick", "cobot_grasp"])
 def test_report_pairwise_tests_read_the_per_trial_outcomes(reproduced, task):
-    import pandas as pd
-
     pairs = pd.read_csv(reproduced / "reports" / "plots" / "report" / f"{task}_pairwise.csv")
     assert len(pairs) == len(BACKBONES) * (len(BACKBONES) - 1) // 2
     trials = len(pd.read_csv(reproduced / "reports" / "plots" / "evaluate" / f"{task}-{BACKBONES[0]}.csv"))

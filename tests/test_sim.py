@@ -89,3 +89,29 @@ def test_ik_reaches_a_top_down_pose():
         assert np.linalg.norm(reached - target) < 1e-3
     finally:
         kin.close()
+
+
+def test_a_folded_arm_is_in_self_collision_and_its_grasp_poses_are_not(scene):
+    # The check is for grasp poses (the arm reaching out and down); the driving tuck, folded at two joint
+    # limits, overlaps its own convex collision hulls and is never checked. No expert grasp of 522 in the
+    # paper-profile demos was flagged.
+    kin = scene.kinematics
+    rng = seeding.rng(0, "test", "self_collision")
+    folded = [a for a in rng.uniform(kin.lower, kin.upper, (60, 6)) if kin.self_collision(a)]
+    assert 3 <= len(folded) < 30  # some random poses fold the arm into itself, most do not
+    scene.reset(seeding.rng(0, "test", "guide_pick", 12), 0.55, 0.0)
+    grasp = scene.grasp_angles(scene.expert_grasp())
+    assert grasp.ok and not kin.self_collision(grasp.angles)
+    outcome = scene.pick(folded[0])  # a picking head that predicted a folded arm
+    assert outcome.reason == "self_collision" and not outcome.success
+
+
+def test_an_object_that_went_through_the_floor_ends_the_pick_with_that_fault(scene):
+    import pybullet as p
+
+    scene.reset(seeding.rng(0, "test", "guide_pick", 13), 0.55, 0.0)
+    grasp = scene.grasp_angles(scene.expert_grasp()).angles
+    # Tunnelling, made to happen: no contact between the object and the floor plane (body 0, loaded first).
+    assert p.getBodyInfo(0, physicsClientId=scene.client)[1] == b"plane"
+    p.setCollisionFilterPair(0, scene.object, -1, -1, 0, physicsClientId=scene.client)
+    assert scene.pick(grasp).reason == "through_floor"

@@ -26,6 +26,24 @@ def test_atomic_dir_replaces_the_old_output_when_complete(tmp_path):
     assert sorted(p.name for p in out.iterdir()) == ["new"]
 
 
+def test_temporaries_a_killed_writer_left_are_removed_by_the_next_write(tmp_path):
+    # SIGKILL skips atomic_dir's cleanup; the next writer of the same output removes what was left, and only that.
+    (tmp_path / ".out.tmp-killed").mkdir()
+    (tmp_path / ".out.tmp-killed" / "half.npz").write_bytes(b"x")
+    (tmp_path / ".metrics.json.tmp-killed").write_text("{")
+    (tmp_path / ".other.tmp-alive").mkdir()
+    with store.atomic_dir(tmp_path / "out") as tmp:
+        (tmp / "new").write_text("new")
+    store.write_json(tmp_path / "metrics.json", {"a": 1})
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".other.tmp-alive", "metrics.json", "out"]
+
+
+def test_metrics_carry_the_peak_memory_of_the_stage(tmp_path):
+    store.write_metrics(tmp_path / "m.json", {"a": 1})
+    metrics = store.read_json(tmp_path / "m.json")
+    assert metrics["a"] == 1 and 10 < metrics["peak_rss_mib"] < 4096
+
+
 def _write(folder):
     with store.atomic_dir(folder) as tmp:
         writer = store.ShardWriter(tmp)

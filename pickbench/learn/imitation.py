@@ -8,6 +8,7 @@ a training episode) give early stopping and the test metrics.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -102,6 +103,7 @@ def train(demos_dir, features_dir, settings, camera, object_names, seed: int, me
 
     Episodes are split three ways: training, validation (early stopping) and test (the offline metrics).
     """
+    start = time.perf_counter()
     data = load(Path(demos_dir), Path(features_dir), object_names)
     test_episodes, val_episodes = split_episodes(data.episode, settings.test_fraction, settings.val_fraction, seed)
     part = np.where(np.isin(data.episode, test_episodes), 2, np.where(np.isin(data.episode, val_episodes), 1, 0))
@@ -220,5 +222,6 @@ def train(demos_dir, features_dir, settings, camera, object_names, seed: int, me
                    "pick_projection": projection_run["epochs"]},
         "history": {"guide": guide_run["history"], "pick_paper": paper_run["history"],
                     "pick_projection": projection_run["history"]},
+        "seconds": time.perf_counter() - start,
     }
     return checkpoint, metrics

@@ -31,7 +31,9 @@ SUCCESS_RISE = 0.05  # the object must be this much above where it rested, held 
 SETTLE_SECONDS = 0.5
 MAX_OBJECTS = 3  # arrays of a scene's objects are padded to this many
 REWARD_RADIUS = 0.02  # eq. 3 of paper 2: R = 1 / (d + 1) within 2 cm, else 0
-REASONS = ("success", "closed_on_nothing", "dropped", "unreachable", "collision")
+# The last three are simulator faults: the arm folded into itself, an object left the table or the floor.
+REASONS = ("success", "closed_on_nothing", "dropped", "unreachable", "collision", "self_collision", "off_table",
+           "through_floor")
 
 
 @dataclass(frozen=True)
@@ -159,8 +161,18 @@ class CobotScene:
         """Top-down to (x, y) with the gripper at `yaw`, close, lift, hold: judged by physics.
 
         Fingertips go to grasp_height above the table. A grasp whose fingers close on nothing ends there (the
-        paper's robot reads its finger sensors the same way).
+        paper's robot reads its finger sensors the same way). A failed grasp that left an object off the
+        table or under the floor is named by that fault.
         """
+        outcome = self._execute_grasp(x, y, yaw)
+        if not outcome.success:
+            for body in self.bodies:
+                fault = objects.fault(self.client, body, TABLE_TOP)
+                if fault is not None:
+                    return GraspOutcome(fault, outcome.rise)
+        return outcome
+
+    def _execute_grasp(self, x: float, y: float, yaw: float) -> GraspOutcome:
         kin, arm = self.kinematics, self.arm
         orientation = xarm.top_down(yaw)
         z = TABLE_TOP + self.world.grasp_height + xarm.FINGERTIP_DEPTH
@@ -169,6 +181,8 @@ class CobotScene:
         if not all(t.ok for t in targets):
             return GraspOutcome("unreachable", 0.0)
         above, down, lifted = (t.angles for t in targets)
+        if any(kin.self_collision(angles) for angles in (above, down, lifted)):
+            return GraspOutcome("self_collision", 0.0)
         rests = [float(objects.centre(self.client, b)[2]) for b in self.bodies]
         arm.move(above, xarm.GRIPPER_OPEN, 0.8)
         arm.move(down, xarm.GRIPPER_OPEN, 0.6)

@@ -33,7 +33,8 @@ class WorldSettings:
 @dataclass
 class PickOutcome:
     success: bool
-    reason: str  # "success", "unreachable", "missed", "dropped"
+    # "success", "unreachable", "self_collision", "missed", "dropped", or "through_floor" (a simulator fault)
+    reason: str
     rise: float
 
 
@@ -94,13 +95,21 @@ class GuidePickScene:
         return self.object in self.robot.touched
 
     def pick(self, grasp_angles) -> PickOutcome:
-        """Execute a grasp given as six arm joint angles: pre-grasp above, down, close, lift, hold; judged by physics."""
+        """Execute a grasp given as six arm joint angles: pre-grasp above, down, close, lift, hold; judged by physics.
+        A failed pick that left the object under the floor is named by that fault."""
+        outcome = self._execute_pick(grasp_angles)
+        fault = None if outcome.success else objects.fault(self.client, self.object, 0.0)
+        return outcome if fault is None else PickOutcome(False, fault, outcome.rise)
+
+    def _execute_pick(self, grasp_angles) -> PickOutcome:
         kin, arm = self.kinematics, self.robot.arm
         position, orientation = kin.forward(grasp_angles)
         above = kin.inverse(position + [0, 0, PREGRASP_HEIGHT], orientation, seed=grasp_angles)
         lifted = kin.inverse(position + [0, 0, LIFT_HEIGHT], orientation, seed=grasp_angles)
         if not (above.ok and lifted.ok):
             return PickOutcome(False, "unreachable", 0.0)
+        if any(kin.self_collision(angles) for angles in (above.angles, grasp_angles, lifted.angles)):
+            return PickOutcome(False, "self_collision", 0.0)
         arm.move(above.angles, xarm.GRIPPER_OPEN, 1.0)
         arm.move(grasp_angles, xarm.GRIPPER_OPEN, 0.75)
         arm.move(grasp_angles, xarm.GRIPPER_CLOSED, 1.0)

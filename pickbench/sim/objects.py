@@ -11,6 +11,8 @@ from pickbench.sim.world import data_path
 
 MASS = 0.1
 FRICTION = 1.0
+TUNNEL_DEPTH = 0.02  # m below the floor plane: an object's centre there has gone through it
+FALL_DEPTH = 0.1  # m below the surface it was put on: an object's centre there has fallen off
 
 
 @dataclass(frozen=True)
@@ -80,6 +82,18 @@ def spawn(client: int, name: str, xy, yaw: float, colour, floor: float = 0.0) ->
 def centre(client: int, body: int) -> np.ndarray:
     low, high = p.getAABB(body, physicsClientId=client)
     return (np.array(low) + np.array(high)) / 2
+
+
+def fault(client: int, body: int, surface: float) -> str | None:
+    """A simulator fault that ends an episode, from where the object is: 'through_floor' when its centre is
+    below the floor plane (z 0: it tunnelled), 'off_table' when it has fallen from `surface` (the table top it
+    was put on); None when neither."""
+    z = float(centre(client, body)[2])
+    if z < -TUNNEL_DEPTH:
+        return "through_floor"
+    if z < surface - FALL_DEPTH:
+        return "off_table"
+    return None
 
 
 def narrow_axis_yaw(client: int, body: int, name: str) -> float:

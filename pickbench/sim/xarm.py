@@ -31,6 +31,7 @@ GRIPPER_FORCE = 20.0
 # An IK answer counts as reaching its pose within these (a looser one is "unreachable").
 IK_POSITION_TOLERANCE = 0.005
 IK_ANGLE_TOLERANCE = math.radians(2.0)
+SELF_OVERLAP = 0.002  # m: links overlapping more than this are in self-collision
 TOP_DOWN_ROLL = math.pi  # euler (pi, 0, yaw): the gripper points down, fingers close along yaw + 90 deg
 
 
@@ -136,6 +137,12 @@ class Kinematics:
         self.joints = movable_joints(self.client, self.id)
         self.lower = np.array([p.getJointInfo(self.id, j, physicsClientId=self.client)[8] for j in ARM_JOINTS])
         self.upper = np.array([p.getJointInfo(self.id, j, physicsClientId=self.client)[9] for j in ARM_JOINTS])
+        parent = {j: p.getJointInfo(self.id, j, physicsClientId=self.client)[16]
+                  for j in range(p.getNumJoints(self.id, physicsClientId=self.client))}
+        # Link pairs that can only meet when the arm folds into itself: not a link and its parent, not two
+        # gripper links, no collision-free knuckle (pybullet reports no contacts within one body here).
+        self.self_pairs = [(a, b) for a in range(-1, EE_LINK) for b in range(a + 2, len(parent))
+                           if b not in KNUCKLES and parent[b] != a]
 
     def close(self) -> None:
         if p.isConnected(self.client):
@@ -150,6 +157,15 @@ class Kinematics:
         self._set(angles)
         state = p.getLinkState(self.id, EE_LINK, computeForwardKinematics=True, physicsClientId=self.client)
         return np.array(state[4]), np.array(state[5])
+
+    def self_collision(self, angles) -> bool:
+        """Whether six arm joint angles put the arm into itself (two of its links overlap by over SELF_OVERLAP)."""
+        self._set(angles)
+        for a, b in self.self_pairs:
+            points = p.getClosestPoints(self.id, self.id, 0.0, linkIndexA=a, linkIndexB=b, physicsClientId=self.client)
+            if points and min(q[8] for q in points) < -SELF_OVERLAP:
+                return True
+        return False
 
     def inverse(self, position, orientation, seed, max_solves: int = 40, tolerance: float = 1e-4) -> IKResult:
         """Joint angles that put link 7 at a pose: re-solved from the previous answer until it converges.
