@@ -7,9 +7,11 @@ Everything is measured in one run on one machine, because speeds are only compar
   `features`), its FLOPs per image (FlopCounterMode on the eager fp32 trunk: convolutions and matmuls only),
   the GFLOP/s and the share of the matmul peak that makes, and the same trunk under plain recipes (anchors);
 - `render`: images/s of the guide_pick stereo camera and of the cobot_grasp scene (reset + RGB-D render) in
-  one process, and of the cobot scenes through cobot_scenes.pool with POOL_WORKERS workers;
+  one process, and through a pool of POOL_WORKERS workers;
 - `rollout`: closed-loop guide_pick steps/s (render, pipeline trunk at batch 2, drive; no learned head) per
-  backbone, and cobot_grasp episodes/s (render + one grasp) through the pool;
+  backbone; whole guide_pick trials/s of the evaluate stage's own pool (rollout's workers, the pipeline's
+  trained POOL_BACKBONE model) with 1 and with POOL_WORKERS workers; cobot_grasp episodes/s (render + one
+  grasp) through the pool;
 - `pipeline`: the last `dvc repro`'s stage times (reports/metrics) against the floor those stages' work
   would take at this run's rates (see pipeline_floor).
 
@@ -38,6 +40,8 @@ SIZE = 224  # the pipeline's camera size (params.yaml camera.size)
 FEW = 4  # images per timed run of the fp32 eager batch-1 anchor: the slowest recipe
 STEREO_PAIRS = 8  # guide_pick observe() calls per timed run
 POOL_WORKERS = 2
+POOL_BACKBONE = "mobilenet_v2"  # whose trained guide_pick model the evaluate pool's trials run
+POOL_TRIALS = 8  # guide_pick trials per timed run of the evaluate pool
 SCENES = 4  # cobot scenes per timed run: two per pool worker
 ROLLOUT_STEPS = 6  # guide_pick closed-loop steps per timed run
 # A motion cycle that brings the robot back where it started, so every timed run sees the same kind of view.
@@ -195,6 +199,62 @@ def pool_render(jobs: list, workers, one_process: float, repeats: int) -> dict:
             "scenes": len(jobs)}
 
 
+_guide_scene = None
+
+
+def _init_guide_render_worker(world) -> None:
+    from pickbench.sim.guide_pick import GuidePickScene
+
+    global _guide_scene
+    _guide_scene = GuidePickScene(world)
+    _guide_scene.reset(seeding.rng(0, "bench", "guide_pick"), 1.0, 10.0)
+
+
+def _guide_render_job(_) -> None:
+    for _ in range(STEREO_PAIRS):
+        _guide_scene.observe()
+
+
+def guide_pick_pool_render(world, one_process: float, repeats: int) -> dict:
+    """The stereo pair rendered in POOL_WORKERS processes at once (two jobs of STEREO_PAIRS pairs each)."""
+    import multiprocessing as mp
+
+    jobs = list(range(2 * POOL_WORKERS))
+    with mp.get_context("spawn").Pool(POOL_WORKERS, initializer=_init_guide_render_worker, initargs=(world,)) as pool:
+        pooled = rate("pool_images_per_second", 2 * STEREO_PAIRS * len(jobs),
+                      timed(lambda: pool.map(_guide_render_job, jobs, chunksize=1), repeats))
+    return {**pooled, "pool_speedup": pooled["pool_images_per_second"] / one_process, "pool_workers": POOL_WORKERS}
+
+
+def guide_pick_evaluate_pool(world, params, repeats: int) -> dict | None:
+    """Whole closed-loop trials (1 m) through the evaluate stage's own pool, workers and policy, with 1 and with
+    POOL_WORKERS workers: trials/s and the speedup. Needs the pipeline's trained POOL_BACKBONE model (None
+    without it). Each pool's start-up (spawn, trunk build and compile) is left out by the warm-up."""
+    import multiprocessing as mp
+
+    from pickbench import rollout
+    from pickbench.backbones import REGISTRY
+    from pickbench.features import load_stats
+    from pickbench.policy import PICK_HEADS
+
+    model = Path("data/models/guide_pick") / f"{POOL_BACKBONE}.pt"
+    if not model.exists():
+        return None
+    checkpoint = store.load_torch(model)
+    f = params.features
+    stats = load_stats(Path("data/features/guide_pick") / POOL_BACKBONE, REGISTRY[POOL_BACKBONE].channels[f.layer])
+    spec = rollout.PolicySpec(POOL_BACKBONE, "auto", f.layer, f.precision, params.seed, f.compile, stats, checkpoint)
+    jobs = list(enumerate([1.0] * POOL_TRIALS))
+    out = {"backbone": POOL_BACKBONE, "trials": POOL_TRIALS}
+    for workers in (1, POOL_WORKERS):
+        with mp.get_context("spawn").Pool(workers, initializer=rollout._init_worker,
+                                          initargs=(world, spec, params.seed, 10.0, PICK_HEADS)) as pool:
+            key = "trials_per_second" if workers == 1 else "pool_trials_per_second"
+            out |= rate(key, len(jobs), timed(lambda: pool.map(rollout._trial_job, jobs, chunksize=1), repeats))
+    out |= {"pool_speedup": out["pool_trials_per_second"] / out["trials_per_second"], "pool_workers": POOL_WORKERS}
+    return out
+
+
 def guide_pick_rollout(scene, trunk: Trunk, seed: int, repeats: int) -> dict:
     """Closed-loop steps as the evaluate stage runs them, less the learned head: observe the stereo pair,
     encode it through PairEncoder at batch 2 (unit statistics: mean 0, scale 1), drive one motion."""
@@ -242,12 +302,14 @@ def pipeline_floor(metrics_dir, image_rates: dict, guide_pick_images_per_second:
 
     floor_minutes = (features + renders) / 60, where
       features = sum over features/<task>-<backbone>.json of samples * 2 images / images_per_second of that
-                 backbone here (backbones not benchmarked in this run are listed under `unmeasured`);
-      renders  = guide_pick images / guide_pick_images_per_second (one process), with guide_pick images =
+                 backbone here (backbones not benchmarked in this run, the pixels control among them, are
+                 listed under `unmeasured`);
+      renders  = (both at the pools' rates: demos and evaluate render in worker pools)
+                 guide_pick images / guide_pick_images_per_second, with guide_pick images =
                  demos samples * 2 + sum over its evaluate files of trials * (steps_mean + 1) * 2 (a stereo
                  pair per step and one at the stop);
-               + cobot images / cobot_images_per_second (the pool's rate: its demos and evaluate run the
-                 pool), with cobot images = (demos episodes + sum over its evaluate files of trials) * 2.
+               + cobot images / cobot_images_per_second, with cobot images = (demos episodes + sum over its
+                 evaluate files of trials) * 2.
     The floor leaves out physics, training and the evaluate stage's trunk passes: a lower bound on the work.
     """
     root = Path(metrics_dir)
@@ -309,10 +371,15 @@ def _table(out: dict) -> str:
                     f"{f['speedup_vs_fp32_eager']:>6.1f}x{f['ratio_vs_best_anchor']:>7.2f}x"
                     f"{out['rollout']['guide_pick'][name]['steps_per_second']:>8.2f}")
     r = out["render"]
-    rows.append(f"render: guide_pick {r['guide_pick']['images_per_second']:.1f} images/s; cobot_grasp "
+    rows.append(f"render: guide_pick {r['guide_pick']['images_per_second']:.1f} images/s, pool of {POOL_WORKERS} "
+                f"{r['guide_pick']['pool_images_per_second']:.1f} ({r['guide_pick']['pool_speedup']:.2f}x); cobot_grasp "
                 f"{r['cobot_grasp']['images_per_second']:.1f} images/s, pool of {POOL_WORKERS} "
                 f"{r['cobot_grasp']['pool_images_per_second']:.1f} ({r['cobot_grasp']['pool_speedup']:.2f}x)")
     rows.append(f"rollout: cobot_grasp {out['rollout']['cobot_grasp']['episodes_per_second']:.2f} episodes/s")
+    g = out["rollout"].get("guide_pick_pool")
+    if g:
+        rows.append(f"rollout: guide_pick evaluate ({g['backbone']}) {g['trials_per_second']:.2f} trials/s in 1 worker, "
+                    f"{g['pool_trials_per_second']:.2f} in {g['pool_workers']} ({g['pool_speedup']:.2f}x)")
     p = out.get("pipeline")
     if p:
         rows.append(f"pipeline: last repro {p['paper_repro_minutes']:.1f} min, floor at these rates "
@@ -356,6 +423,13 @@ def main(argv: list[str] | None = None) -> dict:
         # One-process figures first, so that the pool's workers are not yet starting beside them.
         out["render"] = {"guide_pick": guide_pick_render(scene, repeats),
                          "cobot_grasp": cobot_render(world, jobs, repeats)}
+        out["render"]["guide_pick"] |= guide_pick_pool_render(scene.settings,
+                                                              out["render"]["guide_pick"]["images_per_second"], repeats)
+        evaluate_pool = guide_pick_evaluate_pool(scene.settings, params, repeats)
+        if evaluate_pool is None:
+            out["rollout"]["guide_pick_pool_note"] = f"no trained {POOL_BACKBONE} model: run dvc repro first"
+        else:
+            out["rollout"]["guide_pick_pool"] = evaluate_pool
         with cobot_scenes.pool(world, POOL_WORKERS) as workers:
             out["render"]["cobot_grasp"] |= pool_render(jobs, workers,
                                                         out["render"]["cobot_grasp"]["images_per_second"], repeats)
@@ -377,7 +451,7 @@ def main(argv: list[str] | None = None) -> dict:
         scene.close()
 
     pipeline = pipeline_floor(METRICS, {n: f["images_per_second"] for n, f in out["features"].items()},
-                              out["render"]["guide_pick"]["images_per_second"],
+                              out["render"]["guide_pick"]["pool_images_per_second"],
                               out["render"]["cobot_grasp"]["pool_images_per_second"])
     if pipeline is None:
         out["pipeline_note"] = f"no {METRICS}: run dvc repro first for the pipeline's figures"

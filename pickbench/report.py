@@ -69,6 +69,11 @@ def load_metrics(root: Path, task: str, backbones) -> dict:
     return out
 
 
+def ranked_by_success(evaluate: dict) -> list[str]:
+    """A task's backbones by success of the evaluated head, best first (ties keep the matrix's order)."""
+    return sorted(evaluate, key=lambda b: -evaluate[b]["success_rate"])
+
+
 def _save(fig, path: Path) -> None:
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -111,7 +116,7 @@ def guide_pick_section(metrics: dict, decimals: int) -> tuple[list[str], list[di
     lines += [f"Closed loop, {next(iter(ev.values()))['trials']} trials per backbone with fresh seeds; the policy sees "
               f"only the stereo pair; success only when physics says the object was lifted and held. Picking head: "
               f"{HEAD_NAMES[primary]}. Brackets: 95 % Wilson interval.", ""]
-    ranked = sorted(ev, key=lambda b: -ev[b]["success_rate"])
+    ranked = ranked_by_success(ev)
     distances = list(ev[ranked[0]]["by_distance"])
     lines += ["| backbone | weights | " + " | ".join(f"{d} m" for d in distances) + " | total |",
               "|---|---|" + "---|" * (len(distances) + 1)]
@@ -234,7 +239,7 @@ def cobot_section(metrics: dict, decimals: int) -> tuple[list[str], list[dict]]:
               f"objects per backbone (1-3 objects, random table colour); the policy sees only the RGB and depth "
               f"images; every grasp is executed in physics and counts only when an object is lifted and still "
               f"held a second later. Evaluated head: {COBOT_HEADS[primary]}. Brackets: 95 % Wilson interval.", ""]
-    ranked = sorted(ev, key=lambda b: -ev[b]["success_rate"])
+    ranked = ranked_by_success(ev)
     lines += ["| backbone | weights | seen | unseen | total | paper 2, real robot: seen / unseen |",
               "|---|---|---|---|---|---|"]
     rows = []
@@ -364,8 +369,8 @@ def control_lines(task: str, ranked: list[str], pairs: list[dict], rates: dict, 
 def ranking_lines(ranked: list[str], paper_ranking: list[str], paper: str, random_weights: bool) -> list[str]:
     """Our ranking beside the paper's, in a plain sentence on what differs."""
     ours = [b for b in ranked if b in paper_ranking]
-    text = (f"Ranking here (the {', '.join(CONTROLS)} control included): {' > '.join(ranked)}. Of the backbones the paper compared, ours rank "
-            f"{' > '.join(ours)}; {paper} ranked them {' > '.join(paper_ranking)}: ")
+    text = (f"Ranking here (the {', '.join(CONTROLS)} control included): {' > '.join(ranked)}. Of the backbones "
+            f"the paper compared, ours rank {' > '.join(ours)}; {paper} ranked them {' > '.join(paper_ranking)}: ")
     if ours == paper_ranking:
         text += "the same order."
     else:
@@ -419,7 +424,8 @@ def strips_figure(task: str, backbone: str, observed: dict, path: Path) -> None:
     """What the policy saw in a successful and a failed trial: both images of each kept frame side by side
     (left | right, or RGB | depth), the action taken under each, the chosen grasp marked on cobot_grasp's RGB."""
     columns = max(len(strip.frames) for strip, _ in observed.values())
-    fig, axes = plt.subplots(len(observed), columns, figsize=(2.6 * columns + 1, 2.2 * len(observed)), squeeze=False)
+    fig, axes = plt.subplots(len(observed), columns, figsize=(max(2.6 * columns + 1, 7.0), 2.2 * len(observed)),
+                             squeeze=False)
     for row, (kind, (strip, steps)) in zip(axes, observed.items()):
         for k, ax in enumerate(row):
             ax.axis("off")
@@ -481,7 +487,7 @@ def strips_lines(root: Path, task: str, backbone: str, figures: Path) -> list[st
         return []
     name = f"{task}_observations"
     strips_figure(task, backbone, observed, figures / f"{name}.png")
-    trials = ", ".join(f"{kind} trial {strip.trial} ({strip.outcome})" for kind, (strip, _) in observed.items())
+    trials = "; ".join(f"trial {strip.trial}: {strip.outcome}" for strip, _ in observed.values())
     return [f"What the best backbone's policy ({backbone}, evaluated head) saw and did, in the first successful and "
             f"the first failed trial ({trials}):", "", f"![observations](figures/{name}.png)", ""]
 
@@ -501,7 +507,7 @@ def write(root: Path, settings, profile: str) -> None:
     success_figure(guide, figures / "guide_pick_success_by_distance.png")
     store.write_csv(plots / "guide_pick_success_by_distance.csv", rows)
     ev = guide["evaluate"]
-    ranked = sorted(ev, key=lambda b: -ev[b]["success_rate"])
+    ranked = ranked_by_success(ev)
     pairs = compare.pairwise(compare.outcomes(root, "guide_pick", ranked, {b: ev[b]["pick_head"] for b in ranked}))
     guide_lines += significance_lines("guide_pick", ranked, pairs, settings.decimals)
     guide_lines += control_lines("guide_pick", ranked, pairs, {b: ev[b]["success_rate"] for b in ranked},
@@ -519,7 +525,7 @@ def write(root: Path, settings, profile: str) -> None:
     cobot_curves_figure(root, cobot, figures / "cobot_grasp_learning_curves.png")
     store.write_csv(plots / "cobot_grasp_by_object_set.csv", rows)
     ev = cobot["evaluate"]
-    ranked = sorted(ev, key=lambda b: -ev[b]["success_rate"])
+    ranked = ranked_by_success(ev)
     pairs = compare.pairwise(compare.outcomes(root, "cobot_grasp", ranked, {b: ev[b]["head"] for b in ranked}))
     cobot_lines += significance_lines("cobot_grasp", ranked, pairs, settings.decimals)
     cobot_lines += control_lines("cobot_grasp", ranked, pairs, {b: ev[b]["success_rate"] for b in ranked},

@@ -72,6 +72,8 @@ def test_pipeline_floor(tmp_path):
     cobot = 2 * (50 + 25)  # RGB + depth of every demo and evaluation scene
     assert out["guide_pick_render_images"] == guide and out["cobot_render_images"] == cobot
     assert out["floor_minutes"] == pytest.approx((features_s + guide / 4.0 + cobot / 2.0) / 60)
+    # A head-only change reruns the task's train and evaluate stages (a file without seconds adds nothing).
+    assert out["head_change_minutes"] == pytest.approx({"guide_pick": 60 / 60, "cobot_grasp": (90 + 60) / 60})
     assert out["source"] == "reports/metrics (the last dvc repro)"
 
 

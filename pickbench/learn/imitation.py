@@ -26,11 +26,12 @@ from pickbench.sim.mobile import ARM_MOUNT, MOTIONS
 from pickbench.sim.objects import CATALOGUE
 
 STAGE, TASK = "train", "guide_pick"
+POOL_CHUNK = 64  # samples pooled at a time
 
 
 @dataclass
 class Data:
-    pooled: torch.Tensor  # (n, 2C, h/2, w/2) float32: the max-pooled stereo maps of every sample
+    pooled: torch.Tensor  # (n, 2C, h/2, w/2) float16: the max-pooled stereo maps of every sample
     motion: torch.Tensor  # (n,) the expert's motion
     episode: np.ndarray  # (n,)
     stop_maps: torch.Tensor  # (s, 2C, h, w) float16: raw maps of the stop poses whose expert pick succeeded
@@ -40,27 +41,42 @@ class Data:
     symmetry: np.ndarray  # (s,) the object's grasp symmetry (rad), for the yaw error
 
 
+def pooled_float(maps: torch.Tensor) -> torch.Tensor:
+    """SharedPart.pool of float16 maps, in float32, a chunk at a time: float32 copies of whole shards of
+    2048-channel maps were the training stage's peak memory."""
+    return torch.cat([SharedPart.pool(maps[i:i + POOL_CHUNK].float()) for i in range(0, len(maps), POOL_CHUNK)])
+
+
 def load(demos_dir: Path, features_dir: Path, object_names: tuple[str, ...]) -> Data:
-    """Labels from the demo shards and maps from the feature shards, shard by shard (bounded memory)."""
+    """Labels from the demo shards and maps from the feature shards, one shard at a time (bounded memory): the
+    pooled maps of every sample and the raw maps of the stop samples are copied into tensors allocated once."""
     demos = store.read_manifest(demos_dir)
     feats = store.read_manifest(features_dir)
     if feats.get("demos_shards") != [entry["sha256"] for entry in demos["shards"]]:
         raise store.DataError(f"{features_dir} was made from other demos ({feats.get('demos_samples')} samples, "
                               f"{demos_dir} has {demos['samples']}); rerun the features stage")
-    pooled, stop_maps, labels = [], [], []
     keys = ["motion", "episode", "object", "is_stop", "pick_success", "pick_angles", "pick_grasp"]
-    for d_entry, f_entry in zip(demos["shards"], feats["shards"]):
-        label = store.read_shard(demos_dir, d_entry, keys)
-        maps = torch.from_numpy(store.read_shard(features_dir, f_entry, ["features"])["features"])
-        pooled.append(SharedPart.pool(maps.float()))
-        keep = label["is_stop"] & label["pick_success"]
-        stop_maps.append(maps[torch.from_numpy(keep)])
-        labels.append({k: v[keep] if k.startswith("pick") or k == "object" else v for k, v in label.items()}
-                      | {"keep": keep})
+    labels = [store.read_shard(demos_dir, entry, keys) for entry in demos["shards"]]
+    keeps = [label["is_stop"] & label["pick_success"] for label in labels]
+    pooled = stop_maps = None
+    at = stop_at = 0
+    for keep, entry in zip(keeps, feats["shards"]):
+        maps = torch.from_numpy(store.read_shard(features_dir, entry, ["features"])["features"])
+        part = pooled_float(maps).half()  # exact: max-pooling picks one of the float16 values
+        if pooled is None:
+            pooled = torch.empty((feats["samples"], *part.shape[1:]), dtype=torch.float16)
+            stop_maps = torch.empty((int(sum(k.sum() for k in keeps)), *maps.shape[1:]), dtype=torch.float16)
+        pooled[at:at + len(part)] = part
+        kept = maps[torch.from_numpy(keep)]
+        stop_maps[stop_at:stop_at + len(kept)] = kept
+        at, stop_at = at + len(part), stop_at + len(kept)
+        del maps, part, kept  # before the next shard is read
+    labels = [{k: v[keep] if k.startswith("pick") or k == "object" else v for k, v in label.items()} | {"keep": keep}
+              for label, keep in zip(labels, keeps)]
     cat = {k: np.concatenate([lab[k] for lab in labels]) for k in labels[0]}
     symmetry = np.array([CATALOGUE[object_names[i]].symmetry for i in cat["object"]])
-    return Data(torch.cat(pooled), torch.from_numpy(cat["motion"].astype(np.int64)), cat["episode"],
-                torch.cat(stop_maps), cat["episode"][cat["keep"]], cat["pick_angles"].astype(np.float64),
+    return Data(pooled, torch.from_numpy(cat["motion"].astype(np.int64)), cat["episode"], stop_maps,
+                cat["episode"][cat["keep"]], cat["pick_angles"].astype(np.float64),
                 cat["pick_grasp"].astype(np.float64), symmetry)
 
 
@@ -129,7 +145,7 @@ def train(demos_dir, features_dir, settings, camera, object_names, seed: int, me
         x = data.pooled
 
         def guide_loss(idx):
-            return F.cross_entropy(net.motion_logits(x[idx]), data.motion[idx])
+            return F.cross_entropy(net.motion_logits(x[idx].float()), data.motion[idx])
 
         def guide_held_out():
             return guide_loss(val_idx)
@@ -138,7 +154,7 @@ def train(demos_dir, features_dir, settings, camera, object_names, seed: int, me
                         lambda b: guide_loss(train_idx[b]), guide_held_out, len(train_idx),
                         epochs=settings.guide_epochs, desc="train guiding head", generator=generator, **common)
         with torch.no_grad():
-            predicted = net.motion_logits(x[test_idx]).argmax(1)
+            predicted = net.motion_logits(x[test_idx].float()).argmax(1)
         guide_accuracy = float((predicted == data.motion[test_idx]).float().mean())
         confusion = np.zeros((len(MOTIONS), len(MOTIONS)), int)
         np.add.at(confusion, (data.motion[test_idx].numpy(), predicted.numpy()), 1)
@@ -147,7 +163,7 @@ def train(demos_dir, features_dir, settings, camera, object_names, seed: int, me
         low, high = joint_ranges(data.angles[stop_part == 0], settings.target_range, kinematics)
         full = np.c_[np.full(len(data.angles), xarm.GRIPPER_CLOSED), data.angles]
         targets = torch.from_numpy((full - low) / (high - low)).float()
-        stop_pooled = SharedPart.pool(data.stop_maps.float())
+        stop_pooled = pooled_float(data.stop_maps)
         with torch.no_grad():
             shared = net.shared(stop_pooled)
         def paper_loss(idx):
