@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup repro test params bench clean-venv
+.PHONY: setup repro test params bench sweeps clean-venv
 
 setup: $(STAMP)
 
@@ -26,6 +26,10 @@ params: setup
 
 bench: setup
 	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/python -m pickbench.bench
+
+# The guide_pick drift and 2.0 m sweeps as queued DVC experiments, then reports/sweeps/ (pickbench/sweeps.py).
+sweeps: setup
+	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/python -m pickbench.sweeps run $(SWEEP)
 
 clean-venv:
 	rm -rf $(VENV)

@@ -123,6 +123,7 @@ evaluate:
     trials_per_distance: 50
     bearing_deg: 25.0
     workers: 2
+    drift_scale: 1.0
   cobot_grasp:
     seen_episodes: 200
     unseen_episodes: 100

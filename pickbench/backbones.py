@@ -8,6 +8,7 @@ nothing here can download, and every result says which weights it used.
 from __future__ import annotations
 
 import hashlib
+import platform
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -84,13 +85,19 @@ REGISTRY: dict[str, Spec] = {
 assert tuple(sorted(REGISTRY)) == tuple(sorted(BACKBONES)), "config.BACKBONES and REGISTRY must list the same names"
 
 
+def cpu() -> tuple[str, set[str]]:
+    """This CPU's model name and flags, from /proc/cpuinfo (unknown and none where it cannot be read)."""
+    try:
+        lines = Path("/proc/cpuinfo").read_text().splitlines()
+    except OSError:
+        return platform.processor() or "unknown", set()
+    field = {key.strip(): value.strip() for key, _, value in (line.partition(":") for line in lines)}
+    return field.get("model name", platform.processor() or "unknown"), set(field.get("flags", "").split())
+
+
 def cpu_has_bf16() -> bool:
     """Native bf16 on this CPU (AVX-512 BF16 or AMX): decided from the CPU's flags, never from timings."""
-    try:
-        flags = Path("/proc/cpuinfo").read_text()
-    except OSError:
-        return False
-    return " avx512_bf16" in flags or " amx_bf16" in flags
+    return bool({"avx512_bf16", "amx_bf16"} & cpu()[1])
 
 
 def resolve_precision(precision: str) -> str:
@@ -152,7 +159,8 @@ class Trunk:
         for parameter in self.module.parameters():
             parameter.requires_grad_(False)
         self.fingerprint = fingerprint(self.module)
-        self.precision = resolve_precision(precision)
+        # The pixels control's pooling runs in float32 whatever autocast says: label it so.
+        self.precision = resolve_precision(precision) if REGISTRY[name].torchvision else "fp32"
         # bf16 as autocast over fp32 weights, compiled with the weights frozen (folded and pre-packed in bf16):
         # on the AMX machine 1.4x the same compiled on bf16 weights for resnet50 (make bench's anchors).
         self.module = self.module.to(memory_format=torch.channels_last)

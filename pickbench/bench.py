@@ -12,6 +12,9 @@ Everything is measured in one run on one machine, because speeds are only compar
   backbone; whole guide_pick trials/s of the evaluate stage's own pool (rollout's workers, the pipeline's
   trained POOL_BACKBONE model) with 1 and with POOL_WORKERS workers; cobot_grasp episodes/s (render + one
   grasp) through the pool;
+- `precision_agreement.<backbone>`: how often the pipeline's trained heads decide the same on bf16 and on fp32
+  features of the same demo images (guide_pick's motion; cobot_grasp's grasp, within 2 cm and the same wrist,
+  and its greedy cell); needs the pipeline's models;
 - `pipeline`: the last `dvc repro`'s stage times (reports/metrics) against the floor those stages' work
   would take at this run's rates (see pipeline_floor).
 
@@ -23,7 +26,6 @@ warm_up), with the spread [slowest, fastest] under `<key>_spread`.
 from __future__ import annotations
 
 import argparse
-import platform
 import statistics
 import time
 from pathlib import Path
@@ -33,7 +35,7 @@ import torch
 from torch import nn
 
 from pickbench import config, seeding, store
-from pickbench.backbones import Trunk, cpu_has_bf16
+from pickbench.backbones import Trunk, cpu, cpu_has_bf16
 
 REPEATS = 3
 SIZE = 224  # the pipeline's camera size (params.yaml camera.size)
@@ -42,6 +44,7 @@ STEREO_PAIRS = 8  # guide_pick observe() calls per timed run
 POOL_WORKERS = 2
 POOL_BACKBONE = "mobilenet_v2"  # whose trained guide_pick model the evaluate pool's trials run
 POOL_TRIALS = 8  # guide_pick trials per timed run of the evaluate pool
+PRECISION_PAIRS = 64  # demo pairs per task whose decisions bf16 and fp32 features must share
 SCENES = 4  # cobot scenes per timed run: two per pool worker
 ROLLOUT_STEPS = 6  # guide_pick closed-loop steps per timed run
 # A motion cycle that brings the robot back where it started, so every timed run sees the same kind of view.
@@ -86,11 +89,9 @@ def rate(key: str, count: float, times: list[float]) -> dict:
 # ---- the machine ---------------------------------------------------------------------------------------------
 
 def machine() -> dict:
-    flags = Path("/proc/cpuinfo").read_text() if Path("/proc/cpuinfo").exists() else ""
-    model = next((line.split(":", 1)[1].strip() for line in flags.splitlines() if line.startswith("model name")),
-                 platform.processor())
-    return {"cpu": model, "threads": torch.get_num_threads(), "amx": " amx_bf16" in flags,
-            "avx512_bf16": " avx512_bf16" in flags, "torch": torch.__version__}
+    model, flags = cpu()
+    return {"cpu": model, "threads": torch.get_num_threads(), "amx": "amx_bf16" in flags,
+            "avx512_bf16": "avx512_bf16" in flags, "torch": torch.__version__}
 
 
 def matmul_peak(dtype: torch.dtype, repeats: int, n: int = 2048) -> dict:
@@ -255,6 +256,52 @@ def guide_pick_evaluate_pool(world, params, repeats: int) -> dict | None:
     return out
 
 
+def precision_agreement(name: str, params, pairs: int = PRECISION_PAIRS) -> dict | None:
+    """Do bf16 features change the trained heads' decisions? The first `pairs` demo pairs of each task through
+    the pipeline's trunk in bf16 (autocast) and in fp32, then the pipeline's trained heads: guide_pick's motion
+    (argmax), cobot_grasp's chosen grasp (same wrist angle and within eq. 3's 2 cm radius, where a grasp
+    earns its reward) and greedy cell. None without the pipeline's models (run dvc repro first)."""
+    from pickbench.backbones import REGISTRY
+    from pickbench.features import PairEncoder, load_stats
+    from pickbench.heads import SharedPart
+    from pickbench.learn import qlearning
+    from pickbench.policy import GuidePickPolicy
+    from pickbench.sim import cobot_grasp, xarm
+    from pickbench.sim.mobile import ARM_MOUNT
+
+    models = {task: Path("data/models") / task / f"{name}.pt" for task in ("guide_pick", "cobot_grasp")}
+    if not all(path.exists() for path in models.values()):
+        return None
+    f = params.features
+    out = {"pairs": pairs}
+    for task, path in models.items():
+        checkpoint = store.load_torch(path)
+        stats = load_stats(Path("data/features") / task / name, REGISTRY[name].channels[f.layer])
+        demos = Path("data/demos") / task
+        images = store.read_shard(demos, store.read_manifest(demos)["shards"][0], ["images"])["images"][:pairs]
+        maps = {p: PairEncoder(Trunk(name, params.backbones[name].weights, f.layer, p, params.seed), stats,
+                               f.batch_size)(images) for p in ("bf16", "fp32")}
+        with torch.no_grad():
+            if task == "guide_pick":
+                kinematics = xarm.Kinematics(ARM_MOUNT)
+                policy = GuidePickPolicy(checkpoint, kinematics)
+                kinematics.close()
+                motion = {p: policy.net.motion_logits(SharedPart.pool(m)).argmax(dim=1).numpy() for p, m in maps.items()}
+                out["guide_pick_motion"] = float(np.mean(motion["bf16"] == motion["fp32"]))
+            else:
+                world = cobot_grasp.world_settings(params.cobot_grasp)
+                head = qlearning.heads_from_checkpoint(checkpoint, world)[checkpoint["primary"]]
+                xs, ys = np.asarray(checkpoint["cells_x"]), np.asarray(checkpoint["cells_y"])
+                yaws = np.asarray(checkpoint["yaws"][checkpoint["primary"]])
+                q = {p: head(m) for p, m in maps.items()}
+                cell = {p: qlearning.greedy(v) for p, v in q.items()}
+                grasp = {p: qlearning.choose(v, xs, ys, yaws) for p, v in q.items()}
+                near = np.hypot(*(grasp["bf16"][:, :2] - grasp["fp32"][:, :2]).T) <= qlearning.REWARD_RADIUS
+                out["cobot_grasp_grasp"] = float(np.mean(near & (grasp["bf16"][:, 2] == grasp["fp32"][:, 2])))
+                out["cobot_grasp_cell"] = float(np.mean((cell["bf16"] == cell["fp32"]).all(axis=1)))
+    return out
+
+
 def guide_pick_rollout(scene, trunk: Trunk, seed: int, repeats: int) -> dict:
     """Closed-loop steps as the evaluate stage runs them, less the learned head: observe the stereo pair,
     encode it through PairEncoder at batch 2 (unit statistics: mean 0, scale 1), drive one motion."""
@@ -380,6 +427,10 @@ def _table(out: dict) -> str:
     if g:
         rows.append(f"rollout: guide_pick evaluate ({g['backbone']}) {g['trials_per_second']:.2f} trials/s in 1 worker, "
                     f"{g['pool_trials_per_second']:.2f} in {g['pool_workers']} ({g['pool_speedup']:.2f}x)")
+    for name, a in out.get("precision_agreement", {}).items():
+        rows.append(f"precision: {name} bf16 vs fp32 on {a['pairs']} demo pairs a task: guide_pick motion "
+                    f"{a['guide_pick_motion']:.1%}, cobot_grasp grasp {a['cobot_grasp_grasp']:.1%} "
+                    f"(greedy cell {a['cobot_grasp_cell']:.1%})")
     p = out.get("pipeline")
     if p:
         rows.append(f"pipeline: last repro {p['paper_repro_minutes']:.1f} min, floor at these rates "
@@ -406,7 +457,7 @@ def main(argv: list[str] | None = None) -> dict:
     # evaluate); without this, the second size would compile a dynamic-shape graph the pipeline never runs.
     torch._dynamo.config.automatic_dynamic_shapes = False
 
-    params = config.load(["seed", "features", "guide_pick", "cobot_grasp"])
+    params = config.load(["seed", "features", "guide_pick", "cobot_grasp", "backbones"], backbones=tuple(names))
     repeats, seed = args.repeats, params.seed
     images = np.random.default_rng(0).integers(0, 256, (2 * params.features.batch_size, SIZE, SIZE, 3), np.uint8)
     out = {"machine": machine(), "repeats": repeats, "features": {}, "rollout": {"guide_pick": {}}}
@@ -443,6 +494,11 @@ def main(argv: list[str] | None = None) -> dict:
             entry |= derived(entry, out["peak"])
             out["features"][name] = entry
             out["rollout"]["guide_pick"][name] = guide_pick_rollout(scene, trunk, seed, repeats)
+            agreement = precision_agreement(name, params)
+            if agreement is not None:
+                out.setdefault("precision_agreement", {})[name] = agreement
+                print(f"{name}: bf16 and fp32 features agree on " + ", ".join(
+                    f"{k} {v:.1%}" for k, v in agreement.items() if k != "pairs"), flush=True)
             print(f"{name}: {entry['images_per_second']:.1f} images/s ({entry['precision']}"
                   f"{' compiled' if entry['compiled'] else ''}), {entry['speedup_vs_fp32_eager']:.1f}x fp32 eager "
                   f"batch 1, {entry['ratio_vs_best_anchor']:.2f}x the best anchor, {entry['efficiency']:.0%} of peak; "

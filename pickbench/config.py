@@ -233,6 +233,7 @@ class GuidePickEvaluate:
     trials_per_distance: int = bounded(1, 100_000)
     bearing_deg: float = bounded(0.0, 90.0)
     workers: int = bounded(1, 64)  # processes, one trunk thread each: results do not depend on their number
+    drift_scale: float = bounded(0.0, 10.0)  # multiplies guide_pick.drift in the trials only (the drift sweep)
 
 
 @dataclass(frozen=True)

@@ -51,6 +51,19 @@ class PairEncoder:
         return (maps - self.mean) * self.scale
 
 
+def encode_half(encoder: PairEncoder, pairs: np.ndarray, batch_size: int) -> torch.Tensor:
+    """encoder(pairs) as float16, encoded batch_size pairs at a time so that only one chunk is ever float32 (a
+    whole shard of 2048-channel maps is 1.6 GB in float32). Each chunk is 2 x batch_size images, whole trunk
+    batches, so the trunk runs the same batches as on the whole shard and the result is the same."""
+    half = None
+    for start in range(0, len(pairs), batch_size):
+        chunk = encoder(pairs[start:start + batch_size]).to(torch.float16)
+        if half is None:
+            half = torch.empty((len(pairs), *chunk.shape[1:]), dtype=torch.float16)
+        half[start:start + len(chunk)] = chunk
+    return half
+
+
 def extract(demos_dir, out_dir, trunk: Trunk, batch_size: int, scale_images: int, meta: dict) -> dict:
     """Features of every image pair of a demo folder into out_dir (atomically); returns the stage's metrics."""
     start = time.perf_counter()
@@ -69,17 +82,16 @@ def extract(demos_dir, out_dir, trunk: Trunk, batch_size: int, scale_images: int
                 stats = pair_stats(trunk, pairs[: max(1, (scale_images + 1) // 2)], batch_size)
                 np.save(tmp / STATS, stats)
                 encoder = PairEncoder(trunk, stats, batch_size)
-            maps = encoder(pairs)
+            half = encode_half(encoder, pairs, batch_size)
             compute += time.perf_counter() - t0
             images += 2 * len(pairs)
-            half = maps.to(torch.float16)
             if not torch.isfinite(half).all():
                 raise store.DataError(f"{trunk.name}: features overflow float16 after scaling; raise "
                                       f"features.scale_images (now {scale_images}) for steadier channel statistics")
             writer.write({"features": half.numpy()})
             bar.update(len(pairs))
         out = writer.close()
-    shape = [int(s) for s in maps.shape[1:]]
+    shape = [int(s) for s in half.shape[1:]]
     return {
         "weights": trunk.weights_used,
         "precision": trunk.precision,

@@ -74,7 +74,7 @@ def ranked_by_success(evaluate: dict) -> list[str]:
     return sorted(evaluate, key=lambda b: -evaluate[b]["success_rate"])
 
 
-def _save(fig, path: Path) -> None:
+def save_figure(fig, path: Path) -> None:
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp.png")
@@ -106,7 +106,7 @@ def success_figure(metrics: dict, path: Path) -> None:
     ax.set_xlabel("initial distance")
     ax.legend(fontsize=7, loc="lower left", ncol=2)
     ax.set_title("guide_pick: closed-loop success by initial distance (95 % Wilson intervals)")
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def guide_pick_section(metrics: dict, decimals: int) -> tuple[list[str], list[dict]]:
@@ -205,7 +205,7 @@ def cobot_sets_figure(metrics: dict, path: Path) -> None:
     ax.set_ylim(0, 105)
     ax.legend(fontsize=8, loc="lower left")
     ax.set_title(f"cobot_grasp: success on seen and unseen objects, head {next(iter(ev.values()))['head']}")
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def cobot_curves_figure(root: Path, metrics: dict, path: Path) -> None:
@@ -226,7 +226,7 @@ def cobot_curves_figure(root: Path, metrics: dict, path: Path) -> None:
         ax.set_xlabel("episode")
     axes[0].set_ylabel("held-out accuracy, eq. 3 (%, mean of 5)")
     axes[1].legend(fontsize=8)
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def cobot_section(metrics: dict, decimals: int) -> tuple[list[str], list[dict]]:
@@ -399,7 +399,7 @@ def cost_figure(guide: dict, cobot: dict, path: Path) -> None:
         ax.set_title(task)
     axes[0].set_ylabel("success (%, 95 % Wilson interval)")
     fig.suptitle("Success against feature cost, same machine and precision settings")
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def confusion_figure(train: dict, backbone: str, path: Path) -> None:
@@ -417,7 +417,7 @@ def confusion_figure(train: dict, backbone: str, path: Path) -> None:
     ax.set_xlabel("predicted")
     ax.set_ylabel("expert")
     ax.set_title(f"guide_pick guiding, held-out episodes: {backbone}")
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def strips_figure(task: str, backbone: str, observed: dict, path: Path) -> None:
@@ -441,7 +441,7 @@ def strips_figure(task: str, backbone: str, observed: dict, path: Path) -> None:
                     ha="right", va="center", fontsize=8)
     fig.suptitle(f"{task}, {backbone}: what the policy saw ({'left | right' if task == 'guide_pick' else 'RGB | depth'})"
                  ", and what it did", fontsize=9)
-    _save(fig, path)
+    save_figure(fig, path)
 
 
 def comparison_section(guide: dict, cobot: dict, decimals: int) -> tuple[list[str], list[dict]]:
@@ -488,8 +488,9 @@ def strips_lines(root: Path, task: str, backbone: str, figures: Path) -> list[st
     name = f"{task}_observations"
     strips_figure(task, backbone, observed, figures / f"{name}.png")
     trials = "; ".join(f"trial {strip.trial}: {strip.outcome}" for strip, _ in observed.values())
-    return [f"What the best backbone's policy ({backbone}, evaluated head) saw and did, in the first successful and "
-            f"the first failed trial ({trials}):", "", f"![observations](figures/{name}.png)", ""]
+    which = "longest" if task == "guide_pick" else "first"
+    return [f"What the best backbone's policy ({backbone}, evaluated head) saw and did, in the {which} successful "
+            f"and the {which} failed trial ({trials}):", "", f"![observations](figures/{name}.png)", ""]
 
 
 def write(root: Path, settings, profile: str) -> None:

@@ -146,9 +146,9 @@ def evaluate(world: WorldSettings, spec: PolicySpec, settings, seed: int,
     with mp.get_context("spawn").Pool(settings.workers, initializer=_init_worker,
                                       initargs=(world, spec, seed, settings.bearing_deg, heads)) as workers:
         rows = list(tqdm(workers.imap(_trial_job, jobs), total=len(jobs), desc="evaluate guide_pick", unit="trial"))
-        # The first success and the first failure of the primary head again, recording what the policy saw:
+        # The longest success and the longest failure of the primary head again, recording what the policy saw:
         # a trial is a function of its seed, so the replay must end as the trial did.
-        picked = strips.pick([r["outcomes"][primary] for r in rows])
+        picked = strips.pick([r["outcomes"][primary] for r in rows], [r["steps"] for r in rows])
         replays = workers.map(_recorded_trial_job, [jobs[i] for i in picked.values()])
     for (kind, i), replay in zip(picked.items(), replays):
         if (replay["outcomes"], replay["steps"]) != (rows[i]["outcomes"], rows[i]["steps"]):
@@ -158,6 +158,7 @@ def evaluate(world: WorldSettings, spec: PolicySpec, settings, seed: int,
     observed = {kind: strips.Strip(i, replay["outcomes"][primary], np.stack(replay["frames"]), replay["actions"])
                 for (kind, i), replay in zip(picked.items(), replays)}
     metrics = {**_summary(rows, primary, settings.distances), "pick_head": primary,
+               "drift_scale": settings.drift_scale,
                "by_pick_head": {h: _summary(rows, h, settings.distances) for h in heads},
                "steps_mean": sum(r["steps"] for r in rows) / len(rows), "seconds": time.perf_counter() - start}
     table = [{"trial": r["trial"], "distance": r["distance"], "object": r["object"],

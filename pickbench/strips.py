@@ -1,8 +1,9 @@
 """Observation strips: the images a policy saw in one successful and one failed trial, the action under each.
 
 The evaluate stage stores them per pair (data/strips/<task>/<backbone>.npz); the report draws the best
-backbone's. guide_pick: the stereo pair of every step (evenly thinned to MAX_FRAMES) and the motion chosen;
-cobot_grasp: the RGB and depth images and the chosen grasp, marked where its cell projects in the image.
+backbone's. guide_pick: its longest success and failure, the stereo pair of every step (evenly thinned to
+MAX_FRAMES) and the motion chosen; cobot_grasp (one grasp a trial): its first success and failure, the RGB and
+depth images and the chosen grasp, marked where its cell projects in the image.
 """
 from __future__ import annotations
 
@@ -27,12 +28,17 @@ class Strip:
     marks: np.ndarray | None = None  # (k, 2) pixel (column, row) to mark in each frame's first image
 
 
-def pick(outcomes: list[str]) -> dict[str, int]:
-    """The first successful and the first failed trial, {"success": i, "failure": j}, each where there is one."""
-    first = {}
+def pick(outcomes: list[str], lengths: list[int] | None = None) -> dict[str, int]:
+    """The longest successful and the longest failed trial (the first of equal length; with no lengths, the
+    first), {"success": i, "failure": j}, each where there is one. The longest shows the most of what the policy
+    did: the first success is often a trial that starts in reach and stops at once."""
+    lengths = lengths if lengths is not None else [0] * len(outcomes)
+    best: dict[str, int] = {}
     for i, outcome in enumerate(outcomes):
-        first.setdefault("success" if outcome == "success" else "failure", i)
-    return {kind: first[kind] for kind in KINDS if kind in first}
+        kind = "success" if outcome == "success" else "failure"
+        if kind not in best or lengths[i] > lengths[best[kind]]:
+            best[kind] = i
+    return {kind: best[kind] for kind in KINDS if kind in best}
 
 
 def save(path, strips: dict[str, Strip]) -> None:

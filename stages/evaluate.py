@@ -31,8 +31,9 @@ def main(task: str, backbone: str) -> None:
         f = params.features
         spec = rollout.PolicySpec(backbone, params.backbones[backbone].weights, f.layer, f.precision, params.seed,
                                   f.compile, stats, checkpoint)
-        metrics, rows, observed = rollout.evaluate(guide_pick.world_settings(params.guide_pick), spec,
-                                         params.evaluate.guide_pick, params.evaluate.seed, checkpoint["primary"])
+        settings = params.evaluate.guide_pick
+        world = guide_pick.world_settings(params.guide_pick, settings.drift_scale)
+        metrics, rows, observed = rollout.evaluate(world, spec, settings, params.evaluate.seed, checkpoint["primary"])
         by = ", ".join(f"{d} m {v['success_rate']:.0%}" for d, v in metrics["by_distance"].items())
     else:
         world = cobot_grasp.world_settings(params.cobot_grasp)

@@ -69,6 +69,9 @@ def test_the_pixels_control_is_the_downsampled_image_itself(torch_home):
     assert out[0, c * 16 + 4 * i + j, r, q].item() == pytest.approx(expected, abs=1e-5)
     with pytest.raises(backbones.ParamsError, match="no weights"):
         Trunk("pixels", "imagenet", "stride16", "fp32", seed=0)
+    # Under bf16 autocast its pooling still runs in float32, and it says so.
+    autocast = Trunk("pixels", "auto", "stride16", "bf16", seed=0)
+    assert autocast.precision == "fp32" and torch.equal(autocast(images), out)
 
 
 def test_bf16_features_agree_with_fp32(torch_home):

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import json
 import re
+import sys
 
 import numpy as np
 import pandas as pd
@@ -11,7 +12,7 @@ import yaml
 
 from conftest import run
 
-from pickbench import strips
+from pickbench import strips, sweeps
 from pickbench.config import BACKBONES, CONTROLS  # every backbone runs on both tasks
 from pickbench.sim import cobot_grasp
 
@@ -88,6 +89,8 @@ def test_evaluate_keeps_what_the_policy_saw_in_a_success_and_a_failure(reproduce
         assert len(strip.frames) == len(strip.actions) == len(steps) <= strips.MAX_FRAMES
         if task == "guide_pick":  # a frame per step (thinned evenly), the last where the trial ended
             assert list(steps) == sorted(set(steps)) and steps[-1] - trials["steps"][strip.trial] in (-1, 0)
+            same_kind = [s for s, o in zip(trials["steps"], outcomes) if (o == "success") == (kind == "success")]
+            assert trials["steps"][strip.trial] == max(same_kind)  # the longest trial of its kind
         else:  # the chosen cell marked inside the image
             assert ((0 <= strip.marks) & (strip.marks < 112)).all()
 
@@ -130,3 +133,24 @@ def test_repro_is_then_up_to_date_and_a_head_change_reruns_only_its_branch(repro
     assert yaml.safe_load((reproduced / "params.yaml").read_text())["train"]["guide_pick"]["lr"] == 0.002
     shown = run(["dvc", "exp", "show", "--md", "--no-pager"], reproduced, env)
     assert "lr-test" in shown
+
+
+def test_a_drift_sweep_experiment_reruns_only_the_evaluate_stage_it_names(reproduced, env):
+    """After the head-change experiment above (its lr kept): one sweep experiment, then the sweeps table."""
+    (command,) = sweeps.queue_commands([0.0], ["guide_pick-mobilenet_v2"], [0.5, 1.0, 1.5, 2.0],
+                                       ["profile=tiny", "train.guide_pick.lr=0.002"])
+    command.remove("--queue")  # run at once, in the workspace: the queue runs the same command in a copy
+    out = run(command, reproduced, env)
+    assert set(re.findall(r"Running stage '([^']+)'", out)) == {"evaluate@guide_pick-mobilenet_v2"}
+    swept = _metrics(reproduced, "evaluate", "guide_pick-mobilenet_v2")
+    assert swept["drift_scale"] == 0.0 and list(swept["by_distance"]) == ["0.5", "1.0", "1.5", "2.0"]
+    run([sys.executable, "-m", "pickbench.sweeps", "table"], reproduced, env)
+    table = pd.read_csv(reproduced / "reports" / "sweeps" / "sweeps.csv")
+    assert set(zip(table["backbone"], table["drift_scale"])) == {("mobilenet_v2", 0.0)} | {
+        (b, 1.0) for b in BACKBONES}  # the other pairs at 1.0 from the head-change experiment
+    at = table.set_index(["backbone", "drift_scale"])
+    assert re.fullmatch(r"[01]/1", at.loc[("mobilenet_v2", 0.0), "2.0 m"])
+    assert pd.isna(at.loc[("mobilenet_v2", 1.0), "2.0 m"])  # the head-change experiment did not go to 2.0 m
+    text = (reproduced / "reports" / "sweeps" / "README.md").read_text()
+    assert "| mobilenet_v2 | 0 |" in text and "drift-0" in text
+    assert (reproduced / "reports" / "sweeps" / "drift.png").read_bytes()[:4] == b"\x89PNG"

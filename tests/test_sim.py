@@ -115,3 +115,25 @@ def test_an_object_that_went_through_the_floor_ends_the_pick_with_that_fault(sce
     assert p.getBodyInfo(0, physicsClientId=scene.client)[1] == b"plane"
     p.setCollisionFilterPair(0, scene.object, -1, -1, 0, physicsClientId=scene.client)
     assert scene.pick(grasp).reason == "through_floor"
+
+
+def test_drift_scale_scales_the_wheel_drift_and_zero_drives_exactly(paper_params, world):
+    from pickbench import config
+    from pickbench.sim.guide_pick import GuidePickScene, world_settings
+
+    section = config.load(["guide_pick"], paper_params).guide_pick
+    assert world_settings(section, 2.5).drift == pytest.approx(tuple(2.5 * d for d in world.drift))
+    assert min(world.drift) > 0  # the paper's drift, so that a scale of 0 below removes something
+    errors = {}
+    for scale in (0.0, 1.0):
+        scene = GuidePickScene(world_settings(section, scale))
+        try:
+            rng = seeding.rng(0, "test", "guide_pick", 14)
+            scene.reset(rng, 1.5, 0.0)
+            start = scene.robot.xy.copy(), scene.robot.yaw
+            scene.drive("forward", rng)
+            moved = scene.robot.xy - start[0]
+            errors[scale] = abs(np.hypot(*moved) - world.step_length) + abs(scene.robot.yaw - start[1])
+        finally:
+            scene.close()
+    assert errors[0.0] < 1e-9 < errors[1.0]

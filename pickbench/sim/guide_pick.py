@@ -149,14 +149,16 @@ class GuidePickScene:
         return self.kinematics.inverse(grasp.position, xarm.top_down(grasp.yaw), seed=self.robot.tuck)
 
 
-def world_settings(world) -> WorldSettings:
-    """The sim's settings from the typed `guide_pick` params section (config.GuidePickWorld)."""
+def world_settings(world, drift_scale: float = 1.0) -> WorldSettings:
+    """The sim's settings from the typed `guide_pick` params section (config.GuidePickWorld), its wheel drift
+    times drift_scale (evaluate.guide_pick.drift_scale: the evaluation's drift sweep)."""
     cam = world.camera
     band = world.stop_band
     return WorldSettings(
         objects=world.objects,
         camera=StereoCamera((cam.forward, 0.0, cam.height), cam.baseline, cam.pitch_deg, cam.fov_deg, cam.size),
         step_length=world.step_length, turn_deg=world.turn_deg, move_seconds=world.move_seconds,
-        drift=(world.drift.length, world.drift.heading_deg, world.drift.yaw_deg),
+        drift=(drift_scale * world.drift.length, drift_scale * world.drift.heading_deg,
+               drift_scale * world.drift.yaw_deg),
         band=experts.StopBand(band.x_min, band.x_max, band.y_max, band.turn_beyond, band.turn_above_deg),
         step_limit=world.step_limit)
