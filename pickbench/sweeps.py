@@ -53,7 +53,8 @@ def experiments(shown: list) -> list[dict]:
     def visit(entry: dict) -> None:
         data = entry.get("data") or {}
         if data and not entry.get("error"):
-            rows.append({"name": entry.get("name") or entry["rev"][:7],
+            rev = entry["rev"]
+            rows.append({"name": entry.get("name") or (rev if rev == "workspace" else rev[:7]),
                          "params": flat(data.get("params", {}).get("params.yaml", {}).get("data", {})),
                          "metrics": {path: m.get("data", {}) for path, m in (data.get("metrics") or {}).items()}})
         for group in entry.get("experiments") or []:
@@ -67,12 +68,13 @@ def experiments(shown: list) -> list[dict]:
 
 def points(rows: list[dict]) -> dict:
     """{(backbone, drift_scale, distance): (rate entry, experiment)} from the rows that match the workspace's
-    params outside evaluate.guide_pick; the entry with most trials wins."""
+    params outside evaluate.guide_pick; the entry with most trials wins, and of equals a named experiment or
+    commit before the workspace (whose results are one of theirs or not yet committed)."""
     if not rows or rows[0]["name"] != "workspace":
         raise store.DataError("dvc exp show --json did not start with the workspace; is this the project's root?")
     base = {k: v for k, v in rows[0]["params"].items() if not k.startswith(SWEPT)}
     out = {}
-    for row in rows:
+    for row in rows[1:] + rows[:1]:
         if {k: v for k, v in row["params"].items() if not k.startswith(SWEPT)} != base:
             continue
         for path, m in row["metrics"].items():
@@ -161,11 +163,11 @@ def table(out: Path = OUT) -> list[dict]:
                               "`make repro` first, then `make sweeps`")
     distances = sorted({k[2] for k in found})
     drift = {k.split(".")[-1]: v for k, v in rows[0]["params"].items() if k.startswith("guide_pick.drift.")}
-    table = table_rows(found)
+    listed = table_rows(found)
     figure(found, out / "drift.png")
-    store.write_csv(out / "sweeps.csv", table)
-    store.atomic_write_bytes(out / "README.md", markdown(table, distances, drift).encode())
-    return table
+    store.write_csv(out / "sweeps.csv", listed)
+    store.atomic_write_bytes(out / "README.md", markdown(listed, distances, drift).encode())
+    return listed
 
 
 def queue_commands(drifts, pairs, distances, sets=()) -> list[list[str]]:
@@ -183,7 +185,8 @@ def queue_commands(drifts, pairs, distances, sets=()) -> list[list[str]]:
 def run(drifts, pairs, distances, sets=(), poll_seconds: float = 10.0) -> None:
     """Queue the sweep's experiments (those not already there), run them one at a time, write the table."""
     have = set(dvc("exp", "list", "--name-only").split())
-    for command in queue_commands(drifts, pairs, distances, sets):
+    commands = queue_commands(drifts, pairs, distances, sets)
+    for command in commands:
         if command[5] in have:
             print(f"sweeps: {command[5]} already exists; kept (dvc exp remove {command[5]} to rerun it)")
             continue
@@ -191,8 +194,11 @@ def run(drifts, pairs, distances, sets=(), poll_seconds: float = 10.0) -> None:
     dvc("queue", "start", "-j", "1")
     while re.search(r"\b(Queued|Running)\b", status := dvc("queue", "status")):
         time.sleep(poll_seconds)
-    if "Failed" in status:
-        raise RuntimeError(f"a sweep experiment failed (dvc queue logs <name> shows why):\n{status}")
+    names = {command[5] for command in commands}
+    failed = [line for line in status.splitlines() if line.split()[1:2] and line.split()[1] in names
+              and "Failed" in line]
+    if failed:
+        raise RuntimeError("sweep experiments failed (`dvc queue logs <name>` shows why):\n" + "\n".join(failed))
     print(f"sweeps: wrote {OUT}/README.md for {len(table())} backbone-drift rows")
 
 

@@ -1,0 +1,142 @@
+"""A harder look for a tabletop scene: a patterned table, changed lighting, flat distractors, noisy depth.
+
+On the plain table (one random colour, the renderer's default light) raw pixels already locate the objects
+(GUIDE §8: 98-99 % for a pooled 56 x 56 image), so the backbones cannot differ there. These are the nuisances
+that can tell them apart, each drawn from the scene's own generator so that a scene stays a pure function of
+its seed:
+
+- the table top textured with a procedural pattern (checks, stripes or smooth blotches in two random colours);
+- the light's direction, colour, ambient / diffuse / specular shares and shadows (TinyRenderer's parameters);
+- flat distractor patches on the table, visual only (they change the RGB image and not the physics, and are
+  a millimetre tall in depth);
+- depth noise: Gaussian in metres, and dropped pixels read as the far limit, as a real sensor's holes.
+
+Not wired into the cobot_grasp task yet: `Look` is what a scene variant draws, `apply` puts it in a client.
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pybullet as p
+
+TEXTURE_SIZE = 256  # pixels of the table texture (the table top is 1.5 x 1 m)
+PATTERNS = ("checks", "stripes", "blotches")
+PATCH_HEIGHT = 0.001  # m: the distractor patches lie on the table,
+PATCH_GAP = 0.001  # m above it, so that the renderer does not mix their faces with the table's
+
+
+@dataclass(frozen=True)
+class LookSettings:
+    """How hard the look is (a params section once wired): each nuisance can be turned off."""
+
+    texture: bool = True
+    lighting: bool = True
+    patches_max: int = 4  # flat distractor patches per scene, 0 to this many
+    patch_side: tuple[float, float] = (0.03, 0.12)  # m, each side drawn in this range
+    depth_noise: float = 0.004  # m, the sd of the Gaussian added to every depth pixel
+    depth_dropout: float = 0.02  # share of depth pixels lost (read as the far limit)
+
+
+@dataclass(frozen=True)
+class Patch:
+    xy: tuple[float, float]
+    yaw: float
+    size: tuple[float, float]
+    colour: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Look:
+    """One scene's draw: the table texture (or None), the light (getCameraImage keywords), the patches."""
+
+    texture: np.ndarray | None
+    light: dict
+    patches: tuple[Patch, ...]
+
+
+def pattern(rng: np.random.Generator, size: int = TEXTURE_SIZE) -> np.ndarray:
+    """A (size, size, 3) uint8 texture: checks, stripes or smooth blotches, in two random colours."""
+    kind = PATTERNS[int(rng.integers(len(PATTERNS)))]
+    a, b = rng.uniform(0, 255, 3), rng.uniform(0, 255, 3)
+    v, u = np.mgrid[0:size, 0:size].astype(np.float64)
+    if kind == "checks":
+        cell = rng.uniform(6, 40)
+        mix = ((u // cell + v // cell) % 2).astype(np.float64)
+    elif kind == "stripes":
+        angle, period = rng.uniform(0, math.pi), rng.uniform(8, 48)
+        mix = (np.sin(2 * math.pi * (u * math.cos(angle) + v * math.sin(angle)) / period) > 0).astype(np.float64)
+    else:
+        noise = rng.uniform(0, 1, (size, size))
+        sigma = rng.uniform(4, 16)
+        mix = cv2.GaussianBlur(noise, (0, 0), sigma)
+        mix = (mix - mix.min()) / max(mix.max() - mix.min(), 1e-9)
+    return np.round(a * (1 - mix[..., None]) + b * mix[..., None]).astype(np.uint8)
+
+
+def light(rng: np.random.Generator) -> dict:
+    """TinyRenderer light settings: a direction from the upper hemisphere, a tinted colour, the shares."""
+    azimuth, elevation = rng.uniform(-math.pi, math.pi), rng.uniform(math.radians(25), math.radians(85))
+    direction = [math.cos(elevation) * math.cos(azimuth), math.cos(elevation) * math.sin(azimuth),
+                 math.sin(elevation)]
+    return {"lightDirection": direction, "lightColor": rng.uniform(0.7, 1.0, 3).tolist(),
+            "lightAmbientCoeff": float(rng.uniform(0.3, 0.8)), "lightDiffuseCoeff": float(rng.uniform(0.3, 0.8)),
+            "lightSpecularCoeff": float(rng.uniform(0.0, 0.3)), "shadow": int(rng.integers(2))}
+
+
+def draw(rng: np.random.Generator, settings: LookSettings, area_centre: tuple[float, float],
+         area_side: float) -> Look:
+    """A scene's look. The draws are made in one order whatever is turned off, so turning one nuisance off
+    leaves the others as they were."""
+    texture = pattern(rng)
+    lit = light(rng)
+    count = int(rng.integers(settings.patches_max + 1))
+    low, high = settings.patch_side
+    patches = tuple(Patch((area_centre[0] + float(rng.uniform(-area_side / 2, area_side / 2)),
+                           area_centre[1] + float(rng.uniform(-area_side / 2, area_side / 2))),
+                          float(rng.uniform(-math.pi, math.pi)), tuple(rng.uniform(low, high, 2).tolist()),
+                          tuple(rng.uniform(0.05, 0.95, 3).tolist())) for _ in range(count))
+    return Look(texture if settings.texture else None, lit if settings.lighting else {}, patches)
+
+
+def _texture_id(client: int, texture: np.ndarray) -> int:
+    """The texture loaded into the client, from a PNG named by its content (pybullet loads textures from
+    files only); the file lives in this process's temporary folder."""
+    folder = Path(tempfile.gettempdir()) / "pickbench-textures"
+    folder.mkdir(exist_ok=True)
+    path = folder / f"{hashlib.sha256(texture.tobytes()).hexdigest()[:16]}.png"
+    if not path.exists():
+        tmp = path.with_name(f".{path.name}.{id(texture)}.tmp.png")
+        cv2.imwrite(str(tmp), cv2.cvtColor(texture, cv2.COLOR_RGB2BGR))
+        tmp.replace(path)
+    return p.loadTexture(str(path), physicsClientId=client)
+
+
+def apply(client: int, table: int, look: Look, table_top: float) -> list[int]:
+    """Put a look into a client: the table's texture and the patches (visual-only bodies, which no
+    collision can touch); returns the patches' body ids. The light goes to every render call (look.light)."""
+    if look.texture is not None:
+        p.changeVisualShape(table, -1, rgbaColor=[1, 1, 1, 1], textureUniqueId=_texture_id(client, look.texture),
+                            physicsClientId=client)
+    bodies = []
+    for patch in look.patches:
+        visual = p.createVisualShape(p.GEOM_BOX, halfExtents=[patch.size[0] / 2, patch.size[1] / 2,
+                                                              PATCH_HEIGHT / 2],
+                                     rgbaColor=[*patch.colour, 1.0], physicsClientId=client)
+        orientation = p.getQuaternionFromEuler((0.0, 0.0, patch.yaw))
+        bodies.append(p.createMultiBody(0.0, -1, visual, [*patch.xy, table_top + PATCH_GAP + PATCH_HEIGHT / 2], orientation,
+                                        physicsClientId=client))
+    return bodies
+
+
+def noisy_depth(depth: np.ndarray, rng: np.random.Generator, settings: LookSettings, far: float) -> np.ndarray:
+    """Depth in metres with the sensor's noise: Gaussian of settings.depth_noise, and settings.depth_dropout of
+    the pixels lost (read as `far`, as the trunk's 8-bit depth reads a hole)."""
+    noise = rng.normal(0.0, settings.depth_noise, depth.shape)
+    lost = rng.uniform(0.0, 1.0, depth.shape) < settings.depth_dropout
+    return np.where(lost, far, depth + noise).astype(np.float32)
