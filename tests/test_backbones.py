@@ -87,3 +87,13 @@ def test_imagenet_without_the_file_or_network_says_where_to_put_it(torch_home):
 
     with pytest.raises(ParamsError, match="Put the file at .*mobilenet_v2-7ebf99e0.pth"):
         backbones.build("mobilenet_v2", "imagenet", seed=0)
+
+
+def test_features_encoded_a_batch_of_pairs_at_a_time_equal_the_whole_shard_at_once(torch_home):
+    from pickbench.features import PairEncoder, encode_half, pair_stats
+
+    pairs = np.random.default_rng(3).integers(0, 256, (11, 2, 64, 64, 3), dtype=np.uint8)
+    trunk = Trunk("mobilenet_v2", "random", "stride16", "fp32", seed=0)
+    encoder = PairEncoder(trunk, pair_stats(trunk, pairs[:4], 4), batch_size=4)
+    half = encode_half(encoder, pairs, batch_size=4)  # chunks of 4 pairs: 8 images, two whole batches
+    assert half.dtype == torch.float16 and torch.equal(half, encoder(pairs).to(torch.float16))

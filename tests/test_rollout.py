@@ -55,3 +55,12 @@ def test_stopping_far_away_is_out_of_reach(scene):
 def test_backing_off_with_the_object_in_view_hits_the_step_limit(scene):
     result = _trial(scene, Scripted(scene, "backward"), 1.0, 5)
     assert set(result["outcomes"].values()) == {"step_limit"}
+
+
+def test_the_strips_keep_the_longest_success_and_failure_and_the_first_of_equals():
+    from pickbench import strips
+
+    outcomes = ["success", "collision", "success", "missed", "success", "lost_view"]
+    assert strips.pick(outcomes, [0, 3, 7, 9, 7, 9]) == {"success": 2, "failure": 3}
+    assert strips.pick(outcomes) == {"success": 0, "failure": 1}  # no lengths (cobot_grasp): the first
+    assert strips.pick(["missed", "dropped"], [1, 2]) == {"failure": 1}
