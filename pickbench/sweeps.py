@@ -23,7 +23,7 @@ import sys
 import time
 from pathlib import Path
 
-from pickbench import store
+from pickbench import stats, store
 from pickbench.config import BACKBONES, ParamsError
 from pickbench.report import plt, save_figure  # matplotlib without a display, as the report draws
 
@@ -81,7 +81,11 @@ def points(rows: list[dict]) -> dict:
             match = METRICS.search(path)
             if not match or "drift_scale" not in m:
                 continue
-            for distance, entry in m["by_distance"].items():
+            for distance, shown in m["by_distance"].items():
+                # dvc exp show keeps numbers only (no lists): the interval is computed again from the counts
+                n = int(shown["trials"])
+                wins = round(shown["success_rate"] * n)
+                entry = {"success_rate": shown["success_rate"], "trials": n, "ci95": list(stats.wilson(wins, n))}
                 key = (match.group(1), float(m["drift_scale"]), float(distance))
                 if key not in out or entry["trials"] > out[key][0]["trials"]:
                     out[key] = (entry, row["name"])

@@ -3,13 +3,13 @@ from __future__ import annotations
 
 import pytest
 
-from pickbench import sweeps
+from pickbench import stats, sweeps
 from pickbench.config import ParamsError
 
 
 def _row(name, params, drift=None, trials=1, rate=1.0):
     metrics = {"reports/metrics/evaluate/guide_pick-vgg16.json":
-               {"by_distance": {"2.0": {"success_rate": rate, "trials": trials, "ci95": [0.0, 1.0]}},
+               {"by_distance": {"2.0": {"success_rate": rate, "trials": trials}},  # as dvc exp show gives it
                 **({"drift_scale": drift} if drift is not None else {})}}
     return {"name": name, "params": params, "metrics": metrics}
 
@@ -23,10 +23,9 @@ def test_only_experiments_that_changed_evaluate_guide_pick_alone_count_and_more_
             _row("drift-1-more", base, drift=1.0, trials=8, rate=0.25),
             _row("old", base)]  # metrics from before drift_scale was recorded
     found = sweeps.points(rows)
-    assert found == {("vgg16", 0.0, 2.0): (rows[1]["metrics"][next(iter(rows[1]["metrics"]))]["by_distance"]["2.0"],
-                                           "drift-0"),
-                     ("vgg16", 1.0, 2.0): (rows[3]["metrics"][next(iter(rows[3]["metrics"]))]["by_distance"]["2.0"],
-                                           "drift-1-more")}
+    assert {k: (e["trials"], name) for k, (e, name) in found.items()} == {("vgg16", 0.0, 2.0): (4, "drift-0"),
+                                                                          ("vgg16", 1.0, 2.0): (8, "drift-1-more")}
+    assert found[("vgg16", 0.0, 2.0)][0]["ci95"] == pytest.approx(stats.wilson(2, 4))
     table = sweeps.table_rows(found)
     assert [(r["drift_scale"], r["2.0 m"], r["experiments"]) for r in table] == [(0.0, "2/4", "drift-0"),
                                                                                   (1.0, "2/8", "drift-1-more")]
