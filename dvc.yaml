@@ -5,6 +5,7 @@ vars:
   - tasks:
       guide_pick:
         task: guide_pick
+        family: guide_pick
         demos_code: pickbench/demos.py
         sim: pickbench/sim/guide_pick.py
         learn: pickbench/learn/imitation.py
@@ -14,6 +15,17 @@ vars:
         y: held_out_loss
       cobot_grasp:
         task: cobot_grasp
+        family: cobot_grasp
+        demos_code: pickbench/cobot_scenes.py
+        sim: pickbench/sim/cobot_grasp.py
+        learn: pickbench/learn/qlearning.py
+        rollout: pickbench/cobot_rollout.py
+        policy: pickbench/cobot_scenes.py
+        x: episode
+        y: accuracy
+      cobot_grasp_hard:
+        task: cobot_grasp_hard
+        family: cobot_grasp
         demos_code: pickbench/cobot_scenes.py
         sim: pickbench/sim/cobot_grasp.py
         learn: pickbench/learn/qlearning.py
@@ -22,22 +34,30 @@ vars:
         x: episode
         y: accuracy
   - pairs:
-      guide_pick-resnet50: {task: guide_pick, backbone: resnet50, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
-      guide_pick-vgg16: {task: guide_pick, backbone: vgg16, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
-      guide_pick-vgg19: {task: guide_pick, backbone: vgg19, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
-      guide_pick-densenet121: {task: guide_pick, backbone: densenet121, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
-      guide_pick-resnext50_32x4d: {task: guide_pick, backbone: resnext50_32x4d, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
-      guide_pick-mobilenet_v2: {task: guide_pick, backbone: mobilenet_v2, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
-      guide_pick-mnasnet1_0: {task: guide_pick, backbone: mnasnet1_0, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
-      guide_pick-pixels: {task: guide_pick, backbone: pixels, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
-      cobot_grasp-resnet50: {task: cobot_grasp, backbone: resnet50, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp-vgg16: {task: cobot_grasp, backbone: vgg16, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp-vgg19: {task: cobot_grasp, backbone: vgg19, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp-densenet121: {task: cobot_grasp, backbone: densenet121, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp-resnext50_32x4d: {task: cobot_grasp, backbone: resnext50_32x4d, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp-mobilenet_v2: {task: cobot_grasp, backbone: mobilenet_v2, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp-mnasnet1_0: {task: cobot_grasp, backbone: mnasnet1_0, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp-pixels: {task: cobot_grasp, backbone: pixels, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      guide_pick-resnet50: {task: guide_pick, family: guide_pick, backbone: resnet50, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
+      guide_pick-vgg16: {task: guide_pick, family: guide_pick, backbone: vgg16, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
+      guide_pick-vgg19: {task: guide_pick, family: guide_pick, backbone: vgg19, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
+      guide_pick-densenet121: {task: guide_pick, family: guide_pick, backbone: densenet121, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
+      guide_pick-resnext50_32x4d: {task: guide_pick, family: guide_pick, backbone: resnext50_32x4d, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
+      guide_pick-mobilenet_v2: {task: guide_pick, family: guide_pick, backbone: mobilenet_v2, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
+      guide_pick-mnasnet1_0: {task: guide_pick, family: guide_pick, backbone: mnasnet1_0, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
+      guide_pick-pixels: {task: guide_pick, family: guide_pick, backbone: pixels, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
+      cobot_grasp-resnet50: {task: cobot_grasp, family: cobot_grasp, backbone: resnet50, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp-vgg16: {task: cobot_grasp, family: cobot_grasp, backbone: vgg16, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp-vgg19: {task: cobot_grasp, family: cobot_grasp, backbone: vgg19, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp-densenet121: {task: cobot_grasp, family: cobot_grasp, backbone: densenet121, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp-resnext50_32x4d: {task: cobot_grasp, family: cobot_grasp, backbone: resnext50_32x4d, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp-mobilenet_v2: {task: cobot_grasp, family: cobot_grasp, backbone: mobilenet_v2, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp-mnasnet1_0: {task: cobot_grasp, family: cobot_grasp, backbone: mnasnet1_0, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp-pixels: {task: cobot_grasp, family: cobot_grasp, backbone: pixels, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp_hard-resnet50: {task: cobot_grasp_hard, family: cobot_grasp, backbone: resnet50, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp_hard-vgg16: {task: cobot_grasp_hard, family: cobot_grasp, backbone: vgg16, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp_hard-vgg19: {task: cobot_grasp_hard, family: cobot_grasp, backbone: vgg19, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp_hard-densenet121: {task: cobot_grasp_hard, family: cobot_grasp, backbone: densenet121, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp_hard-resnext50_32x4d: {task: cobot_grasp_hard, family: cobot_grasp, backbone: resnext50_32x4d, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp_hard-mobilenet_v2: {task: cobot_grasp_hard, family: cobot_grasp, backbone: mobilenet_v2, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp_hard-mnasnet1_0: {task: cobot_grasp_hard, family: cobot_grasp, backbone: mnasnet1_0, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp_hard-pixels: {task: cobot_grasp_hard, family: cobot_grasp, backbone: pixels, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
 
 stages:
   demos:
@@ -54,6 +74,7 @@ stages:
       - pickbench/sim/objects.py
       - pickbench/sim/experts.py
       - pickbench/sim/mobile.py
+      - pickbench/sim/appearance.py
       - stages/_main.py
       - pickbench/config.py
       - pickbench/seeding.py
@@ -61,7 +82,7 @@ stages:
       params:
       - seed
       - ${item.task}
-      - demos.${item.task}
+      - demos.${item.family}
       outs:
       - data/demos/${item.task}
       metrics:
@@ -108,6 +129,7 @@ stages:
       - pickbench/sim/objects.py
       - pickbench/sim/experts.py
       - pickbench/sim/mobile.py
+      - pickbench/sim/appearance.py
       - stages/_main.py
       - pickbench/config.py
       - pickbench/seeding.py
@@ -117,7 +139,7 @@ stages:
       params:
       - seed
       - ${item.task}
-      - train.${item.task}
+      - train.${item.family}
       outs:
       - data/models/${item.task}/${item.backbone}.pt
       metrics:
@@ -150,6 +172,7 @@ stages:
       - pickbench/sim/objects.py
       - pickbench/sim/experts.py
       - pickbench/sim/mobile.py
+      - pickbench/sim/appearance.py
       - stages/_main.py
       - pickbench/config.py
       - pickbench/seeding.py
@@ -162,7 +185,7 @@ stages:
       - features
       - backbones.${item.backbone}
       - evaluate.seed
-      - evaluate.${item.task}
+      - evaluate.${item.family}
       outs:
       - data/strips/${item.task}/${item.backbone}.npz
       metrics:

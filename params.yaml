@@ -57,6 +57,46 @@ cobot_grasp:
     size: 224
     depth_near: 0.4
     depth_far: 1.0
+cobot_grasp_hard:
+  world:
+    seen:
+    - duck
+    - cube
+    - cylinder
+    - marker
+    - random_003
+    - random_009
+    unseen:
+    - screwdriver
+    - bar
+    - block
+    objects_min: 1
+    objects_max: 3
+    min_separation: 0.1
+    work_area:
+      centre_x: 0.45
+      side: 0.32
+      margin: 0.03
+    grid_cells: 32
+    wrist_angles: 4
+    angle_tolerance_deg: 45.0
+    grasp_height: 0.012
+    camera:
+      distance: 0.7
+      pitch_deg: 45.0
+      fov_deg: 35.0
+      size: 224
+      depth_near: 0.4
+      depth_far: 1.0
+  look:
+    texture: true
+    lighting: true
+    patches_max: 4
+    patch_side:
+    - 0.03
+    - 0.12
+    depth_noise: 0.004
+    depth_dropout: 0.02
 demos:
   guide_pick:
     episodes: 400

@@ -4,6 +4,7 @@ defaults:
   - _self_
   - guide_pick
   - cobot_grasp
+  - cobot_grasp_hard
   - demos
   - features
   - train

@@ -378,7 +378,7 @@ def pipeline_floor(metrics_dir, image_rates: dict, guide_pick_images_per_second:
         else:
             unmeasured.append(f"features/{name}")
     guide_images = 2 * stages["demos"].get("guide_pick", {}).get("samples", 0)
-    cobot_images = 2 * stages["demos"].get("cobot_grasp", {}).get("episodes", 0)
+    cobot_images = 2 * sum(m.get("episodes", 0) for task, m in stages["demos"].items() if task != "guide_pick")
     for name, metrics in stages["evaluate"].items():
         if name.startswith("guide_pick-"):
             guide_images += 2 * metrics["trials"] * (metrics["steps_mean"] + 1)

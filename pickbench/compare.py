@@ -11,6 +11,7 @@ import math
 from itertools import combinations
 from pathlib import Path
 
+from pickbench.config import FAMILY
 from pickbench.store import DataError
 
 ALPHA = 0.05  # family-wise error rate per task, after Holm's correction
@@ -29,7 +30,7 @@ def outcomes(root: Path, task: str, backbones, heads: dict) -> dict[str, list[bo
     """Per backbone, success of each trial of its evaluation (heads: backbone -> evaluated head), in trial order."""
     import pandas as pd
 
-    spec = TRIALS[task]
+    spec = TRIALS[FAMILY[task]]
     out, reference = {}, None
     for b in backbones:
         path = Path(root) / "reports" / "plots" / "evaluate" / f"{task}-{b}.csv"

@@ -17,7 +17,10 @@ import yaml
 from pickbench.sim.cobot_grasp import MAX_OBJECTS, REWARD_RADIUS
 from pickbench.sim.objects import CATALOGUE
 
-TASKS = ("guide_pick", "cobot_grasp")
+TASKS = ("guide_pick", "cobot_grasp", "cobot_grasp_hard")
+# The task whose code and whose demos / train / evaluate settings a task uses: cobot_grasp_hard is cobot_grasp
+# in harder scenes, with the same budget.
+FAMILY = {"guide_pick": "guide_pick", "cobot_grasp": "cobot_grasp", "cobot_grasp_hard": "cobot_grasp"}
 CNN_BACKBONES = ("resnet50", "vgg16", "vgg19", "mobilenet_v2", "densenet121", "resnext50_32x4d", "mnasnet1_0")
 # The control: the same heads on the downsampled images themselves, no CNN (backbones.PixelGrid).
 CONTROLS = ("pixels",)
@@ -149,6 +152,28 @@ class CobotGraspWorld:
 
 
 @dataclass(frozen=True)
+class SceneLook:
+    """cobot_grasp_hard's nuisances (sim/appearance.py); each can be turned off."""
+
+    texture: bool  # a procedural pattern on the table top instead of one colour
+    lighting: bool  # a random light direction, colour and shares, shadows or not
+    patches_max: int = bounded(0, 20)  # flat, visual-only distractor patches per scene, 0 to this many
+    patch_side: tuple[float, ...] = bounded(0.005, 0.3)  # m, [low, high]: each patch side drawn in this range
+    depth_noise: float = bounded(0.0, 0.1)  # m, the sd of the Gaussian added to every depth pixel
+    depth_dropout: float = bounded(0.0, 0.5)  # share of depth pixels lost (read as depth_far)
+
+    def __post_init__(self):
+        if len(self.patch_side) != 2 or self.patch_side[0] > self.patch_side[1]:
+            _fail("cobot_grasp_hard.look.patch_side", f"expected [low, high] with low <= high, got {list(self.patch_side)}")
+
+
+@dataclass(frozen=True)
+class CobotGraspHard:
+    world: CobotGraspWorld = field()  # conf/cobot_grasp_hard.yaml: the cobot_grasp section itself
+    look: SceneLook = field()
+
+
+@dataclass(frozen=True)
 class CobotGraspDemos:
     episodes: int = bounded(1, 1_000_000)  # scenes, each rendered once and grasped once by the oracle
     shard_size: int = bounded(1, 100_000)
@@ -260,6 +285,7 @@ SECTIONS = {
     "profile": str,
     "guide_pick": GuidePickWorld,
     "cobot_grasp": CobotGraspWorld,
+    "cobot_grasp_hard": CobotGraspHard,
     "demos": Demos,
     "features": Features,
     "train": Train,
@@ -343,6 +369,11 @@ def check_task(task: str) -> str:
     if task not in TASKS:
         raise ParamsError(f"unknown task {task!r}; valid tasks: {', '.join(TASKS)}")
     return task
+
+
+def family(task: str) -> str:
+    """The task whose code and demos / train / evaluate settings `task` uses (itself, but for cobot_grasp_hard)."""
+    return FAMILY[check_task(task)]
 
 
 def check_backbone(backbone: str) -> str:

@@ -185,7 +185,7 @@ def guide_pick_section(metrics: dict, decimals: int) -> tuple[list[str], list[di
     return lines, rows
 
 
-def cobot_sets_figure(metrics: dict, path: Path) -> None:
+def cobot_sets_figure(task: str, metrics: dict, path: Path) -> None:
     """Seen / unseen success per backbone (primary head) with Wilson bars, beside the paper's real robot."""
     ev = metrics["evaluate"]
     fig, ax = plt.subplots(figsize=(10, 4))
@@ -204,19 +204,19 @@ def cobot_sets_figure(metrics: dict, path: Path) -> None:
     ax.set_ylabel("grasp success (%)")
     ax.set_ylim(0, 105)
     ax.legend(fontsize=8, loc="lower left")
-    ax.set_title(f"cobot_grasp: success on seen and unseen objects, head {next(iter(ev.values()))['head']}")
+    ax.set_title(f"{task}: success on seen and unseen objects, head {next(iter(ev.values()))['head']}")
     save_figure(fig, path)
 
 
-def cobot_curves_figure(root: Path, metrics: dict, path: Path) -> None:
+def cobot_curves_figure(root: Path, task: str, metrics: dict, path: Path) -> None:
     """Accuracy over both training sessions (the evaluated head), as paper 2's Figs. 7 and 8."""
     import pandas as pd
 
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), sharey=True)
     for b, t in metrics["train"].items():
-        curve = root / "reports" / "plots" / "train" / f"cobot_grasp-{b}" / f"{t['head']}.csv"
+        curve = root / "reports" / "plots" / "train" / f"{task}-{b}" / f"{t['head']}.csv"
         if not curve.exists():
-            raise store.DataError(f"{curve} is missing; rerun train@cobot_grasp-{b}")
+            raise store.DataError(f"{curve} is missing; rerun train@{task}-{b}")
         table = pd.read_csv(curve)
         for ax, session in zip(axes, (1, 2)):
             part = table[table["session"] == session]
@@ -229,14 +229,27 @@ def cobot_curves_figure(root: Path, metrics: dict, path: Path) -> None:
     save_figure(fig, path)
 
 
-def cobot_section(metrics: dict, decimals: int) -> tuple[list[str], list[dict]]:
+COBOT_TITLES = {
+    "cobot_grasp": "deep Q-learning of grasp positions with a fixed cobot and an RGB-D camera",
+    "cobot_grasp_hard": "the same task in harder scenes",
+}
+COBOT_SCENES = {
+    "cobot_grasp": "1-3 objects, random table colour",
+    "cobot_grasp_hard": "the same objects where cobot_grasp's scene of the same seed has them, on a table "
+                        "patterned with checks, stripes or blotches, in a random light (direction, colour, shares, "
+                        "shadows or not), beside up to four flat distractor patches, with depth noise (4 mm sd) "
+                        "and 2 % of depth pixels lost; the same demos, training budget and trial seeds",
+}
+
+
+def cobot_section(task: str, metrics: dict, decimals: int) -> tuple[list[str], list[dict]]:
     demos, feats, train, ev = metrics["demos"], metrics["features"], metrics["train"], metrics["evaluate"]
     first = next(iter(ev.values()))
     primary = first["head"]
     sets = first["by_object_set"]
-    lines = ["## cobot_grasp: deep Q-learning of grasp positions with a fixed cobot and an RGB-D camera", ""]
+    lines = [f"## {task}: {COBOT_TITLES[task]}", ""]
     lines += [f"{sets['seen']['trials']} fresh scenes of seen objects and {sets['unseen']['trials']} of unseen "
-              f"objects per backbone (1-3 objects, random table colour); the policy sees only the RGB and depth "
+              f"objects per backbone ({COBOT_SCENES[task]}); the policy sees only the RGB and depth "
               f"images; every grasp is executed in physics and counts only when an object is lifted and still "
               f"held a second later. Evaluated head: {COBOT_HEADS[primary]}. Brackets: 95 % Wilson interval.", ""]
     ranked = ranked_by_success(ev)
@@ -252,7 +265,7 @@ def cobot_section(metrics: dict, decimals: int) -> tuple[list[str], list[dict]]:
         rows += [{"backbone": b, "weights": feats[b]["weights"], "head": primary, "object_set": name,
                   "success_rate": by[name]["success_rate"], "trials": by[name]["trials"],
                   "ci_low": by[name]["ci95"][0], "ci_high": by[name]["ci95"][1]} for name in by]
-    lines += ["", "![seen and unseen](figures/cobot_grasp_seen_unseen.png)", ""]
+    lines += ["", f"![seen and unseen](figures/{task}_seen_unseen.png)", ""]
 
     heads = list(first["by_head"])
     lines += ["### Every head on the same scenes (seen / unseen)", "",
@@ -298,7 +311,7 @@ def cobot_section(metrics: dict, decimals: int) -> tuple[list[str], list[dict]]:
                      + f" | {t['final_loss']:.2e} | {t['forward_seconds']:.4f} / {t['backward_seconds']:.4f}; "
                      f"{trunk:.3f} | {t['seconds']:.0f} | "
                      + (f"{ref['forward_s']} / {ref['backward_s']}" if ref else "not tested") + " |")
-    lines += ["", "![learning curves](figures/cobot_grasp_learning_curves.png)", ""]
+    lines += ["", f"![learning curves](figures/{task}_learning_curves.png)", ""]
 
     lines += ["### Data and features", "",
               f"Demonstrations: {demos['episodes']} scenes of the seen objects, each rendered once (RGB and depth) "
@@ -311,6 +324,35 @@ def cobot_section(metrics: dict, decimals: int) -> tuple[list[str], list[dict]]:
         lines.append(f"| {b} | {f['weights']} | {f['layer']} | {' x '.join(map(str, f['feature_shape']))} | "
                      f"{f['precision']}{' compiled' if f['compiled'] else ''} | {f['images_per_second']:.1f} |")
     return lines, rows
+
+
+def variants_lines(root: Path, plain: dict, hard: dict, decimals: int) -> tuple[list[str], list[dict]]:
+    """Each backbone in both cobot_grasp variants, on trials with the same objects: the change in success and
+    whether it is real (exact McNemar, Holm-corrected over the backbones)."""
+    ranked = ranked_by_success(hard["evaluate"])
+    outcomes = {task: compare.outcomes(root, task, ranked, {b: m["evaluate"][b]["head"] for b in ranked})
+                for task, m in (("cobot_grasp", plain), ("cobot_grasp_hard", hard))}
+    tests = [compare.mcnemar_exact(outcomes["cobot_grasp"][b], outcomes["cobot_grasp_hard"][b]) for b in ranked]
+    adjusted = compare.holm([t["p"] for t in tests])
+    lines = ["### Both variants: what the harder scenes cost each backbone", "",
+             "The same trial seeds in both variants, so the same objects in the same places: each backbone's two "
+             "runs are compared trial by trial (exact McNemar, Holm's correction over the backbones); **bold** where "
+             "the change is significant. Ranked by the harder variant.", "",
+             "| backbone | plain: seen / unseen | plain total | hard: seen / unseen | hard total | change, points "
+             "(adjusted p) |", "|---|---|---|---|---|---|"]
+    rows = []
+    for b, test, p_holm in zip(ranked, tests, adjusted):
+        e, h = plain["evaluate"][b], hard["evaluate"][b]
+        change = 100 * (h["success_rate"] - e["success_rate"])
+        cell = f"{change:+.{decimals}f} (" + ("p < 0.001" if p_holm < 0.001 else f"p = {p_holm:.3f}") + ")"
+        split = {k: f"{_pct(m['by_object_set']['seen']['success_rate'], decimals)} / "
+                    f"{_pct(m['by_object_set']['unseen']['success_rate'], decimals)}" for k, m in (("plain", e), ("hard", h))}
+        lines.append(f"| {b} | {split['plain']} | {_cell(e, decimals)} | {split['hard']} | {_cell(h, decimals)} | "
+                     + (f"**{cell}**" if p_holm < compare.ALPHA else cell) + " |")
+        rows.append({"backbone": b, "plain_success_rate": e["success_rate"], "hard_success_rate": h["success_rate"],
+                     "plain_only": test["a_only"], "hard_only": test["b_only"], "p": test["p"], "p_holm": p_holm,
+                     "significant": p_holm < compare.ALPHA})
+    return lines + [""], rows
 
 
 def significance_lines(task: str, ranked: list[str], pairs: list[dict], decimals: int) -> list[str]:
@@ -382,10 +424,10 @@ def ranking_lines(ranked: list[str], paper_ranking: list[str], paper: str, rando
     return [text, ""]
 
 
-def cost_figure(guide: dict, cobot: dict, path: Path) -> None:
+def cost_figure(tasks: dict[str, dict], path: Path) -> None:
     """Success against the trunk's speed (images/s of feature extraction), one panel per task."""
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
-    for ax, (task, metrics) in zip(axes, (("guide_pick", guide), ("cobot_grasp", cobot))):
+    fig, axes = plt.subplots(1, len(tasks), figsize=(5 * len(tasks), 4), sharey=True)
+    for ax, (task, metrics) in zip(axes, tasks.items()):
         for b, e in metrics["evaluate"].items():
             speed = metrics["features"][b]["images_per_second"]
             low, high = e["ci95"]
@@ -444,38 +486,43 @@ def strips_figure(task: str, backbone: str, observed: dict, path: Path) -> None:
     save_figure(fig, path)
 
 
-def comparison_section(guide: dict, cobot: dict, decimals: int) -> tuple[list[str], list[dict]]:
-    """All backbones on both tasks in one table, ranked by their mean rank over the two tasks."""
+def comparison_section(tasks: dict[str, dict], decimals: int) -> tuple[list[str], list[dict]]:
+    """All backbones on every task in one table, ranked by their mean rank over the tasks."""
     ranks = {}
-    for task, metrics in (("guide_pick", guide), ("cobot_grasp", cobot)):
+    for task, metrics in tasks.items():
         ev = metrics["evaluate"]
         # ties share the better rank
         ranks[task] = {b: 1 + sum(ev[o]["success_rate"] > ev[b]["success_rate"] for o in ev) for b in ev}
     mean_rank = {b: sum(r[b] for r in ranks.values()) / len(ranks) for b in ranks["guide_pick"]}
     order = sorted(mean_rank, key=lambda b: (mean_rank[b], ranks["guide_pick"][b]))
-    lines = ["## Backbone comparison across both tasks", "",
-             "The same frozen trunks, seeds, data and training budget on both tasks; each task's own evaluated "
-             "head. Rank 1 is the best success within the task. Images / s: the features stage's extraction rate on "
-             "this machine. Paper columns: the backbones each paper compared (real robot, ImageNet weights).", "",
-             "| backbone | weights | precision | guide_pick success | rank | cobot_grasp seen / unseen | cobot_grasp total "
-             "| rank | mean rank | images / s (guide_pick / cobot_grasp) | in paper |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["## Backbone comparison across the tasks", "",
+             "The same frozen trunks, seeds, data and training budget on every task; each task's own evaluated "
+             "head. cobot_grasp_hard is cobot_grasp in harder scenes (patterned table, light, distractors, depth "
+             "noise). Rank 1 is the best success within the task. Images / s: the features stage's extraction rate "
+             "on this machine. Paper columns: the backbones each paper compared (real robot, ImageNet weights).", "",
+             "| backbone | weights | precision | "
+             + " | ".join(f"{t} {'seen / unseen | ' if t != 'guide_pick' else ''}success | rank" for t in tasks)
+             + " | mean rank | images / s (" + " / ".join(tasks) + ") | in paper |",
+             "|---|---|---|" + "---|" * (sum(3 if t != "guide_pick" else 2 for t in tasks) + 3)]
     rows = []
     for b in order:
-        g, c = guide["evaluate"][b], cobot["evaluate"][b]
-        fg, fc = guide["features"][b], cobot["features"][b]
-        sets = c["by_object_set"]
+        feats = {t: m["features"][b] for t, m in tasks.items()}
+        first = feats["guide_pick"]
         papers = [name for name, tested in (("1", b in PAPER_GUIDE_PICK["table1"]), ("2", b in PAPER_COBOT)) if tested]
-        lines.append(f"| {b} | {fg['weights']} | {fg['precision']} | {_cell(g, decimals)} | {ranks['guide_pick'][b]} | "
-                     f"{_pct(sets['seen']['success_rate'], decimals)} / {_pct(sets['unseen']['success_rate'], decimals)} "
-                     f"| {_cell(c, decimals)} | {ranks['cobot_grasp'][b]} | {mean_rank[b]:.1f} | "
-                     f"{fg['images_per_second']:.0f} / {fc['images_per_second']:.0f} | "
-                     f"{', '.join('paper ' + p for p in papers) or ('control, no CNN' if b in CONTROLS else 'no')} |")
-        rows.append({"backbone": b, "weights": fg["weights"], "guide_pick_success_rate": g["success_rate"],
-                     "guide_pick_rank": ranks["guide_pick"][b], "cobot_grasp_success_rate": c["success_rate"],
-                     "cobot_grasp_rank": ranks["cobot_grasp"][b], "mean_rank": mean_rank[b],
-                     "guide_pick_images_per_second": fg["images_per_second"],
-                     "cobot_grasp_images_per_second": fc["images_per_second"]})
+        cells, row = [], {"backbone": b, "weights": first["weights"]}
+        for t, m in tasks.items():
+            e = m["evaluate"][b]
+            if t != "guide_pick":
+                sets = e["by_object_set"]
+                cells.append(f"{_pct(sets['seen']['success_rate'], decimals)} / "
+                             f"{_pct(sets['unseen']['success_rate'], decimals)}")
+            cells += [_cell(e, decimals), str(ranks[t][b])]
+            row |= {f"{t}_success_rate": e["success_rate"], f"{t}_rank": ranks[t][b],
+                    f"{t}_images_per_second": feats[t]["images_per_second"]}
+        lines.append(f"| {b} | {first['weights']} | {first['precision']} | " + " | ".join(cells)
+                     + f" | {mean_rank[b]:.1f} | " + " / ".join(f"{f['images_per_second']:.0f}" for f in feats.values())
+                     + f" | {', '.join('paper ' + p for p in papers) or ('control, no CNN' if b in CONTROLS else 'no')} |")
+        rows.append(row | {"mean_rank": mean_rank[b]})
     lines += ["", "![success against feature cost](figures/comparison_success_vs_cost.png)", ""]
     return lines, rows
 
@@ -510,10 +557,12 @@ def write(root: Path, settings, profile: str) -> None:
     figures, plots = root / "reports" / "figures", root / "reports" / "plots" / "report"
     guide = load_metrics(root, "guide_pick", BACKBONES)
     cobot = load_metrics(root, "cobot_grasp", BACKBONES)
-    random_weights = any(m["features"][b]["weights"] == "random" for m in (guide, cobot) for b in BACKBONES)
+    hard = load_metrics(root, "cobot_grasp_hard", BACKBONES)
+    random_weights = any(m["features"][b]["weights"] == "random" for m in (guide, cobot, hard) for b in BACKBONES)
 
-    overview, rows = comparison_section(guide, cobot, settings.decimals)
-    cost_figure(guide, cobot, figures / "comparison_success_vs_cost.png")
+    tasks = {"guide_pick": guide, "cobot_grasp": cobot, "cobot_grasp_hard": hard}
+    overview, rows = comparison_section(tasks, settings.decimals)
+    cost_figure(tasks, figures / "comparison_success_vs_cost.png")
     store.write_csv(plots / "comparison.csv", rows)
 
     guide_lines, rows = guide_pick_section(guide, settings.decimals)
@@ -526,14 +575,20 @@ def write(root: Path, settings, profile: str) -> None:
                             "![guiding confusion](figures/guide_pick_confusion.png)", ""]
     guide_lines += strips_lines(root, "guide_pick", ranked[0], figures)
 
-    cobot_lines, rows = cobot_section(cobot, settings.decimals)
-    cobot_sets_figure(cobot, figures / "cobot_grasp_seen_unseen.png")
-    cobot_curves_figure(root, cobot, figures / "cobot_grasp_learning_curves.png")
-    store.write_csv(plots / "cobot_grasp_by_object_set.csv", rows)
-    lines, ranked = task_comparison(root, "cobot_grasp", cobot["evaluate"], "head", PAPER_COBOT_RANKING,
-                                    "paper 2's real robot (accuracy over its seen and unseen episodes)", random_weights,
-                                    settings, plots)
-    cobot_lines += lines + strips_lines(root, "cobot_grasp", ranked[0], figures)
+    cobot_lines = []
+    for task, metrics in (("cobot_grasp", cobot), ("cobot_grasp_hard", hard)):
+        lines, rows = cobot_section(task, metrics, settings.decimals)
+        cobot_sets_figure(task, metrics, figures / f"{task}_seen_unseen.png")
+        cobot_curves_figure(root, task, metrics, figures / f"{task}_learning_curves.png")
+        store.write_csv(plots / f"{task}_by_object_set.csv", rows)
+        if task == "cobot_grasp_hard":
+            variant_lines, rows = variants_lines(root, cobot, hard, settings.decimals)
+            store.write_csv(plots / "cobot_grasp_variants.csv", rows)
+            lines += variant_lines
+        compared, ranked = task_comparison(root, task, metrics["evaluate"], "head", PAPER_COBOT_RANKING,
+                                           "paper 2's real robot (accuracy over its seen and unseen episodes)",
+                                           random_weights, settings, plots)
+        cobot_lines += lines + compared + strips_lines(root, task, ranked[0], figures)
 
     lines = ["# pickbench results", "",
              f"Generated by `dvc repro` (stage `report`) from `reports/metrics/` and the per-trial outcomes in "

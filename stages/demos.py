@@ -9,9 +9,9 @@ def main(task: str) -> None:
         params = config.load(["seed", "guide_pick", "demos"])
         metrics = demos.record(guide_pick.world_settings(params.guide_pick), params.demos.guide_pick, params.seed,
                                f"data/demos/{task}")
-    else:
-        params = config.load(["seed", "cobot_grasp", "demos"])
-        metrics = cobot_scenes.record(cobot_grasp.world_settings(params.cobot_grasp), params.demos.cobot_grasp,
+    else:  # cobot_grasp and its harder variant, with cobot_grasp's demos settings
+        params = config.load(["seed", task, "demos"])
+        metrics = cobot_scenes.record(cobot_grasp.task_world(params, task), params.demos.cobot_grasp,
                                       params.seed, f"data/demos/{task}")
     store.write_metrics(f"reports/metrics/demos/{task}.json", metrics)
     print(f"demos {task}: {metrics['episodes']} episodes, {metrics['samples']} samples, "

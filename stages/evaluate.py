@@ -36,7 +36,7 @@ def main(task: str, backbone: str) -> None:
         metrics, rows, observed = rollout.evaluate(world, spec, settings, params.evaluate.seed, checkpoint["primary"])
         by = ", ".join(f"{d} m {v['success_rate']:.0%}" for d, v in metrics["by_distance"].items())
     else:
-        world = cobot_grasp.world_settings(params.cobot_grasp)
+        world = cobot_grasp.task_world(params, task)
         encoder = PairEncoder(trunk, stats, batch_size=params.features.batch_size)
         trained = qlearning.heads_from_checkpoint(checkpoint, world)
         primary = checkpoint["primary"]

@@ -19,10 +19,9 @@ def main(task: str, backbone: str) -> None:
         summary = (f"guiding accuracy {metrics['guide_accuracy']:.1%}, picking ({metrics['pick_head']}) joint error "
                    f"{metrics['pick_joint_mae_deg']:.2f} deg")
     else:
-        params = config.load(["seed", "cobot_grasp", "train"])
-        checkpoint, metrics = qlearning.train(f"data/demos/{task}", features_dir,
-                                              cobot_grasp.world_settings(params.cobot_grasp), params.train.cobot_grasp,
-                                              params.seed, meta)
+        params = config.load(["seed", task, "train"])
+        checkpoint, metrics = qlearning.train(f"data/demos/{task}", features_dir, cobot_grasp.task_world(params, task),
+                                              params.train.cobot_grasp, params.seed, meta)
         for head, rows in metrics.pop("curves").items():
             store.write_csv(f"reports/plots/train/{name}/{head}.csv", rows)
         summary = (f"{metrics['head']} greedy hit rate on held-out scenes {metrics['train_success_rate']:.1%} "

@@ -67,3 +67,26 @@ def test_depth_noise_has_the_stated_spread_and_holes():
     assert holes.mean() == pytest.approx(SETTINGS.depth_dropout, abs=0.005)
     assert (noisy[~holes] - 0.7).std() == pytest.approx(SETTINGS.depth_noise, rel=0.05)
     assert np.array_equal(noisy, appearance.noisy_depth(depth, seeding.rng(0, "test", "depth"), SETTINGS, far=1.0))
+
+
+def test_the_hard_variant_keeps_the_plain_scene_s_objects_and_changes_only_what_the_camera_sees(paper_params):
+    params = config.load(["cobot_grasp", "cobot_grasp_hard"], paper_params)
+    scenes = {task: cobot_grasp.CobotScene(cobot_grasp.task_world(params, task))
+              for task in ("cobot_grasp", "cobot_grasp_hard")}
+    try:
+        seen = {}
+        for task, s in scenes.items():
+            state = s.reset(seeding.rng(0, "demos", "cobot_grasp", 5), s.world.seen)
+            seen[task] = state, s.observe(), s.grasp(*state["centres"][0][:2], 0.0).reason
+        again = scenes["cobot_grasp_hard"]
+        state = again.reset(seeding.rng(0, "demos", "cobot_grasp", 5), again.world.seen)
+        repeat = again.observe()
+    finally:
+        for s in scenes.values():
+            s.close()
+    (plain, (rgb, depth), plain_grasp), (hard, (hard_rgb, hard_depth), hard_grasp) = seen.values()
+    assert plain["names"] == hard["names"] and np.array_equal(plain["centres"], hard["centres"])
+    assert plain_grasp == hard_grasp  # the look is not in the physics
+    assert np.abs(hard_rgb.astype(int) - rgb).mean() > 5 and not np.array_equal(hard_depth, depth)
+    assert np.array_equal(repeat[0], hard_rgb) and np.array_equal(repeat[1], hard_depth)  # a function of the seed
+    assert (hard_depth == 255).mean() >= 0.5 * SETTINGS.depth_dropout  # the lost pixels read as far

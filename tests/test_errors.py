@@ -55,7 +55,7 @@ COBOT_TRAIN = [TRAIN, "cobot_grasp", "mnasnet1_0"]
 COBOT_EVALUATE = [EVALUATE, "cobot_grasp", "mnasnet1_0"]
 CASES = {
     "unknown task": Case([TRAIN, "pick_anything", "vgg16"],
-                         "unknown task 'pick_anything'; valid tasks: guide_pick, cobot_grasp"),
+                         "unknown task 'pick_anything'; valid tasks: guide_pick, cobot_grasp, cobot_grasp_hard"),
     "unknown backbone": Case([FEATURES, "guide_pick", "alexnet"], "unknown backbone 'alexnet'; valid backbones: "),
     "unknown profile": Case(["pickbench.params", "profile=fast"], "unknown profile 'fast'; valid profiles: paper, tiny"),
     "misspelt key": Case([EVALUATE, "guide_pick", "vgg16"],
@@ -76,6 +76,9 @@ CASES = {
                                  {"cobot_grasp.unseen": ["duck"]}),
     "grid too coarse": Case([DEMOS, "cobot_grasp"], "params: cobot_grasp.grid_cells: 8 cells over ",
                             {"cobot_grasp.grid_cells": 8}),
+    "look range reversed": Case([DEMOS, "cobot_grasp_hard"], "params: cobot_grasp_hard.look.patch_side: expected "
+                                "[low, high] with low <= high, got [0.12, 0.03]",
+                                {"cobot_grasp_hard.look.patch_side": [0.12, 0.03]}),
     "missing demos": Case([FEATURES, "cobot_grasp", "mnasnet1_0"],
                           f"{COBOT}/manifest.json is missing (the shard manifest); run the stage that writes it"),
     "truncated shard": Case([FEATURES, "cobot_grasp", "mnasnet1_0"],

@@ -13,8 +13,11 @@ import yaml
 from conftest import run
 
 from pickbench import strips, sweeps
-from pickbench.config import BACKBONES, CONTROLS  # every backbone runs on both tasks
+from pickbench.config import BACKBONES, CONTROLS, TASKS  # every backbone runs on every task
 from pickbench.sim import cobot_grasp
+
+
+COBOT_TASKS = [task for task in TASKS if task.startswith("cobot_grasp")]
 
 
 def _metrics(repo, stage, name):
@@ -46,24 +49,26 @@ def test_features_train_and_evaluate_metrics(reproduced, backbone):
     assert set(e["by_pick_head"]) == {"paper", "projection"}
 
 
-def test_cobot_demos_metrics(reproduced):
-    demos = _metrics(reproduced, "demos", "cobot_grasp")
+@pytest.mark.parametrize("task", COBOT_TASKS)
+def test_cobot_demos_metrics(reproduced, task):
+    demos = _metrics(reproduced, "demos", task)
     assert demos["episodes"] == demos["samples"] == 24
     assert demos["expert_success_rate"] >= 0.9 and sum(demos["oracle_outcomes"].values()) == 24
 
 
+@pytest.mark.parametrize("task", COBOT_TASKS)
 @pytest.mark.parametrize("backbone", BACKBONES)
-def test_cobot_features_train_and_evaluate_metrics(reproduced, backbone):
-    f = _metrics(reproduced, "features", f"cobot_grasp-{backbone}")
+def test_cobot_features_train_and_evaluate_metrics(reproduced, task, backbone):
+    f = _metrics(reproduced, "features", f"{task}-{backbone}")
     assert f["weights"] in (("none",) if backbone in CONTROLS else ("imagenet", "random")) and f["dtype"] == "float16" and f["samples"] == 24
-    t = _metrics(reproduced, "train", f"cobot_grasp-{backbone}")
+    t = _metrics(reproduced, "train", f"{task}-{backbone}")
     for key in ("episodes", "final_loss", "train_success_rate", "forward_seconds", "backward_seconds"):
         assert key in t
     assert t["episodes"] == 30 and t["head"] == "projection-rotation"
     assert set(t["by_head"]) == {"projection-rotation", "projection-fixed", "paper-fixed"}
-    curve = (reproduced / "reports" / "plots" / "train" / f"cobot_grasp-{backbone}" / "projection-rotation.csv")
+    curve = (reproduced / "reports" / "plots" / "train" / f"{task}-{backbone}" / "projection-rotation.csv")
     assert curve.read_text().splitlines()[0] == "session,episode,loss,accuracy,epsilon"
-    e = _metrics(reproduced, "evaluate", f"cobot_grasp-{backbone}")
+    e = _metrics(reproduced, "evaluate", f"{task}-{backbone}")
     assert e["trials"] == 5 and e["by_object_set"]["seen"]["trials"] == 3 and e["by_object_set"]["unseen"]["trials"] == 2
     assert set(e["failures"]) <= set(cobot_grasp.REASONS) - {"success"}
     assert set(e["by_head"]) == set(t["by_head"])
@@ -71,12 +76,12 @@ def test_cobot_features_train_and_evaluate_metrics(reproduced, backbone):
 
 def test_every_stage_records_its_peak_memory(reproduced):
     files = sorted((reproduced / "reports" / "metrics").glob("*/*.json"))
-    assert len(files) == 2 + 3 * 2 * len(BACKBONES)  # demos per task; features, train, evaluate per pair
+    assert len(files) == len(TASKS) * (1 + 3 * len(BACKBONES))  # demos per task; features, train, evaluate per pair
     for path in files:
         assert 50 < json.loads(path.read_text())["peak_rss_mib"] < 4096, path
 
 
-@pytest.mark.parametrize("task", ["guide_pick", "cobot_grasp"])
+@pytest.mark.parametrize("task", TASKS)
 def test_evaluate_keeps_what_the_policy_saw_in_a_success_and_a_failure(reproduced, task):
     trials = pd.read_csv(reproduced / "reports" / "plots" / "evaluate" / f"{task}-mobilenet_v2.csv")
     head = _metrics(reproduced, "evaluate", f"{task}-mobilenet_v2")["pick_head" if task == "guide_pick" else "head"]
@@ -97,29 +102,47 @@ def test_evaluate_keeps_what_the_policy_saw_in_a_success_and_a_failure(reproduce
 
 def test_report_shows_every_backbone_beside_the_paper(reproduced):
     text = (reproduced / "reports" / "README.md").read_text()
-    overview = text.split("## Backbone comparison across both tasks")[1].split("\n## ")[0]
+    overview = text.split("## Backbone comparison across the tasks")[1].split("\n## ")[0]
     for backbone in BACKBONES:
         assert f"| {backbone} |" in overview
     assert "paper 1, real robot" in text and "43/55" in text
     assert "76.3 % / 89.9 %" in text  # paper 2's MobileNet, seen / unseen
     assert text.count("not tested") >= 2 * 3  # each paper's table marks the backbones it did not compare
-    for task in ("guide_pick", "cobot_grasp"):
+    for task in TASKS:
         assert f"### Which gaps are real ({task})" in text
         assert f"**What a CNN adds ({task}).** The pixels control" in text
     for name in ("comparison_success_vs_cost", "guide_pick_success_by_distance", "guide_pick_confusion",
                  "cobot_grasp_seen_unseen", "cobot_grasp_learning_curves", "guide_pick_observations",
-                 "cobot_grasp_observations"):
+                 "cobot_grasp_observations", "cobot_grasp_hard_seen_unseen", "cobot_grasp_hard_learning_curves",
+                 "cobot_grasp_hard_observations"):
         assert (reproduced / "reports" / "figures" / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
         assert f"figures/{name}.png" in text
 
 
-@pytest.mark.parametrize("task", ["guide_pick", "cobot_grasp"])
+@pytest.mark.parametrize("task", TASKS)
 def test_report_pairwise_tests_read_the_per_trial_outcomes(reproduced, task):
     pairs = pd.read_csv(reproduced / "reports" / "plots" / "report" / f"{task}_pairwise.csv")
     assert len(pairs) == len(BACKBONES) * (len(BACKBONES) - 1) // 2
     trials = len(pd.read_csv(reproduced / "reports" / "plots" / "evaluate" / f"{task}-{BACKBONES[0]}.csv"))
     assert ((pairs["a_only"] + pairs["b_only"]) <= trials).all()
     assert ((pairs["p_holm"] >= pairs["p"]) & (pairs["p_holm"] <= 1)).all()
+
+
+def test_the_hard_variant_ran_the_plain_variant_s_trials_and_the_report_compares_them(reproduced):
+    plain, hard = (pd.read_csv(reproduced / "reports" / "plots" / "evaluate" / f"{task}-mobilenet_v2.csv")
+                   for task in COBOT_TASKS)
+    scene = ["episode", "object_set", "objects"]
+    assert plain[scene].equals(hard[scene])  # the same objects in both variants' trials
+    variants = pd.read_csv(reproduced / "reports" / "plots" / "report" / "cobot_grasp_variants.csv")
+    assert sorted(variants["backbone"]) == sorted(BACKBONES)
+    for row in variants.itertuples():
+        for task, rate in (("cobot_grasp", row.plain_success_rate), ("cobot_grasp_hard", row.hard_success_rate)):
+            assert rate == pytest.approx(_metrics(reproduced, "evaluate", f"{task}-{row.backbone}")["success_rate"])
+        assert row.plain_only + row.hard_only <= len(plain) and row.p <= row.p_holm <= 1
+    text = (reproduced / "reports" / "README.md").read_text()
+    assert "### Both variants: what the harder scenes cost each backbone" in text
+    assert "## cobot_grasp_hard: the same task in harder scenes" in text
+    assert "| cobot_grasp_hard seen / unseen | success | rank |" in text
 
 
 def test_repro_is_then_up_to_date_and_a_head_change_reruns_only_its_branch(reproduced, env):

@@ -11,12 +11,13 @@ its seed:
   a millimetre tall in depth);
 - depth noise: Gaussian in metres, and dropped pixels read as the far limit, as a real sensor's holes.
 
-Not wired into the cobot_grasp task yet: `Look` is what a scene variant draws, `apply` puts it in a client.
+The cobot_grasp_hard task draws a look in every scene (CobotScene.reset, when its world has `look` settings).
 """
 from __future__ import annotations
 
 import hashlib
 import math
+import os
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,7 +34,7 @@ PATCH_GAP = 0.001  # m above it, so that the renderer does not mix their faces w
 
 @dataclass(frozen=True)
 class LookSettings:
-    """How hard the look is (a params section once wired): each nuisance can be turned off."""
+    """How hard the look is (params: cobot_grasp_hard.look): each nuisance can be turned off."""
 
     texture: bool = True
     lighting: bool = True
@@ -111,7 +112,7 @@ def _texture_id(client: int, texture: np.ndarray) -> int:
     folder.mkdir(exist_ok=True)
     path = folder / f"{hashlib.sha256(texture.tobytes()).hexdigest()[:16]}.png"
     if not path.exists():
-        tmp = path.with_name(f".{path.name}.{id(texture)}.tmp.png")
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp.png")
         cv2.imwrite(str(tmp), cv2.cvtColor(texture, cv2.COLOR_RGB2BGR))
         tmp.replace(path)
     return p.loadTexture(str(path), physicsClientId=client)

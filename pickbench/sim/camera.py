@@ -52,14 +52,16 @@ class Pinhole:
         """An RGB image, uint8 (size, size, 3)."""
         return self.render_rgbd(client, base_position, base_yaw)[0]
 
-    def render_rgbd(self, client: int, base_position, base_yaw: float) -> tuple[np.ndarray, np.ndarray]:
+    def render_rgbd(self, client: int, base_position, base_yaw: float,
+                    light: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
         """An RGB image, uint8 (size, size, 3), and the depth along the optical axis in metres, float32
-        (size, size), from the same pose and field of view (one render call)."""
+        (size, size), from the same pose and field of view (one render call). `light`: TinyRenderer's light
+        keywords (appearance.light); none keeps the renderer's default light."""
         _, _, rgba, buffer, _ = p.getCameraImage(
             self.size, self.size,
             viewMatrix=self.view(base_position, base_yaw).flatten(order="F").tolist(),
             projectionMatrix=self.projection().flatten(order="F").tolist(),
-            renderer=p.ER_TINY_RENDERER, flags=p.ER_NO_SEGMENTATION_MASK, physicsClientId=client)
+            renderer=p.ER_TINY_RENDERER, flags=p.ER_NO_SEGMENTATION_MASK, physicsClientId=client, **(light or {}))
         rgb = np.asarray(rgba, dtype=np.uint8).reshape(self.size, self.size, 4)[:, :, :3]
         # The depth buffer is OpenGL's non-linear z in [0, 1]; this turns it into metres.
         z = np.asarray(buffer, dtype=np.float64).reshape(self.size, self.size)

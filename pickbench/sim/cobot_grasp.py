@@ -5,6 +5,9 @@ scene is a pure function of its generator: the evaluation renders a scene in one
 grasps on the same scene rebuilt in another, and the number of worker processes cannot change a result.
 The grasp is the paper's: top-down to a table position, a fixed wrist angle (or one of a few in the
 rotation variant), close, lift; success only when physics says an object was raised and is still held.
+A world with `look` settings (the cobot_grasp_hard task) adds a harder look to every scene (sim/appearance.py):
+the same objects where the plain scene of that seed has them, seen on a patterned table, in another light,
+beside flat distractors, with noisy depth.
 """
 from __future__ import annotations
 
@@ -14,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
-from pickbench.sim import objects, xarm
+from pickbench.sim import appearance, objects, xarm
 from pickbench.sim.camera import Pinhole
 from pickbench.sim.experts import fold
 from pickbench.sim.world import connect, data_path, disconnect
@@ -55,6 +58,7 @@ class CobotWorld:
     camera: Pinhole
     depth_near: float
     depth_far: float
+    look: appearance.LookSettings | None = None  # None: the plain scene (one table colour, the default light)
 
     @property
     def camera_base(self) -> tuple[tuple[float, float, float], float]:
@@ -108,6 +112,8 @@ class CobotScene:
         self.home = self.kinematics.inverse(HOME_TARGET, xarm.top_down(0.0), seed=np.zeros(6)).angles
         self.bodies: list[int] = []
         self.names: list[str] = []
+        self.look: appearance.Look | None = None
+        self.look_rng: np.random.Generator | None = None  # draws the depth noise of this scene's picture
 
     def close(self) -> None:
         self.kinematics.close()
@@ -115,8 +121,9 @@ class CobotScene:
 
     def reset(self, rng: np.random.Generator, object_set: tuple[str, ...]) -> dict:
         """A new scene: a table of random colour and objects_min..objects_max objects of `object_set` at random
-        positions and yaws in the work area, settled. Returns what was drawn (the simulator's state, for
-        rewards and for naming failures; never for the policy)."""
+        positions and yaws in the work area, settled, then the world's look if it has one (drawn after the
+        objects, so the objects stay those of the plain scene of the same generator). Returns what was drawn
+        (the simulator's state, for rewards and for naming failures; never for the policy)."""
         w, c = self.world, self.client
         p.resetSimulation(physicsClientId=c)
         p.setGravity(0, 0, -9.81, physicsClientId=c)
@@ -139,6 +146,11 @@ class CobotScene:
         self.bodies = [objects.spawn(c, name, xy, float(rng.uniform(-math.pi, math.pi)), rng.uniform(0.15, 1.0, 3),
                                      floor=TABLE_TOP) for name, xy in zip(self.names, placed)]
         self.arm.hold(SETTLE_SECONDS)
+        self.look, self.look_rng = None, None
+        if w.look is not None:
+            self.look = appearance.draw(rng, w.look, (w.area_centre_x, 0.0), w.area_side)
+            appearance.apply(c, self.table, self.look, TABLE_TOP)
+            self.look_rng = rng
         return self.state()
 
     def state(self) -> dict:
@@ -152,10 +164,14 @@ class CobotScene:
         }
 
     def observe(self) -> tuple[np.ndarray, np.ndarray]:
-        """What the camera sees: RGB uint8 (H, W, 3) and depth as 8 bits over [depth_near, depth_far] (H, W)."""
-        base, yaw = self.world.camera_base
-        rgb, depth = self.world.camera.render_rgbd(self.client, base, yaw)
-        return rgb, depth_to_uint8(depth, self.world.depth_near, self.world.depth_far)
+        """What the camera sees: RGB uint8 (H, W, 3) and depth as 8 bits over [depth_near, depth_far] (H, W),
+        in the look's light and with its depth noise where the scene has a look."""
+        w = self.world
+        base, yaw = w.camera_base
+        rgb, depth = w.camera.render_rgbd(self.client, base, yaw, self.look.light if self.look else None)
+        if self.look is not None:
+            depth = appearance.noisy_depth(depth, self.look_rng, w.look, w.depth_far)
+        return rgb, depth_to_uint8(depth, w.depth_near, w.depth_far)
 
     def grasp(self, x: float, y: float, yaw: float) -> GraspOutcome:
         """Top-down to (x, y) with the gripper at `yaw`, close, lift, hold: judged by physics.
@@ -223,8 +239,17 @@ def closing_fits(yaws: np.ndarray, narrow_yaw: float, symmetry: float, tolerance
     return np.abs(off) <= tolerance
 
 
-def world_settings(section) -> CobotWorld:
-    """The sim's settings from the typed `cobot_grasp` params section (config.CobotGraspWorld)."""
+def task_world(params, task: str) -> CobotWorld:
+    """A cobot task's world from its loaded params section: cobot_grasp's plain scenes, or cobot_grasp_hard's
+    (the same world, `cobot_grasp_hard.world`, with its `look`)."""
+    if task == "cobot_grasp_hard":
+        return world_settings(params.cobot_grasp_hard.world, params.cobot_grasp_hard.look)
+    return world_settings(params.cobot_grasp)
+
+
+def world_settings(section, look=None) -> CobotWorld:
+    """The sim's settings from the typed `cobot_grasp` params section (config.CobotGraspWorld) and, for the
+    harder variant, its look section (config.SceneLook)."""
     cam = section.camera
     pitch = math.radians(cam.pitch_deg)
     # The camera stands `distance` from the work area's centre, pitched down at it, on the side facing the robot.
@@ -236,4 +261,7 @@ def world_settings(section) -> CobotWorld:
         grid_cells=section.grid_cells, wrist_angles=section.wrist_angles,
         angle_tolerance_deg=section.angle_tolerance_deg, grasp_height=section.grasp_height,
         camera=Pinhole(eye, cam.pitch_deg, cam.fov_deg, cam.size), depth_near=cam.depth_near,
-        depth_far=cam.depth_far)
+        depth_far=cam.depth_far,
+        look=None if look is None else appearance.LookSettings(
+            texture=look.texture, lighting=look.lighting, patches_max=look.patches_max,
+            patch_side=tuple(look.patch_side), depth_noise=look.depth_noise, depth_dropout=look.depth_dropout))
