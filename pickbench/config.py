@@ -371,11 +371,6 @@ def check_task(task: str) -> str:
     return task
 
 
-def family(task: str) -> str:
-    """The task whose code and demos / train / evaluate settings `task` uses (itself, but for cobot_grasp_hard)."""
-    return FAMILY[check_task(task)]
-
-
 def check_backbone(backbone: str) -> str:
     if backbone not in BACKBONES:
         raise ParamsError(f"unknown backbone {backbone!r}; valid backbones: {', '.join(BACKBONES)}")

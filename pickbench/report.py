@@ -55,7 +55,7 @@ def _pct(value: float, decimals: int) -> str:
     return f"{100 * value:.{decimals}f} %"
 
 
-def _cell(entry: dict, decimals: int) -> str:
+def cell(entry: dict, decimals: int) -> str:
     wins = round(entry["success_rate"] * entry["trials"])
     low, high = entry["ci95"]
     return f"{wins}/{entry['trials']} = {_pct(entry['success_rate'], decimals)} [{100 * low:.0f}-{100 * high:.0f}]"
@@ -123,8 +123,8 @@ def guide_pick_section(metrics: dict, decimals: int) -> tuple[list[str], list[di
     rows = []
     for b in ranked:
         by = ev[b]["by_distance"]
-        lines.append(f"| {b} | {feats[b]['weights']} | " + " | ".join(_cell(by[d], decimals) for d in by)
-                     + f" | {_cell(ev[b], decimals)} |")
+        lines.append(f"| {b} | {feats[b]['weights']} | " + " | ".join(cell(by[d], decimals) for d in by)
+                     + f" | {cell(ev[b], decimals)} |")
         rows += [{"backbone": b, "weights": feats[b]["weights"], "distance": d, **{k: by[d][k] for k in
                   ("success_rate", "trials")}, "ci_low": by[d]["ci95"][0], "ci_high": by[d]["ci95"][1]} for d in by]
     p = PAPER_GUIDE_PICK
@@ -140,7 +140,7 @@ def guide_pick_section(metrics: dict, decimals: int) -> tuple[list[str], list[di
               "before each head).", "",
               "| backbone | " + " | ".join(HEAD_NAMES) + " |", "|---|" + "---|" * len(HEAD_NAMES)]
     for b in ranked:
-        lines.append(f"| {b} | " + " | ".join(_cell(ev[b]["by_pick_head"][h], decimals) for h in HEAD_NAMES) + " |")
+        lines.append(f"| {b} | " + " | ".join(cell(ev[b]["by_pick_head"][h], decimals) for h in HEAD_NAMES) + " |")
 
     lines += ["", "### Why trials failed", "", "| backbone | " + " | ".join(f"{h} head" for h in HEAD_NAMES) + " |",
               "|---|" + "---|" * len(HEAD_NAMES)]
@@ -157,7 +157,7 @@ def guide_pick_section(metrics: dict, decimals: int) -> tuple[list[str], list[di
                   "| backbone | " + " | ".join(objects) + " |", "|---|" + "---|" * len(objects)]
         for b in ranked:
             by = ev[b]["by_object"]
-            lines.append(f"| {b} | " + " | ".join(_cell(by[o], decimals) if o in by else "" for o in objects) + " |")
+            lines.append(f"| {b} | " + " | ".join(cell(by[o], decimals) if o in by else "" for o in objects) + " |")
 
     lines += ["", "### Offline: held-out episodes", "",
               "| backbone | guiding accuracy | joint error, paper head (deg) | joint error, projection head (deg) | "
@@ -259,8 +259,8 @@ def cobot_section(task: str, metrics: dict, decimals: int) -> tuple[list[str], l
     for b in ranked:
         by = ev[b]["by_object_set"]
         ref = PAPER_COBOT.get(b)
-        lines.append(f"| {b} | {feats[b]['weights']} | {_cell(by['seen'], decimals)} | {_cell(by['unseen'], decimals)} "
-                     f"| {_cell(ev[b], decimals)} | "
+        lines.append(f"| {b} | {feats[b]['weights']} | {cell(by['seen'], decimals)} | {cell(by['unseen'], decimals)} "
+                     f"| {cell(ev[b], decimals)} | "
                      + (f"{_pct(ref['seen'], 1)} / {_pct(ref['unseen'], 1)} (ImageNet)" if ref else "not tested") + " |")
         rows += [{"backbone": b, "weights": feats[b]["weights"], "head": primary, "object_set": name,
                   "success_rate": by[name]["success_rate"], "trials": by[name]["trials"],
@@ -291,7 +291,7 @@ def cobot_section(task: str, metrics: dict, decimals: int) -> tuple[list[str], l
               "| backbone | " + " | ".join(objects) + " |", "|---|" + "---|" * len(objects)]
     for b in ranked:
         by = ev[b]["by_object"]
-        lines.append(f"| {b} | " + " | ".join(_cell(by[o], decimals) if o in by else "" for o in objects) + " |")
+        lines.append(f"| {b} | " + " | ".join(cell(by[o], decimals) if o in by else "" for o in objects) + " |")
 
     variants = list(next(iter(train.values()))["by_head"])
     lines += ["", "### Training (cached features, eq. 3 from the stored object positions)", "",
@@ -344,11 +344,11 @@ def variants_lines(root: Path, plain: dict, hard: dict, decimals: int) -> tuple[
     for b, test, p_holm in zip(ranked, tests, adjusted):
         e, h = plain["evaluate"][b], hard["evaluate"][b]
         change = 100 * (h["success_rate"] - e["success_rate"])
-        cell = f"{change:+.{decimals}f} (" + ("p < 0.001" if p_holm < 0.001 else f"p = {p_holm:.3f}") + ")"
+        shift = f"{change:+.{decimals}f} (" + ("p < 0.001" if p_holm < 0.001 else f"p = {p_holm:.3f}") + ")"
         split = {k: f"{_pct(m['by_object_set']['seen']['success_rate'], decimals)} / "
                     f"{_pct(m['by_object_set']['unseen']['success_rate'], decimals)}" for k, m in (("plain", e), ("hard", h))}
-        lines.append(f"| {b} | {split['plain']} | {_cell(e, decimals)} | {split['hard']} | {_cell(h, decimals)} | "
-                     + (f"**{cell}**" if p_holm < compare.ALPHA else cell) + " |")
+        lines.append(f"| {b} | {split['plain']} | {cell(e, decimals)} | {split['hard']} | {cell(h, decimals)} | "
+                     + (f"**{shift}**" if p_holm < compare.ALPHA else shift) + " |")
         rows.append({"backbone": b, "plain_success_rate": e["success_rate"], "hard_success_rate": h["success_rate"],
                      "plain_only": test["a_only"], "hard_only": test["b_only"], "p": test["p"], "p_holm": p_holm,
                      "significant": p_holm < compare.ALPHA})
@@ -373,8 +373,8 @@ def significance_lines(task: str, ranked: list[str], pairs: list[dict], decimals
                 continue
             r = by.get((a, b)) or by[(b, a)]
             diff = 100 * (r["rate_a"] - r["rate_b"]) * (1 if r["a"] == a else -1)
-            cell = f"{diff:+.{decimals}f}, " + ("p < 0.001" if r["p_holm"] < 0.001 else f"p = {r['p_holm']:.3f}")
-            cells.append(f"**{cell}**" if r["significant"] else cell)
+            gap = f"{diff:+.{decimals}f}, " + ("p < 0.001" if r["p_holm"] < 0.001 else f"p = {r['p_holm']:.3f}")
+            cells.append(f"**{gap}**" if r["significant"] else gap)
         lines.append(f"| {a} | " + " | ".join(cells) + " |")
     significant = [r for r in pairs if r["significant"]]
     if significant:
@@ -516,7 +516,7 @@ def comparison_section(tasks: dict[str, dict], decimals: int) -> tuple[list[str]
                 sets = e["by_object_set"]
                 cells.append(f"{_pct(sets['seen']['success_rate'], decimals)} / "
                              f"{_pct(sets['unseen']['success_rate'], decimals)}")
-            cells += [_cell(e, decimals), str(ranks[t][b])]
+            cells += [cell(e, decimals), str(ranks[t][b])]
             row |= {f"{t}_success_rate": e["success_rate"], f"{t}_rank": ranks[t][b],
                     f"{t}_images_per_second": feats[t]["images_per_second"]}
         lines.append(f"| {b} | {first['weights']} | {first['precision']} | " + " | ".join(cells)

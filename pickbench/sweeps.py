@@ -25,7 +25,7 @@ from pathlib import Path
 
 from pickbench import stats, store
 from pickbench.config import BACKBONES, ParamsError
-from pickbench.report import plt, save_figure  # matplotlib without a display, as the report draws
+from pickbench.report import cell, plt, save_figure  # matplotlib without a display, as the report draws
 
 DRIFTS = (0.0, 1.0, 2.0, 3.0)  # 1.0 again, for 2.0 m (its other distances repeat the workspace's trials)
 DISTANCES = (0.5, 1.0, 1.5, 2.0)
@@ -145,8 +145,9 @@ def markdown(rows: list[dict], distances: list[float], drift: dict) -> str:
              "| backbone | drift scale | " + " | ".join(f"{d} m" for d in distances) + " | experiments |",
              "|---|---|" + "---|" * len(distances) + "---|"]
     for row in rows:
-        cells = [f"{row[f'{d} m']} = {100 * row[f'{d} m rate']:.1f} % [{100 * row[f'{d} m low']:.0f}-"
-                 f"{100 * row[f'{d} m high']:.0f}]" if f"{d} m" in row else "-" for d in distances]
+        cells = [cell({"success_rate": row[f"{d} m rate"], "trials": int(row[f"{d} m"].split("/")[1]),
+                       "ci95": (row[f"{d} m low"], row[f"{d} m high"])}, 1) if f"{d} m" in row else "-"
+                 for d in distances]
         lines.append(f"| {row['backbone']} | {row['drift_scale']:g} | " + " | ".join(cells) + f" | {row['experiments']} |")
     return "\n".join(lines) + "\n"
 
