@@ -345,7 +345,8 @@ def pipeline_floor(metrics_dir, image_rates: dict, guide_pick_images_per_second:
 
     paper_repro_minutes = (sum of the top-level "seconds" of every demos, features, train and evaluate
     metrics file) / 60; files without "seconds" are listed under `missing` (they add nothing).
-    head_change_minutes = per task, the same sum over its train and evaluate files: what a head-only change reruns.
+    head_change_minutes = per train section (guide_pick; cobot_grasp, read by both cobot variants), the same sum over
+    the train and evaluate files of the tasks that read it: what a head-only change reruns.
 
     floor_minutes = (features + renders) / 60, where
       features = sum over features/<task>-<backbone>.json of samples * 2 images / images_per_second of that
@@ -385,10 +386,12 @@ def pipeline_floor(metrics_dir, image_rates: dict, guide_pick_images_per_second:
         else:
             cobot_images += 2 * metrics["trials"]
     renders_s = guide_images / guide_pick_images_per_second + cobot_images / cobot_images_per_second
-    # What a head-only change (train.<task>) reruns: that task's train and evaluate stages.
-    head_change = {task: sum(float(m.get("seconds", 0.0)) for stage in ("train", "evaluate")
-                             for name, m in stages[stage].items() if name.startswith(f"{task}-")) / 60
-                   for task in config.TASKS}
+    # What a head-only change (train.<family>) reruns: the train and evaluate stages of every task that reads it
+    # (train.cobot_grasp: cobot_grasp's and cobot_grasp_hard's).
+    head_change = {family: sum(float(m.get("seconds", 0.0)) for stage in ("train", "evaluate")
+                               for name, m in stages[stage].items()
+                               if config.FAMILY.get(name.split("-", 1)[0]) == family) / 60
+                   for family in dict.fromkeys(config.FAMILY.values())}
     return {"paper_repro_minutes": seconds / 60, "head_change_minutes": head_change,
             "floor_minutes": (features_s + renders_s) / 60,
             "floor_features_minutes": features_s / 60, "floor_render_minutes": renders_s / 60,

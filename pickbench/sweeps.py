@@ -120,8 +120,9 @@ def figure(found: dict, path: Path) -> None:
                 continue
             xs = [d for d, _ in at]
             ys = [100 * e["success_rate"] for _, e in at]
-            err = [[100 * (e["success_rate"] - e["ci95"][0]) for _, e in at],
-                   [100 * (e["ci95"][1] - e["success_rate"]) for _, e in at]]
+            # clipped at 0: at 0 % or 100 % the Wilson bound equals the rate up to rounding
+            err = [[max(0.0, 100 * (e["success_rate"] - e["ci95"][0])) for _, e in at],
+                   [max(0.0, 100 * (e["ci95"][1] - e["success_rate"])) for _, e in at]]
             ax.errorbar(xs, ys, yerr=err, marker="o", capsize=3, label=backbone)
         ax.set_title(f"from {distance} m")
         ax.set_xlabel("drift scale (x guide_pick.drift)")

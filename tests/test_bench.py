@@ -63,17 +63,22 @@ def test_pipeline_floor(tmp_path):
     _write(m / "train/cobot_grasp-vgg16.json", {"seconds": 90.0})
     _write(m / "evaluate/guide_pick-vgg16.json", {"trials": 5, "steps_mean": 3.0, "seconds": 60.0})
     _write(m / "evaluate/cobot_grasp-vgg16.json", {"trials": 25, "seconds": 60.0})
+    _write(m / "demos/cobot_grasp_hard.json", {"samples": 50, "episodes": 50, "seconds": 30.0})
+    _write(m / "features/cobot_grasp_hard-vgg16.json", {"samples": 50, "seconds": 30.0})
+    _write(m / "train/cobot_grasp_hard-vgg16.json", {"seconds": 45.0})
+    _write(m / "evaluate/cobot_grasp_hard-vgg16.json", {"trials": 25, "seconds": 15.0})
     out = bench.pipeline_floor(m, {"vgg16": 10.0}, guide_pick_images_per_second=4.0, cobot_images_per_second=2.0)
-    assert out["paper_repro_minutes"] == pytest.approx((60 + 30 + 120 + 30 + 30 + 90 + 60 + 60) / 60)
+    assert out["paper_repro_minutes"] == pytest.approx((60 + 30 + 120 + 30 + 30 + 90 + 60 + 60 + 30 + 30 + 45 + 15) / 60)
     assert out["missing"] == ["train/guide_pick-vgg16"]
     assert out["unmeasured"] == ["features/cobot_grasp-resnet50"]
-    features_s = (2 * 100 + 2 * 50) / 10.0  # vgg16's files only
+    features_s = (2 * 100 + 2 * 50 + 2 * 50) / 10.0  # vgg16's files only
     guide = 2 * 100 + 2 * 5 * (3 + 1)  # demos pairs, then a pair per step and one at the stop
-    cobot = 2 * (50 + 25)  # RGB + depth of every demo and evaluation scene
+    cobot = 2 * (50 + 25 + 50 + 25)  # RGB + depth of every demo and evaluation scene, both cobot variants
     assert out["guide_pick_render_images"] == guide and out["cobot_render_images"] == cobot
     assert out["floor_minutes"] == pytest.approx((features_s + guide / 4.0 + cobot / 2.0) / 60)
-    # A head-only change reruns the task's train and evaluate stages (a file without seconds adds nothing).
-    assert out["head_change_minutes"] == pytest.approx({"guide_pick": 60 / 60, "cobot_grasp": (90 + 60) / 60})
+    # A head-only change reruns the train and evaluate stages of the tasks reading it (train.cobot_grasp: both
+    # cobot variants); a file without seconds adds nothing.
+    assert out["head_change_minutes"] == pytest.approx({"guide_pick": 60 / 60, "cobot_grasp": (90 + 60 + 45 + 15) / 60})
     assert out["source"] == "reports/metrics (the last dvc repro)"
 
 

@@ -38,3 +38,10 @@ def test_the_queued_command_lines_name_their_stages_and_refuse_unknown_pairs():
                        "evaluate@guide_pick-vgg19"]
     with pytest.raises(ParamsError, match="valid pairs are guide_pick-<backbone>"):
         sweeps.queue_commands([2.0], ["cobot_grasp-vgg19"], [0.5], [])
+
+
+def test_the_figure_draws_points_at_all_or_none_of_the_trials(tmp_path):
+    # Wilson's upper bound at 50/50 is 1 - 1e-16 in floats: the bar below the point must not go negative
+    rows = [_row("workspace", {}, drift=1.0, trials=50, rate=1.0), _row("drift-0", {}, drift=0.0, trials=50, rate=0.0)]
+    sweeps.figure(sweeps.points(rows), tmp_path / "drift.png")
+    assert (tmp_path / "drift.png").read_bytes()[:4] == b"\x89PNG"
