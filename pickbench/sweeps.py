@@ -160,9 +160,10 @@ def dvc(*args: str) -> str:
     return done.stdout
 
 
-def table(out: Path = OUT) -> list[dict]:
-    """reports/sweeps/ from the experiments dvc shows; returns the table's rows."""
-    rows = experiments(json.loads(dvc("exp", "show", "--json", "--no-pager")))
+def table(out: Path = OUT, commits: int = 1) -> list[dict]:
+    """reports/sweeps/ from the experiments dvc shows of the last `commits` commits (their params are checked,
+    their code is not: count older commits only when they did not change the pipeline); returns the rows."""
+    rows = experiments(json.loads(dvc("exp", "show", "--json", "--no-pager", "-n", str(commits))))
     found = points(rows)
     if not found:
         raise store.DataError("no guide_pick evaluate metrics with a drift_scale in `dvc exp show`; run "
@@ -215,12 +216,14 @@ def main(argv=None) -> None:
     parser.add_argument("--pairs", nargs="+", default=PAIRS)
     parser.add_argument("--distances", type=float, nargs="+", default=DISTANCES)
     parser.add_argument("--set", dest="sets", action="append", default=[], help="another -S override")
+    parser.add_argument("--commits", type=int, default=1, help="table: also count the experiments of the last N "
+                        "commits (only where those commits did not change the pipeline's code)")
     args = parser.parse_args(argv)
     try:
         if args.action == "run":
             run(args.drifts, args.pairs, args.distances, args.sets)
         else:
-            print(f"sweeps: wrote {OUT}/README.md for {len(table())} backbone-drift rows")
+            print(f"sweeps: wrote {OUT}/README.md for {len(table(commits=args.commits))} backbone-drift rows")
     except (ParamsError, store.DataError, RuntimeError) as error:
         sys.exit(f"error: {error}")
 
