@@ -217,6 +217,7 @@ stages:
     params:
       - profile
       - report
+      - cobot_grasp_hard.look  # the report describes the harder scenes from it
     outs:
       - reports/README.md:
           cache: false

@@ -233,23 +233,29 @@ COBOT_TITLES = {
     "cobot_grasp": "deep Q-learning of grasp positions with a fixed cobot and an RGB-D camera",
     "cobot_grasp_hard": "the same task in harder scenes",
 }
-COBOT_SCENES = {
-    "cobot_grasp": "1-3 objects, random table colour",
-    "cobot_grasp_hard": "the same objects where cobot_grasp's scene of the same seed has them, on a table "
-                        "patterned with checks, stripes or blotches, in a random light (direction, colour, shares, "
-                        "shadows or not), beside up to four flat distractor patches, with depth noise (4 mm sd) "
-                        "and 2 % of depth pixels lost; the same demos, training budget and trial seeds",
-}
+def cobot_scenes(look) -> dict[str, str]:
+    """What each cobot variant's scenes hold, the harder one's from the cobot_grasp_hard.look params of the run."""
+    nuisances = [text for on, text in (
+        (look.texture, "on a table patterned with checks, stripes or blotches"),
+        (look.lighting, "in a random light (direction, colour, shares, shadows or not)"),
+        (look.patches_max > 0, f"beside up to {look.patches_max} flat distractor patches"),
+        (look.depth_noise > 0 or look.depth_dropout > 0,
+         f"with depth noise ({1000 * look.depth_noise:g} mm sd) and {100 * look.depth_dropout:g} % of depth "
+         f"pixels lost")) if on]
+    return {"cobot_grasp": "1-3 objects, random table colour",
+            "cobot_grasp_hard": "the same objects where cobot_grasp's scene of the same seed has them, "
+                                + ", ".join(nuisances or ["with every nuisance turned off"])
+                                + "; the same demos, training budget and trial seeds"}
 
 
-def cobot_section(task: str, metrics: dict, decimals: int) -> tuple[list[str], list[dict]]:
+def cobot_section(task: str, metrics: dict, scenes: str, decimals: int) -> tuple[list[str], list[dict]]:
     demos, feats, train, ev = metrics["demos"], metrics["features"], metrics["train"], metrics["evaluate"]
     first = next(iter(ev.values()))
     primary = first["head"]
     sets = first["by_object_set"]
     lines = [f"## {task}: {COBOT_TITLES[task]}", ""]
     lines += [f"{sets['seen']['trials']} fresh scenes of seen objects and {sets['unseen']['trials']} of unseen "
-              f"objects per backbone ({COBOT_SCENES[task]}); the policy sees only the RGB and depth "
+              f"objects per backbone ({scenes}); the policy sees only the RGB and depth "
               f"images; every grasp is executed in physics and counts only when an object is lifted and still "
               f"held a second later. Evaluated head: {COBOT_HEADS[primary]}. Brackets: 95 % Wilson interval.", ""]
     ranked = ranked_by_success(ev)
@@ -552,7 +558,7 @@ def task_comparison(root: Path, task: str, evaluate: dict, head_key: str, paper_
     return lines + ranking_lines(ranked, paper_ranking, paper, random_weights), ranked
 
 
-def write(root: Path, settings, profile: str) -> None:
+def write(root: Path, settings, profile: str, look) -> None:
     root = Path(root)
     figures, plots = root / "reports" / "figures", root / "reports" / "plots" / "report"
     guide = load_metrics(root, "guide_pick", BACKBONES)
@@ -575,9 +581,9 @@ def write(root: Path, settings, profile: str) -> None:
                             "![guiding confusion](figures/guide_pick_confusion.png)", ""]
     guide_lines += strips_lines(root, "guide_pick", ranked[0], figures)
 
-    cobot_lines = []
+    cobot_lines, scenes = [], cobot_scenes(look)
     for task, metrics in (("cobot_grasp", cobot), ("cobot_grasp_hard", hard)):
-        lines, rows = cobot_section(task, metrics, settings.decimals)
+        lines, rows = cobot_section(task, metrics, scenes[task], settings.decimals)
         cobot_sets_figure(task, metrics, figures / f"{task}_seen_unseen.png")
         cobot_curves_figure(root, task, metrics, figures / f"{task}_learning_curves.png")
         store.write_csv(plots / f"{task}_by_object_set.csv", rows)

@@ -8,8 +8,8 @@ from pickbench.store import DataError
 
 
 def main() -> None:
-    params = config.load(["profile", "report"])
-    report.write(Path.cwd(), params.report, params.profile)
+    params = config.load(["profile", "report", "cobot_grasp_hard"])
+    report.write(Path.cwd(), params.report, params.profile, params.cobot_grasp_hard.look)
     print("report: reports/README.md written")
 
 

@@ -142,6 +142,7 @@ def test_the_hard_variant_ran_the_plain_variant_s_trials_and_the_report_compares
     text = (reproduced / "reports" / "README.md").read_text()
     assert "### Both variants: what the harder scenes cost each backbone" in text
     assert "## cobot_grasp_hard: the same task in harder scenes" in text
+    assert "beside up to 4 flat distractor patches, with depth noise (4 mm sd)" in text  # from the look params
     assert "| cobot_grasp_hard seen / unseen | success | rank |" in text
 
 
