@@ -1,8 +1,12 @@
-"""`make bench`: speed figures of this machine, written to reports/bench.json.
+"""`make bench`: speed figures of this machine, into reports/bench.json under this machine's class, and the
+tables of every class recorded there into reports/bench.md.
 
-Everything is measured in one run on one machine, because speeds are only compared within a run:
+The best recipe differs between CPUs (AMX, AVX-512 BF16, plain AVX2), so reports/bench.json keeps the last run
+of each machine class (machine_class) side by side; a run replaces only its own class's entry. Everything in
+one entry is measured in one run on one machine, because speeds are only compared within a run:
 - `machine`: the CPU, the threads torch uses, its native bf16 flags, the torch version;
-- `peak`: dense torch.mm of two 2048 x 2048 matrices in fp32 and bf16 (GFLOP/s, 2 FLOPs per multiply-add);
+- `peak`: dense torch.mm of two 2048 x 2048 matrices in fp32, and in bf16 where the CPU has native bf16
+  (GFLOP/s, 2 FLOPs per multiply-add);
 - `features.<backbone>`: images/s of the pipeline's own extraction path (backbones.Trunk with params.yaml's
   `features`), its FLOPs per image (FlopCounterMode on the eager fp32 trunk: convolutions and matmuls only),
   the GFLOP/s and the share of the matmul peak that makes, and the same trunk under plain recipes (anchors);
@@ -16,7 +20,8 @@ Everything is measured in one run on one machine, because speeds are only compar
   features of the same demo images (guide_pick's motion; cobot_grasp's grasp, within 2 cm and the same wrist,
   and its greedy cell); needs the pipeline's models;
 - `pipeline`: the last `dvc repro`'s stage times (reports/metrics) against the floor those stages' work
-  would take at this run's rates (see pipeline_floor).
+  would take at this run's rates (see pipeline_floor); only where this checkout holds that repro's outputs
+  (data/models), since the committed metrics may come from another machine.
 
 Every rate is the median of `--repeats` timed runs after untimed warm-up runs (which also compile; see
 warm_up), with the spread [slowest, fastest] under `<key>_spread`.
@@ -50,7 +55,9 @@ ROLLOUT_STEPS = 6  # guide_pick closed-loop steps per timed run
 # A motion cycle that brings the robot back where it started, so every timed run sees the same kind of view.
 CYCLE = ("forward", "turn_left", "backward", "turn_right")
 OUT = "reports/bench.json"
+TABLES = "reports/bench.md"
 METRICS = "reports/metrics"
+MODELS = "data/models"  # present where this checkout ran the pipeline (so on this machine, as a rule)
 
 
 # ---- timing ------------------------------------------------------------------------------------------------
@@ -88,10 +95,19 @@ def rate(key: str, count: float, times: list[float]) -> dict:
 
 # ---- the machine ---------------------------------------------------------------------------------------------
 
+def machine_class(flags: set[str]) -> str:
+    """The kind of CPU as far as the recipe goes: 'amx', 'avx512_bf16', 'avx512' or 'avx2' ('other' below)."""
+    for name, flag in (("amx", "amx_bf16"), ("avx512_bf16", "avx512_bf16"), ("avx512", "avx512f"),
+                       ("avx2", "avx2")):
+        if flag in flags:
+            return name
+    return "other"
+
+
 def machine() -> dict:
     model, flags = cpu()
-    return {"cpu": model, "threads": torch.get_num_threads(), "amx": "amx_bf16" in flags,
-            "avx512_bf16": "avx512_bf16" in flags, "torch": torch.__version__}
+    return {"cpu": model, "class": machine_class(flags), "threads": torch.get_num_threads(),
+            "amx": "amx_bf16" in flags, "avx512_bf16": "avx512_bf16" in flags, "torch": torch.__version__}
 
 
 def matmul_peak(dtype: torch.dtype, repeats: int, n: int = 2048) -> dict:
@@ -99,6 +115,24 @@ def matmul_peak(dtype: torch.dtype, repeats: int, n: int = 2048) -> dict:
     a = torch.randn(n, n, generator=generator).to(dtype)
     b = torch.randn(n, n, generator=generator).to(dtype)
     return rate("gflops", 2 * n ** 3 / 1e9, timed(lambda: torch.mm(a, b), repeats))
+
+
+def peaks(repeats: int) -> dict:
+    """The fp32 matmul peak, and the bf16 one where the CPU has native bf16 (elsewhere torch emulates bf16 on one
+    core, minutes per product, and no recipe here uses it: None)."""
+    fp32 = matmul_peak(torch.float32, repeats)
+    out = {"fp32_gflops": fp32["gflops"], "fp32_gflops_spread": fp32["gflops_spread"], "n": 2048,
+           "bf16_gflops": None}
+    if cpu_has_bf16():
+        bf16 = matmul_peak(torch.bfloat16, repeats)
+        out |= {"bf16_gflops": bf16["gflops"], "bf16_gflops_spread": bf16["gflops_spread"]}
+    return out
+
+
+def _peak_line(out: dict) -> str:
+    peak, m = out["peak"], out["machine"]
+    bf16 = "no native bf16" if peak["bf16_gflops"] is None else f"bf16 {peak['bf16_gflops']:.0f} GFLOP/s"
+    return f"peak: fp32 {peak['fp32_gflops']:.0f} GFLOP/s, {bf16} ({m['threads']} threads, {m['cpu']})"
 
 
 # ---- the trunks ----------------------------------------------------------------------------------------------
@@ -345,6 +379,7 @@ def pipeline_floor(metrics_dir, image_rates: dict, guide_pick_images_per_second:
 
     paper_repro_minutes = (sum of the top-level "seconds" of every demos, features, train and evaluate
     metrics file) / 60; files without "seconds" are listed under `missing` (they add nothing).
+    stage_minutes = the same sum by stage and task ({stage: {task: minutes}}): where the time goes.
     head_change_minutes = per train section (guide_pick; cobot_grasp, read by both cobot variants), the same sum over
     the train and evaluate files of the tasks that read it: what a head-only change reruns.
 
@@ -364,11 +399,13 @@ def pipeline_floor(metrics_dir, image_rates: dict, guide_pick_images_per_second:
     if not root.is_dir():
         return None
     stages = {stage: _read(root / stage) for stage in ("demos", "features", "train", "evaluate")}
-    seconds, missing = 0.0, []
+    seconds, missing, by_stage = 0.0, [], {stage: {} for stage in stages}
     for stage, files in stages.items():
         for name, metrics in files.items():
             if "seconds" in metrics:
                 seconds += float(metrics["seconds"])
+                task = name.split("-", 1)[0]
+                by_stage[stage][task] = by_stage[stage].get(task, 0.0) + float(metrics["seconds"]) / 60
             else:
                 missing.append(f"{stage}/{name}")
     features_s, unmeasured = 0.0, []
@@ -392,7 +429,7 @@ def pipeline_floor(metrics_dir, image_rates: dict, guide_pick_images_per_second:
                                for name, m in stages[stage].items()
                                if config.FAMILY.get(name.split("-", 1)[0]) == family) / 60
                    for family in dict.fromkeys(config.FAMILY.values())}
-    return {"paper_repro_minutes": seconds / 60, "head_change_minutes": head_change,
+    return {"paper_repro_minutes": seconds / 60, "stage_minutes": by_stage, "head_change_minutes": head_change,
             "floor_minutes": (features_s + renders_s) / 60,
             "floor_features_minutes": features_s / 60, "floor_render_minutes": renders_s / 60,
             "features_images": sum(2 * m["samples"] for m in stages["features"].values()),
@@ -406,15 +443,13 @@ def _table(out: dict) -> str:
     def num(value):
         return "-" if value is None else f"{value:.1f}"
 
-    peak = out["peak"]
-    rows = [f"peak: fp32 {peak['fp32_gflops']:.0f} GFLOP/s, bf16 {peak['bf16_gflops']:.0f} GFLOP/s "
-            f"({out['machine']['threads']} threads, {out['machine']['cpu']})",
-            f"{'backbone':<16}{'img/s':>8}{'GF/img':>8}{'GF/s':>8}{'eff':>6}{'fp32b1':>8}{'fp32bat':>8}"
+    rows = [_peak_line(out),
+            f"{'backbone':<16}{'img/s':>8}{'prec':>6}{'GF/img':>8}{'GF/s':>8}{'eff':>6}{'fp32b1':>8}{'fp32bat':>8}"
             f"{'bf16bat':>8}{'compfrz':>8}{'vs b1':>7}{'vs best':>8}{'steps/s':>8}"]
     for name, f in out["features"].items():
         a = f["anchors"]
         frozen = a.get("bf16_compiled_frozen_images_per_second") or a.get("fp32_compiled_frozen_images_per_second")
-        rows.append(f"{name:<16}{f['images_per_second']:>8.1f}{f['gflops_per_image']:>8.2f}{f['gflops']:>8.0f}"
+        rows.append(f"{name:<16}{f['images_per_second']:>8.1f}{f['precision']:>6}{f['gflops_per_image']:>8.2f}{f['gflops']:>8.0f}"
                     f"{f['efficiency']:>6.0%}{num(a['fp32_eager_images_per_second']):>8}"
                     f"{num(a['fp32_eager_batched_images_per_second']):>8}"
                     f"{num(a['bf16_eager_batched_images_per_second']):>8}{num(frozen):>8}"
@@ -439,6 +474,12 @@ def _table(out: dict) -> str:
         rows.append(f"pipeline: last repro {p['paper_repro_minutes']:.1f} min, floor at these rates "
                     f"{p['floor_minutes']:.1f} min (missing seconds: {', '.join(p['missing']) or 'none'}; "
                     f"not benchmarked: {', '.join(p['unmeasured']) or 'none'})")
+        if "stage_minutes" in p:
+            rows.append("pipeline minutes by stage: " + "; ".join(
+                f"{stage} {sum(tasks.values()):.1f} (" + ", ".join(f"{t} {m:.1f}" for t, m in tasks.items()) + ")"
+                for stage, tasks in p["stage_minutes"].items()))
+        rows.append("head-only change reruns: " + ", ".join(f"train.{k} {v:.1f} min"
+                                                          for k, v in p["head_change_minutes"].items()))
     return "\n".join(rows)
 
 
@@ -463,11 +504,10 @@ def main(argv: list[str] | None = None) -> dict:
     params = config.load(["seed", "features", "guide_pick", "cobot_grasp", "backbones"], backbones=tuple(names))
     repeats, seed = args.repeats, params.seed
     images = np.random.default_rng(0).integers(0, 256, (2 * params.features.batch_size, SIZE, SIZE, 3), np.uint8)
-    out = {"machine": machine(), "repeats": repeats, "features": {}, "rollout": {"guide_pick": {}}}
-    fp32, bf16 = matmul_peak(torch.float32, repeats), matmul_peak(torch.bfloat16, repeats)
-    out["peak"] = {"fp32_gflops": fp32["gflops"], "fp32_gflops_spread": fp32["gflops_spread"],
-                   "bf16_gflops": bf16["gflops"], "bf16_gflops_spread": bf16["gflops_spread"], "n": 2048}
-    print(f"peak: fp32 {fp32['gflops']:.0f}, bf16 {bf16['gflops']:.0f} GFLOP/s", flush=True)
+    out = {"machine": machine(), "date": time.strftime("%Y-%m-%d"), "repeats": repeats, "features": {},
+           "rollout": {"guide_pick": {}}}
+    out["peak"] = peaks(repeats)
+    print(_peak_line(out), flush=True)
 
     world = cobot_grasp.world_settings(params.cobot_grasp)
     jobs = [(seed, "bench", i, world.seen) for i in range(SCENES)]
@@ -514,12 +554,49 @@ def main(argv: list[str] | None = None) -> dict:
                               out["render"]["cobot_grasp"]["pool_images_per_second"])
     if pipeline is None:
         out["pipeline_note"] = f"no {METRICS}: run dvc repro first for the pipeline's figures"
+    elif not Path(MODELS).is_dir():
+        out["pipeline_note"] = (f"no {MODELS} in this checkout: the stage times in {METRICS} come from whichever "
+                                f"machine ran the last repro, so they are not set against this machine's rates")
     else:
         out["pipeline"] = pipeline
-    store.write_json(OUT, out)
+    runs = record(OUT, out)
+    store.atomic_write_bytes(TABLES, tables(runs).encode())
     print(_table(out))
-    print(f"{OUT} written")
+    print(f"{OUT} ({out['machine']['class']}) and {TABLES} written")
     return out
+
+
+def record(path, run: dict) -> dict:
+    """Put `run` into the bench file under its machine class, keeping the other classes' last runs; returns
+    them all."""
+    path = Path(path)
+    runs = store.read_json(path, "bench results") if path.exists() else {}
+    if "machine" in runs or not all(isinstance(v, dict) and "machine" in v for v in runs.values()):
+        raise store.DataError(f"{path} is not a bench file of runs keyed by machine class; move it aside")
+    runs[run["machine"]["class"]] = run
+    store.write_json(path, runs)
+    return runs
+
+
+LEGEND = """img/s: the pipeline's extraction (params.yaml's `features`: on this class, the precision in `prec`,
+channels_last, compiled with frozen weights, batch 32); GF/img: FLOPs per image; eff: GFLOP/s over the matmul
+peak of that precision; then the plain recipes (fp32 eager batch 1, fp32 batched, bf16 autocast batched
+where the CPU has native bf16, the best of them compiled and frozen), the speedup over fp32 eager batch 1 and
+the ratio to the best plain recipe; steps/s: guide_pick's closed loop without the learned head."""
+
+
+def tables(runs: dict) -> str:
+    """reports/bench.md: each machine class's last run as the table `make bench` prints."""
+    lines = ["# Speed, by machine class", "",
+             "Written by `make bench` (pickbench/bench.py) from reports/bench.json: the last run on each class of CPU. "
+             "Speeds compare only within one run.", ""]
+    for name, run in sorted(runs.items()):
+        m = run["machine"]
+        lines += [f"## {name}: {m['cpu']}, {m['threads']} threads, torch {m['torch']}, {run.get('date', 'undated')}",
+                  "", "```", _table(run), "```", ""]
+        if "pipeline_note" in run:
+            lines += [f"pipeline: {run['pipeline_note']}.", ""]
+    return "\n".join(lines + [LEGEND, ""])
 
 
 if __name__ == "__main__":

@@ -12,9 +12,57 @@ from pickbench import bench
 
 def test_machine_keys():
     m = bench.machine()
-    assert set(m) == {"cpu", "threads", "amx", "avx512_bf16", "torch"}
+    assert set(m) == {"cpu", "class", "threads", "amx", "avx512_bf16", "torch"}
     assert m["threads"] == torch.get_num_threads()
     assert isinstance(m["amx"], bool) and isinstance(m["avx512_bf16"], bool)
+    assert m["class"] in ("amx", "avx512_bf16", "avx512", "avx2", "other")
+
+
+def test_machine_class_is_the_best_recipe_flag():
+    assert bench.machine_class({"avx2", "avx512f", "avx512_bf16", "amx_bf16"}) == "amx"
+    assert bench.machine_class({"avx2", "avx512f", "avx512_bf16"}) == "avx512_bf16"
+    assert bench.machine_class({"avx2", "avx512f"}) == "avx512"
+    assert bench.machine_class({"fma", "avx2"}) == "avx2"
+    assert bench.machine_class(set()) == "other"
+
+
+def _run(machine_class, rate):
+    """The least of a run that the bench tables print."""
+    feature = {"images_per_second": rate, "precision": "fp32", "gflops_per_image": 1.0, "gflops": rate,
+               "efficiency": 0.5, "speedup_vs_fp32_eager": 2.0, "ratio_vs_best_anchor": 1.0,
+               "anchors": {"fp32_eager_images_per_second": rate / 2, "fp32_eager_batched_images_per_second": rate,
+                           "bf16_eager_batched_images_per_second": None,
+                           "fp32_compiled_frozen_images_per_second": rate}}
+    render = {"images_per_second": 1.0, "pool_images_per_second": 2.0, "pool_speedup": 2.0}
+    return {"machine": {"cpu": f"cpu {machine_class}", "class": machine_class, "threads": 2, "torch": "x"},
+            "date": "2026-12-16", "peak": {"fp32_gflops": 2.0, "bf16_gflops": 1.0 if machine_class == "amx" else None}, "features": {"vgg16": feature},
+            "render": {"guide_pick": render, "cobot_grasp": render},
+            "rollout": {"guide_pick": {"vgg16": {"steps_per_second": 1.0}}, "cobot_grasp": {"episodes_per_second": 1.0}},
+            "pipeline_note": "no data/models in this checkout"}
+
+
+def test_bench_file_keeps_each_machine_class(tmp_path):
+    path = tmp_path / "bench.json"
+    bench.record(path, _run("amx", 10.0))
+    bench.record(path, _run("avx2", 3.0))
+    runs = bench.record(path, _run("avx2", 4.0))  # replaces avx2's run only
+    assert json.loads(path.read_text()) == runs
+    assert sorted(runs) == ["amx", "avx2"]
+    assert runs["avx2"]["features"]["vgg16"]["images_per_second"] == 4.0
+    assert runs["amx"]["features"]["vgg16"]["images_per_second"] == 10.0
+    text = bench.tables(runs)
+    assert text.index("## amx: cpu amx") < text.index("## avx2: cpu avx2")
+    assert "vgg16" in text and "pipeline: no data/models in this checkout." in text
+    assert "bf16 1 GFLOP/s" in text and "no native bf16" in text  # avx2 has no bf16 peak
+
+
+def test_bench_file_of_one_run_is_refused(tmp_path):
+    from pickbench.store import DataError
+
+    path = tmp_path / "bench.json"
+    path.write_text(json.dumps(_run("amx", 1.0)))  # a single run, not runs keyed by class
+    with pytest.raises(DataError, match="keyed by machine class"):
+        bench.record(path, _run("avx2", 1.0))
 
 
 def test_conv_flops_are_exact():
@@ -80,6 +128,13 @@ def test_pipeline_floor(tmp_path):
     # cobot variants); a file without seconds adds nothing.
     assert out["head_change_minutes"] == pytest.approx({"guide_pick": 60 / 60, "cobot_grasp": (90 + 60 + 45 + 15) / 60})
     assert out["source"] == "reports/metrics (the last dvc repro)"
+    by_stage = {"demos": {"guide_pick": 1.0, "cobot_grasp": 0.5, "cobot_grasp_hard": 0.5},  # the same, by stage and task
+                "features": {"guide_pick": 2.0, "cobot_grasp": 1.0, "cobot_grasp_hard": 0.5},
+                "train": {"cobot_grasp": 1.5, "cobot_grasp_hard": 0.75},
+                "evaluate": {"guide_pick": 1.0, "cobot_grasp": 1.0, "cobot_grasp_hard": 0.25}}
+    assert out["stage_minutes"].keys() == by_stage.keys()
+    for stage, tasks in by_stage.items():
+        assert out["stage_minutes"][stage] == pytest.approx(tasks)
 
 
 def test_pipeline_floor_without_metrics(tmp_path):
