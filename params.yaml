@@ -117,6 +117,7 @@ features:
   precision: auto
   scale_images: 64
   compile: true
+  trunk_batch: 0
 train:
   guide_pick:
     pick_head: projection

@@ -106,6 +106,17 @@ def resolve_precision(precision: str) -> str:
     return precision
 
 
+# Images per trunk pass by precision, from make bench and batch probes on 2 threads: bf16 (the AMX machine) kept
+# its compiled speed at 32; fp32 on an AVX2 EPYC (1 MB of L2 a core) ran 1.7-3.8x faster at 8 than at 32 for
+# mobilenet_v2, densenet121 and resnext50 and the same for resnet50.
+TRUNK_BATCH = {"bf16": 32, "fp32": 8}
+
+
+def resolve_trunk_batch(trunk_batch: int, precision: str) -> int:
+    """features.trunk_batch: a number as given, 0 the CPU's choice for the resolved precision."""
+    return trunk_batch or TRUNK_BATCH[resolve_precision(precision)]
+
+
 def cached_weights_file(name: str) -> Path:
     """Where torchvision keeps the ImageNet file of a backbone (under TORCH_HOME)."""
     from torchvision.models import get_model_weights
@@ -150,11 +161,13 @@ def fingerprint(module: nn.Module) -> str:
 
 
 class Trunk:
-    """A frozen convolutional trunk: uint8 RGB images in, float32 feature maps out, in batches."""
+    """A frozen convolutional trunk: uint8 RGB images in, float32 feature maps out, `batch` images a pass (the
+    one shape a compiled trunk is compiled for)."""
 
-    def __init__(self, name: str, weights: str, layer: str, precision: str, seed: int, compile: bool = False):
+    def __init__(self, name: str, weights: str, layer: str, precision: str, seed: int, compile: bool = False,
+                 batch: int = 32):
         model, self.weights_used = build(name, weights, seed)
-        self.name, self.layer = name, layer
+        self.name, self.layer, self.batch = name, layer, batch
         self.module = nn.Sequential(*REGISTRY[name].parts(model, layer)).eval()
         for parameter in self.module.parameters():
             parameter.requires_grad_(False)
@@ -182,8 +195,9 @@ class Trunk:
         return x.contiguous(memory_format=torch.channels_last)
 
     @torch.inference_mode()
-    def __call__(self, images: np.ndarray, batch_size: int = 32) -> torch.Tensor:
-        """(n, H, W, 3) uint8 -> (n, C, h, w) float32."""
+    def __call__(self, images: np.ndarray, batch_size: int | None = None) -> torch.Tensor:
+        """(n, H, W, 3) uint8 -> (n, C, h, w) float32, batch_size (default: the trunk's batch) images a pass."""
+        batch_size = batch_size or self.batch
         out = []
         for start in range(0, len(images), batch_size):
             x = self.preprocess(images[start:start + batch_size])

@@ -40,7 +40,7 @@ import torch
 from torch import nn
 
 from pickbench import config, seeding, store
-from pickbench.backbones import Trunk, cpu, cpu_has_bf16
+from pickbench.backbones import Trunk, cpu, cpu_has_bf16, resolve_trunk_batch
 
 REPEATS = 3
 SIZE = 224  # the pipeline's camera size (params.yaml camera.size)
@@ -190,18 +190,18 @@ def anchors(plain: Trunk, images: np.ndarray, batch_size: int, repeats: int) -> 
     return out
 
 
-def features(name: str, settings, seed: int, images: np.ndarray, repeats: int) -> tuple[dict, Trunk]:
-    """The pipeline path's figures for one backbone (and its trunk, for the closed-loop rollout)."""
+def features(name: str, settings, seed: int, images: np.ndarray, repeats: int) -> dict:
+    """The pipeline path's figures for one backbone: its trunk at the features stage's trunk batch."""
     # Random weights: speed does not depend on them, and nothing needs the ImageNet files.
-    pipeline = Trunk(name, "random", settings.layer, settings.precision, seed, settings.compile)
-    bs = settings.batch_size
-    entry = {**rate("images_per_second", len(images), timed(lambda: pipeline(images, bs), repeats)),
-             "precision": pipeline.precision, "compiled": pipeline.compiled, "batch_size": bs,
+    pipeline = Trunk(name, "random", settings.layer, settings.precision, seed, settings.compile,
+                     resolve_trunk_batch(settings.trunk_batch, settings.precision))
+    entry = {**rate("images_per_second", len(images), timed(lambda: pipeline(images), repeats)),
+             "precision": pipeline.precision, "compiled": pipeline.compiled, "batch_size": pipeline.batch,
              "layer": settings.layer}
     plain = Trunk(name, "random", settings.layer, "fp32", seed, False)
     entry["gflops_per_image"] = gflops_per_image(plain.module)
-    entry["anchors"] = anchors(plain, images, bs, repeats)
-    return entry, pipeline
+    entry["anchors"] = anchors(plain, images, settings.batch_size, repeats)
+    return entry
 
 
 # ---- rendering and rollouts --------------------------------------------------------------------------------
@@ -336,13 +336,16 @@ def precision_agreement(name: str, params, pairs: int = PRECISION_PAIRS) -> dict
     return out
 
 
-def guide_pick_rollout(scene, trunk: Trunk, seed: int, repeats: int) -> dict:
+def guide_pick_rollout(scene, name: str, settings, seed: int, repeats: int) -> dict:
     """Closed-loop steps as the evaluate stage runs them, less the learned head: observe the stereo pair,
-    encode it through PairEncoder at batch 2 (unit statistics: mean 0, scale 1), drive one motion."""
+    encode it through PairEncoder with the trunk at batch 2 (unit statistics: mean 0, scale 1), drive one
+    motion."""
     from pickbench.features import PairEncoder
 
+    # The evaluate stage's trunk for guide_pick: one stereo pair a pass (rollout.PolicySpec.build).
+    trunk = Trunk(name, "random", settings.layer, settings.precision, seed, settings.compile, batch=2)
     unit = np.stack([np.zeros(2 * trunk.channels), np.ones(2 * trunk.channels)]).astype(np.float32)
-    encoder = PairEncoder(trunk, unit, batch_size=2)  # the evaluate stage's batch size for guide_pick
+    encoder = PairEncoder(trunk, unit, batch_size=1)
     rng = seeding.rng(seed, "bench", "guide_pick", 1)
 
     def run():
@@ -444,12 +447,12 @@ def _table(out: dict) -> str:
         return "-" if value is None else f"{value:.1f}"
 
     rows = [_peak_line(out),
-            f"{'backbone':<16}{'img/s':>8}{'prec':>6}{'GF/img':>8}{'GF/s':>8}{'eff':>6}{'fp32b1':>8}{'fp32bat':>8}"
+            f"{'backbone':<16}{'img/s':>8}{'prec':>6}{'bat':>4}{'GF/img':>8}{'GF/s':>8}{'eff':>6}{'fp32b1':>8}{'fp32bat':>8}"
             f"{'bf16bat':>8}{'compfrz':>8}{'vs b1':>7}{'vs best':>8}{'steps/s':>8}"]
     for name, f in out["features"].items():
         a = f["anchors"]
         frozen = a.get("bf16_compiled_frozen_images_per_second") or a.get("fp32_compiled_frozen_images_per_second")
-        rows.append(f"{name:<16}{f['images_per_second']:>8.1f}{f['precision']:>6}{f['gflops_per_image']:>8.2f}{f['gflops']:>8.0f}"
+        rows.append(f"{name:<16}{f['images_per_second']:>8.1f}{f['precision']:>6}{f['batch_size']:>4}{f['gflops_per_image']:>8.2f}{f['gflops']:>8.0f}"
                     f"{f['efficiency']:>6.0%}{num(a['fp32_eager_images_per_second']):>8}"
                     f"{num(a['fp32_eager_batched_images_per_second']):>8}"
                     f"{num(a['bf16_eager_batched_images_per_second']):>8}{num(frozen):>8}"
@@ -533,10 +536,10 @@ def main(argv: list[str] | None = None) -> dict:
               f"{out['render']['cobot_grasp']['pool_images_per_second']:.1f}); cobot_grasp "
               f"{out['rollout']['cobot_grasp']['episodes_per_second']:.2f} episodes/s", flush=True)
         for name in names:
-            entry, trunk = features(name, params.features, seed, images, repeats)
+            entry = features(name, params.features, seed, images, repeats)
             entry |= derived(entry, out["peak"])
             out["features"][name] = entry
-            out["rollout"]["guide_pick"][name] = guide_pick_rollout(scene, trunk, seed, repeats)
+            out["rollout"]["guide_pick"][name] = guide_pick_rollout(scene, name, params.features, seed, repeats)
             agreement = precision_agreement(name, params)
             if agreement is not None:
                 out.setdefault("precision_agreement", {})[name] = agreement
@@ -579,7 +582,7 @@ def record(path, run: dict) -> dict:
 
 
 LEGEND = """img/s: the pipeline's extraction (params.yaml's `features`: on this class, the precision in `prec`,
-channels_last, compiled with frozen weights, batch 32); GF/img: FLOPs per image; eff: GFLOP/s over the matmul
+channels_last, compiled with frozen weights, at the trunk batch in `bat`); GF/img: FLOPs per image; eff: GFLOP/s over the matmul
 peak of that precision; then the plain recipes (fp32 eager batch 1, fp32 batched, bf16 autocast batched
 where the CPU has native bf16, the best of them compiled and frozen), the speedup over fp32 eager batch 1 and
 the ratio to the best plain recipe; steps/s: guide_pick's closed loop without the learned head."""

@@ -193,6 +193,7 @@ class Features:
     precision: str = choice("auto", "fp32", "bf16")  # auto: bf16 where the CPU has native bf16, else fp32
     scale_images: int = bounded(1, 100_000)  # images whose channel statistics set the float16 scale
     compile: bool = field()  # torch.compile with frozen weights
+    trunk_batch: int = bounded(0, 1024)  # images per trunk pass (the compiled shape); 0: chosen by the CPU
 
 
 @dataclass(frozen=True)

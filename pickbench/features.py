@@ -19,6 +19,7 @@ from tqdm import tqdm
 
 from pickbench import store
 from pickbench.backbones import Trunk
+from pickbench.config import ParamsError
 
 STATS = "channel_stats.npy"
 
@@ -31,13 +32,14 @@ def channel_stats(maps: torch.Tensor) -> np.ndarray:
     return np.stack([mean, scale]).astype(np.float32)
 
 
-def pair_stats(trunk: Trunk, pairs: np.ndarray, batch_size: int) -> np.ndarray:
+def pair_stats(trunk: Trunk, pairs: np.ndarray) -> np.ndarray:
     """(2, 2C): channel_stats of the first slot's maps, then of the second's."""
-    return np.concatenate([channel_stats(trunk(pairs[:, slot], batch_size)) for slot in (0, 1)], axis=1)
+    return np.concatenate([channel_stats(trunk(pairs[:, slot])) for slot in (0, 1)], axis=1)
 
 
 class PairEncoder:
-    """Image pairs (n, 2, H, W, 3) uint8 -> (n, 2C, h, w): the trunk's standardised maps, first slot then second."""
+    """Image pairs (n, 2, H, W, 3) uint8 -> (n, 2C, h, w): the trunk's standardised maps, first slot then second.
+    batch_size: the pairs its callers hand it at a time (the trunk runs its own batch within them)."""
 
     def __init__(self, trunk: Trunk, stats: np.ndarray, batch_size: int):
         self.trunk, self.batch_size = trunk, batch_size
@@ -46,7 +48,7 @@ class PairEncoder:
 
     def __call__(self, pairs: np.ndarray) -> torch.Tensor:
         n = len(pairs)
-        maps = self.trunk(pairs.reshape(2 * n, *pairs.shape[2:]), self.batch_size)
+        maps = self.trunk(pairs.reshape(2 * n, *pairs.shape[2:]))
         maps = maps.reshape(n, 2 * maps.shape[1], *maps.shape[2:])
         return (maps - self.mean) * self.scale
 
@@ -54,7 +56,8 @@ class PairEncoder:
 def encode_half(encoder: PairEncoder, pairs: np.ndarray, batch_size: int) -> torch.Tensor:
     """encoder(pairs) as float16, encoded batch_size pairs at a time so that only one chunk is ever float32 (a
     whole shard of 2048-channel maps is 1.6 GB in float32). Each chunk is 2 x batch_size images, whole trunk
-    batches, so the trunk runs the same batches as on the whole shard and the result is the same."""
+    batches (extract checks), so the trunk runs the same batches as on the whole shard and the result is the
+    same."""
     half = None
     for start in range(0, len(pairs), batch_size):
         chunk = encoder(pairs[start:start + batch_size]).to(torch.float16)
@@ -66,6 +69,9 @@ def encode_half(encoder: PairEncoder, pairs: np.ndarray, batch_size: int) -> tor
 
 def extract(demos_dir, out_dir, trunk: Trunk, batch_size: int, scale_images: int, meta: dict) -> dict:
     """Features of every image pair of a demo folder into out_dir (atomically); returns the stage's metrics."""
+    if (2 * batch_size) % trunk.batch:
+        raise ParamsError(f"features.trunk_batch {trunk.batch} must divide 2 x features.batch_size ({2 * batch_size} "
+                          f"images a chunk), so that every chunk is whole trunk passes")
     start = time.perf_counter()
     manifest = store.read_manifest(demos_dir)
     total = manifest["samples"]
@@ -79,7 +85,7 @@ def extract(demos_dir, out_dir, trunk: Trunk, batch_size: int, scale_images: int
             pairs = store.read_shard(demos_dir, entry, ["images"])["images"]
             t0 = time.perf_counter()
             if encoder is None:
-                stats = pair_stats(trunk, pairs[: max(1, (scale_images + 1) // 2)], batch_size)
+                stats = pair_stats(trunk, pairs[: max(1, (scale_images + 1) // 2)])
                 np.save(tmp / STATS, stats)
                 encoder = PairEncoder(trunk, stats, batch_size)
             half = encode_half(encoder, pairs, batch_size)
@@ -96,6 +102,7 @@ def extract(demos_dir, out_dir, trunk: Trunk, batch_size: int, scale_images: int
         "weights": trunk.weights_used,
         "precision": trunk.precision,
         "compiled": trunk.compiled,
+        "trunk_batch": trunk.batch,
         "layer": trunk.layer,
         "fingerprint": trunk.fingerprint,
         "feature_shape": shape,

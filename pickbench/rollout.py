@@ -42,8 +42,8 @@ class PolicySpec:
     checkpoint: dict
 
     def build(self) -> tuple[PairEncoder, GuidePickPolicy]:
-        trunk = Trunk(self.backbone, self.weights, self.layer, self.precision, self.seed, self.compile)
         # One stereo pair per step: batches of 2, so a compiled trunk is compiled for that size.
+        trunk = Trunk(self.backbone, self.weights, self.layer, self.precision, self.seed, self.compile, batch=2)
         return PairEncoder(trunk, self.stats, batch_size=2), GuidePickPolicy(self.checkpoint, xarm.Kinematics(ARM_MOUNT))
 
 

@@ -1,14 +1,15 @@
 """features@<task>-<backbone>: the frozen trunk over every stereo pair -> data/features/<task>/<backbone>/."""
 
 from pickbench import config, features, store
-from pickbench.backbones import Trunk
+from pickbench.backbones import Trunk, resolve_trunk_batch
 from stages._main import run
 
 
 def main(task: str, backbone: str) -> None:
     params = config.load(["seed", "features", "backbones"], backbones=(backbone,))
     f = params.features
-    trunk = Trunk(backbone, params.backbones[backbone].weights, f.layer, f.precision, params.seed, f.compile)
+    trunk = Trunk(backbone, params.backbones[backbone].weights, f.layer, f.precision, params.seed, f.compile,
+                  resolve_trunk_batch(f.trunk_batch, f.precision))
     meta = {"task": task, "backbone": backbone, "weights": trunk.weights_used, "layer": f.layer,
             "precision": trunk.precision, "fingerprint": trunk.fingerprint}
     metrics = features.extract(f"data/demos/{task}", f"data/features/{task}/{backbone}", trunk, f.batch_size,

@@ -93,7 +93,7 @@ def test_features_encoded_a_batch_of_pairs_at_a_time_equal_the_whole_shard_at_on
     from pickbench.features import PairEncoder, encode_half, pair_stats
 
     pairs = np.random.default_rng(3).integers(0, 256, (11, 2, 64, 64, 3), dtype=np.uint8)
-    trunk = Trunk("mobilenet_v2", "random", "stride16", "fp32", seed=0)
-    encoder = PairEncoder(trunk, pair_stats(trunk, pairs[:4], 4), batch_size=4)
+    trunk = Trunk("mobilenet_v2", "random", "stride16", "fp32", seed=0, batch=4)
+    encoder = PairEncoder(trunk, pair_stats(trunk, pairs[:4]), batch_size=4)
     half = encode_half(encoder, pairs, batch_size=4)  # chunks of 4 pairs: 8 images, two whole batches
     assert half.dtype == torch.float16 and torch.equal(half, encoder(pairs).to(torch.float16))

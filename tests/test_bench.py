@@ -28,7 +28,7 @@ def test_machine_class_is_the_best_recipe_flag():
 
 def _run(machine_class, rate):
     """The least of a run that the bench tables print."""
-    feature = {"images_per_second": rate, "precision": "fp32", "gflops_per_image": 1.0, "gflops": rate,
+    feature = {"images_per_second": rate, "precision": "fp32", "batch_size": 8, "gflops_per_image": 1.0, "gflops": rate,
                "efficiency": 0.5, "speedup_vs_fp32_eager": 2.0, "ratio_vs_best_anchor": 1.0,
                "anchors": {"fp32_eager_images_per_second": rate / 2, "fp32_eager_batched_images_per_second": rate,
                            "bf16_eager_batched_images_per_second": None,
