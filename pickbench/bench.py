@@ -500,8 +500,9 @@ def main(argv: list[str] | None = None) -> dict:
         config.check_backbone(name)
     if args.repeats < 1:
         parser.error("--repeats must be at least 1")
-    # Each pipeline process compiles its trunk for one batch size (32 for features, 2 for guide_pick's
-    # evaluate); without this, the second size would compile a dynamic-shape graph the pipeline never runs.
+    # Each pipeline process compiles its trunk for one batch size (the trunk batch for features, 2 for
+    # guide_pick's evaluate); without this, the second size would compile a dynamic-shape graph the pipeline
+    # never runs.
     torch._dynamo.config.automatic_dynamic_shapes = False
 
     params = config.load(["seed", "features", "guide_pick", "cobot_grasp", "backbones"], backbones=tuple(names))
@@ -536,6 +537,10 @@ def main(argv: list[str] | None = None) -> dict:
               f"{out['render']['cobot_grasp']['pool_images_per_second']:.1f}); cobot_grasp "
               f"{out['rollout']['cobot_grasp']['episodes_per_second']:.2f} episodes/s", flush=True)
         for name in names:
+            # Each backbone as a fresh pipeline process would see it. Every trunk compiles the same code
+            # (nn.Sequential.forward), and past dynamo's recompile limit (8) further trunks silently run eager:
+            # before this reset, every backbone after the third was timed eager under "compiled".
+            torch._dynamo.reset()
             entry = features(name, params.features, seed, images, repeats)
             entry |= derived(entry, out["peak"])
             out["features"][name] = entry
@@ -599,6 +604,7 @@ def tables(runs: dict) -> str:
                   "", "```", _table(run), "```", ""]
         if "pipeline_note" in run:
             lines += [f"pipeline: {run['pipeline_note']}.", ""]
+        lines += [f"Note: {note}" for note in run.get("notes", [])] + ([""] if run.get("notes") else [])
     return "\n".join(lines + [LEGEND, ""])
 
 

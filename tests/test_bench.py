@@ -43,7 +43,7 @@ def _run(machine_class, rate):
 
 def test_bench_file_keeps_each_machine_class(tmp_path):
     path = tmp_path / "bench.json"
-    bench.record(path, _run("amx", 10.0))
+    bench.record(path, _run("amx", 10.0) | {"notes": ["timed eager"]})
     bench.record(path, _run("avx2", 3.0))
     runs = bench.record(path, _run("avx2", 4.0))  # replaces avx2's run only
     assert json.loads(path.read_text()) == runs
@@ -52,7 +52,7 @@ def test_bench_file_keeps_each_machine_class(tmp_path):
     assert runs["amx"]["features"]["vgg16"]["images_per_second"] == 10.0
     text = bench.tables(runs)
     assert text.index("## amx: cpu amx") < text.index("## avx2: cpu avx2")
-    assert "vgg16" in text and "pipeline: no data/models in this checkout." in text
+    assert "vgg16" in text and "pipeline: no data/models in this checkout." in text and "Note: timed eager" in text
     assert "bf16 1 GFLOP/s" in text and "no native bf16" in text  # avx2 has no bf16 peak
 
 
