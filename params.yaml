@@ -95,6 +95,13 @@ cobot_grasp_hard:
     patch_side:
     - 0.03
     - 0.12
+    distractors_max: 2
+    distractor_side:
+    - 0.09
+    - 0.14
+    distractor_height:
+    - 0.02
+    - 0.05
     depth_noise: 0.004
     depth_dropout: 0.02
 demos:

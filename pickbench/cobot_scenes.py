@@ -72,13 +72,14 @@ def grasp_job(job) -> tuple[np.ndarray, list[str]]:
     return state["centres"], outcomes
 
 
-def _demo_job(job) -> tuple[dict, str]:
+def _demo_job(job) -> tuple[dict, str, int]:
     """A demo scene: rendered, then grasped by the oracle at its first object's true centre, turned across
-    the object's narrowest width (it tests the grasp, the gripper and the physics before anything learns)."""
+    the object's narrowest width (it tests the grasp, the gripper and the physics before anything learns).
+    Returns the scene's arrays, the oracle's outcome and the scene's distractor boxes."""
     arrays = render_job(job)
     x, y, _ = arrays["centres"][0]
     yaw = oracle_yaw(float(arrays["narrow_yaws"][0]), float(arrays["symmetries"][0]))
-    return arrays, _scene.grasp(float(x), float(y), yaw).reason
+    return arrays, _scene.grasp(float(x), float(y), yaw).reason, len(_scene.distractors)
 
 
 def record(world: CobotWorld, demos, seed: int, out_dir) -> dict:
@@ -87,6 +88,7 @@ def record(world: CobotWorld, demos, seed: int, out_dir) -> dict:
     jobs = [(seed, "demos", i, world.seen) for i in range(demos.episodes)]
     oracle: dict[str, int] = {}
     counts = np.zeros(MAX_OBJECTS + 1, int)
+    boxes: dict[int, int] = {}
     with store.atomic_dir(out_dir) as tmp, pool(world, demos.workers) as workers:
         writer = store.ShardWriter(tmp, {"task": TASK, "objects": list(world.seen), "slots": ["rgb", "depth"]})
         buffer: list[dict] = []
@@ -96,16 +98,17 @@ def record(world: CobotWorld, demos, seed: int, out_dir) -> dict:
                 writer.write({k: np.stack([b[k] for b in buffer]) for k in buffer[0]})
                 buffer.clear()
 
-        for arrays, reason in tqdm(workers.imap(_demo_job, jobs), total=len(jobs), desc="demos cobot_grasp",
-                                   unit="scene"):
+        for arrays, reason, distractors in tqdm(workers.imap(_demo_job, jobs), total=len(jobs),
+                                                desc="demos cobot_grasp", unit="scene"):
             oracle[reason] = oracle.get(reason, 0) + 1
+            boxes[distractors] = boxes.get(distractors, 0) + 1
             counts[int(arrays["count"])] += 1
             buffer.append(arrays)
             if len(buffer) >= demos.shard_size:
                 flush()
         flush()
         writer.close()
-    return {
+    metrics = {
         "episodes": demos.episodes,
         "samples": demos.episodes,
         "expert_success_rate": oracle.get("success", 0) / demos.episodes,
@@ -113,3 +116,6 @@ def record(world: CobotWorld, demos, seed: int, out_dir) -> dict:
         "objects_per_scene": {str(k): int(c) for k, c in enumerate(counts) if c},
         "seconds": time.perf_counter() - start,
     }
+    if world.look is not None:  # the harder scenes: how many distractor boxes found room
+        metrics["distractors_per_scene"] = {str(k): c for k, c in sorted(boxes.items())}
+    return metrics

@@ -159,12 +159,17 @@ class SceneLook:
     lighting: bool  # a random light direction, colour and shares, shadows or not
     patches_max: int = bounded(0, 20)  # flat, visual-only distractor patches per scene, 0 to this many
     patch_side: tuple[float, ...] = bounded(0.005, 0.3)  # m, [low, high]: each patch side drawn in this range
+    distractors_max: int = bounded(0, 10)  # solid distractor boxes per scene, 0 to this many
+    distractor_side: tuple[float, ...] = bounded(0.09, 0.3)  # m, [low, high]: wider than the gripper's 8 cm
+    distractor_height: tuple[float, ...] = bounded(0.005, 0.15)  # m, [low, high]
     depth_noise: float = bounded(0.0, 0.1)  # m, the sd of the Gaussian added to every depth pixel
     depth_dropout: float = bounded(0.0, 0.5)  # share of depth pixels lost (read as depth_far)
 
     def __post_init__(self):
-        if len(self.patch_side) != 2 or self.patch_side[0] > self.patch_side[1]:
-            _fail("cobot_grasp_hard.look.patch_side", f"expected [low, high] with low <= high, got {list(self.patch_side)}")
+        for name in ("patch_side", "distractor_side", "distractor_height"):
+            value = getattr(self, name)
+            if len(value) != 2 or value[0] > value[1]:
+                _fail(f"cobot_grasp_hard.look.{name}", f"expected [low, high] with low <= high, got {list(value)}")
 
 
 @dataclass(frozen=True)

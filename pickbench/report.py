@@ -233,12 +233,26 @@ COBOT_TITLES = {
     "cobot_grasp": "deep Q-learning of grasp positions with a fixed cobot and an RGB-D camera",
     "cobot_grasp_hard": "the same task in harder scenes",
 }
+def _distractors_sentence(demos: dict) -> str:
+    """How many distractor boxes the harder scenes' demos had room for (nothing for the plain scenes)."""
+    boxes = demos.get("distractors_per_scene")
+    if not boxes:
+        return ""
+    total = sum(boxes.values())
+    shares = ", ".join(f"{k} in {100 * v / total:.0f} %" for k, v in sorted(boxes.items(), key=lambda kv: int(kv[0])))
+    return f" Distractor boxes per scene: {shares}."
+
+
 def cobot_scenes(look) -> dict[str, str]:
     """What each cobot variant's scenes hold, the harder one's from the cobot_grasp_hard.look params of the run."""
     nuisances = [text for on, text in (
         (look.texture, "on a table patterned with checks, stripes or blotches"),
         (look.lighting, "in a random light (direction, colour, shares, shadows or not)"),
         (look.patches_max > 0, f"beside up to {look.patches_max} flat distractor patches"),
+        (look.distractors_max > 0, f"up to {look.distractors_max} solid distractor boxes "
+                                   f"({100 * look.distractor_side[0]:g}-{100 * look.distractor_side[1]:g} cm wide, "
+                                   f"too wide to grasp, {100 * look.distractor_height[0]:g}-"
+                                   f"{100 * look.distractor_height[1]:g} cm tall, clear of the targets)"),
         (look.depth_noise > 0 or look.depth_dropout > 0,
          f"with depth noise ({1000 * look.depth_noise:g} mm sd) and {100 * look.depth_dropout:g} % of depth "
          f"pixels lost")) if on]
@@ -322,7 +336,8 @@ def cobot_section(task: str, metrics: dict, scenes: str, decimals: int) -> tuple
     lines += ["### Data and features", "",
               f"Demonstrations: {demos['episodes']} scenes of the seen objects, each rendered once (RGB and depth) "
               f"and grasped once by an oracle at the true centre of an object, turned across its narrowest width: "
-              f"{_pct(demos['expert_success_rate'], decimals)} lifted and held.", "",
+              f"{_pct(demos['expert_success_rate'], decimals)} lifted and held."
+              + _distractors_sentence(demos), "",
               "| backbone | weights | layer | feature map (RGB + depth) | precision | images / s |",
               "|---|---|---|---|---|---|"]
     for b in ranked:

@@ -1,4 +1,5 @@
-"""The harder look of a tabletop scene: seeded, visible in the images, and never in the physics."""
+"""The harder look of a tabletop scene: seeded, visible in the images, never in the targets' physics; its
+distractor boxes clear of the targets and never graspable."""
 from __future__ import annotations
 
 import numpy as np
@@ -18,8 +19,11 @@ def scene(paper_params):
     s.close()
 
 
-def _draw(index: int, settings=SETTINGS) -> appearance.Look:
-    return appearance.draw(seeding.rng(0, "test", "look", index), settings, (0.45, 0.0), 0.32)
+TARGETS = np.array([[0.40, -0.06], [0.52, 0.07]])  # two target centres in the work area
+
+
+def _draw(index: int, settings=SETTINGS, targets=TARGETS) -> appearance.Look:
+    return appearance.draw(seeding.rng(0, "test", "look", index), settings, (0.45, 0.0), 0.32, targets)
 
 
 def _render(scene, light=None):
@@ -34,26 +38,47 @@ def _render(scene, light=None):
 def test_a_look_is_a_function_of_its_seed_and_turning_one_nuisance_off_keeps_the_others():
     first, again, other = _draw(1), _draw(1), _draw(2)
     assert np.array_equal(first.texture, again.texture) and first.light == again.light
-    assert first.patches == again.patches
+    assert first.patches == again.patches and first.distractors == again.distractors
     assert not np.array_equal(first.texture, other.texture)
     plain = _draw(1, appearance.LookSettings(texture=False, lighting=False))
     assert plain.texture is None and plain.light == {} and plain.patches == first.patches
+    assert plain.distractors == first.distractors
+    bare = _draw(1, appearance.LookSettings(distractors_max=0))
+    assert bare.distractors == () and bare.patches == first.patches and bare.light == first.light
     textures = [_draw(i).texture for i in range(30)]
     assert all(t.shape == (appearance.TEXTURE_SIZE, appearance.TEXTURE_SIZE, 3) and t.dtype == np.uint8
                for t in textures)
     assert min(t.std() for t in textures) > 5  # every pattern has two colours to show
 
 
+def test_distractors_stand_clear_of_the_targets_and_apart_and_are_too_wide_to_grasp():
+    looks = [_draw(i) for i in range(40)]
+    boxes = [d for look in looks for d in look.distractors]
+    assert len(boxes) >= 20 and max(len(look.distractors) for look in looks) == SETTINGS.distractors_max
+    for look in looks:
+        for k, d in enumerate(look.distractors):
+            radius = np.hypot(*d.size[:2]) / 2
+            assert min(np.hypot(*(np.asarray(d.xy) - TARGETS).T)) >= appearance.DISTRACTOR_CLEARANCE + radius
+            assert all(np.hypot(*np.subtract(d.xy, e.xy)) >= radius + np.hypot(*e.size[:2]) / 2
+                       for e in look.distractors[k + 1:])
+            assert SETTINGS.distractor_side[0] <= min(d.size[:2]) and max(d.size[:2]) <= SETTINGS.distractor_side[1]
+            assert SETTINGS.distractor_height[0] <= d.size[2] <= SETTINGS.distractor_height[1]
+    assert SETTINGS.distractor_side[0] > 0.08  # wider than the gripper's 8 cm opening
+
+
 def test_texture_patches_and_light_change_the_image_and_not_the_physics(scene):
     state = scene.reset(seeding.rng(0, "test", "look-scene"), ("duck", "cube"))
     plain = _render(scene)
-    look = _draw(3)
-    patches = appearance.apply(scene.client, scene.table, look, cobot_grasp.TABLE_TOP)
+    look = appearance.draw(seeding.rng(0, "test", "look", 3), SETTINGS, (0.45, 0.0), 0.32, state["centres"])
+    patches, boxes = appearance.apply(scene.client, scene.table, look, cobot_grasp.TABLE_TOP)
     textured = _render(scene)
-    assert len(patches) == len(look.patches)
+    assert len(patches) == len(look.patches) and len(boxes) == len(look.distractors) > 0
     assert np.abs(textured - plain).mean() > 5  # the table top fills much of the view
     for body in patches:  # visual only: nothing can touch them
         assert p.getCollisionShapeData(body, -1, physicsClientId=scene.client) == ()
+    for body in boxes:  # solid, and fixed to the table
+        assert p.getCollisionShapeData(body, -1, physicsClientId=scene.client) != ()
+        assert p.getDynamicsInfo(body, -1, physicsClientId=scene.client)[0] == 0.0
     scene.arm.hold(0.5)
     assert np.allclose(scene.state()["centres"], state["centres"], atol=1e-3)  # the objects did not move
     lit = _render(scene, look.light)
@@ -73,20 +98,26 @@ def test_the_hard_variant_keeps_the_plain_scene_s_objects_and_changes_only_what_
     params = config.load(["cobot_grasp", "cobot_grasp_hard"], paper_params)
     scenes = {task: cobot_grasp.CobotScene(cobot_grasp.task_world(params, task))
               for task in ("cobot_grasp", "cobot_grasp_hard")}
+    hard_scene = scenes["cobot_grasp_hard"]
     try:
+        # The first demo scene with a distractor box (a scene may have none).
+        index = next(i for i in range(5, 40) if hard_scene.reset(seeding.rng(0, "demos", "cobot_grasp", i),
+                                                                 hard_scene.world.seen) and hard_scene.distractors)
         seen = {}
         for task, s in scenes.items():
-            state = s.reset(seeding.rng(0, "demos", "cobot_grasp", 5), s.world.seen)
+            state = s.reset(seeding.rng(0, "demos", "cobot_grasp", index), s.world.seen)
             seen[task] = state, s.observe(), s.grasp(*state["centres"][0][:2], 0.0).reason
-        again = scenes["cobot_grasp_hard"]
-        state = again.reset(seeding.rng(0, "demos", "cobot_grasp", 5), again.world.seen)
-        repeat = again.observe()
+        state = hard_scene.reset(seeding.rng(0, "demos", "cobot_grasp", index), hard_scene.world.seen)
+        repeat = hard_scene.observe()
+        box = hard_scene.look.distractors[0]
+        on_box = hard_scene.grasp(*box.xy, 0.0).reason
     finally:
         for s in scenes.values():
             s.close()
     (plain, (rgb, depth), plain_grasp), (hard, (hard_rgb, hard_depth), hard_grasp) = seen.values()
     assert plain["names"] == hard["names"] and np.array_equal(plain["centres"], hard["centres"])
-    assert plain_grasp == hard_grasp  # the look is not in the physics
+    assert plain_grasp == hard_grasp  # neither the look nor the distractors reach the target's grasp
     assert np.abs(hard_rgb.astype(int) - rgb).mean() > 5 and not np.array_equal(hard_depth, depth)
     assert np.array_equal(repeat[0], hard_rgb) and np.array_equal(repeat[1], hard_depth)  # a function of the seed
     assert (hard_depth == 255).mean() >= 0.5 * SETTINGS.depth_dropout  # the lost pixels read as far
+    assert on_box == "on_distractor"  # a box stops the gripper: it cannot be picked, and earns nothing

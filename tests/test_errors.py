@@ -79,6 +79,8 @@ CASES = {
     "look range reversed": Case([DEMOS, "cobot_grasp_hard"], "params: cobot_grasp_hard.look.patch_side: expected "
                                 "[low, high] with low <= high, got [0.12, 0.03]",
                                 {"cobot_grasp_hard.look.patch_side": [0.12, 0.03]}),
+    "graspable distractor": Case([DEMOS, "cobot_grasp_hard"], "params: cobot_grasp_hard.look.distractor_side[0]: 0.05 is "
+                                 "out of range; valid: 0.09 to 0.3", {"cobot_grasp_hard.look.distractor_side": [0.05, 0.1]}),
     "missing demos": Case([FEATURES, "cobot_grasp", "mnasnet1_0"],
                           f"{COBOT}/manifest.json is missing (the shard manifest); run the stage that writes it"),
     "truncated shard": Case([FEATURES, "cobot_grasp", "mnasnet1_0"],

@@ -142,8 +142,13 @@ def test_the_hard_variant_ran_the_plain_variant_s_trials_and_the_report_compares
     text = (reproduced / "reports" / "README.md").read_text()
     assert "### Both variants: what the harder scenes cost each backbone" in text
     assert "## cobot_grasp_hard: the same task in harder scenes" in text
-    assert "beside up to 4 flat distractor patches, with depth noise (4 mm sd)" in text  # from the look params
+    assert ("beside up to 4 flat distractor patches, up to 2 solid distractor boxes (9-14 cm wide, too wide to "
+            "grasp, 2-5 cm tall, clear of the targets), with depth noise (4 mm sd)") in text  # from the look params
     assert "| cobot_grasp_hard seen / unseen | success | rank |" in text
+    boxes = _metrics(reproduced, "demos", "cobot_grasp_hard")["distractors_per_scene"]
+    assert sum(boxes.values()) == _metrics(reproduced, "demos", "cobot_grasp_hard")["episodes"]
+    assert "Distractor boxes per scene: " in text and "distractors_per_scene" not in _metrics(
+        reproduced, "demos", "cobot_grasp")
 
 
 def test_repro_is_then_up_to_date_and_a_head_change_reruns_only_its_branch(reproduced, env):

@@ -1,4 +1,4 @@
-"""A harder look for a tabletop scene: a patterned table, changed lighting, flat distractors, noisy depth.
+"""A harder tabletop scene: a patterned table, changed lighting, distractors, noisy depth.
 
 On the plain table (one random colour, the renderer's default light) raw pixels already locate the objects
 (GUIDE §8: 98-99 % for a pooled 56 x 56 image), so the backbones cannot differ there. These are the nuisances
@@ -9,6 +9,9 @@ its seed:
 - the light's direction, colour, ambient / diffuse / specular shares and shadows (TinyRenderer's parameters);
 - flat distractor patches on the table, visual only (they change the RGB image and not the physics, and are
   a millimetre tall in depth);
+- distractor objects: solid boxes as tall as the targets, fixed to the table and too wide for the gripper's
+  8 cm opening, so depth alone does not say where a target is. They earn no reward (eq. 3 reads the targets
+  only), and they stand clear of every target, so a target's grasp is the same as in the plain scene;
 - depth noise: Gaussian in metres, and dropped pixels read as the far limit, as a real sensor's holes.
 
 The cobot_grasp_hard task draws a look in every scene (CobotScene.reset, when its world has `look` settings).
@@ -30,6 +33,10 @@ TEXTURE_SIZE = 256  # pixels of the table texture (the table top is 1.5 x 1 m)
 PATTERNS = ("checks", "stripes", "blotches")
 PATCH_HEIGHT = 0.001  # m: the distractor patches lie on the table,
 PATCH_GAP = 0.001  # m above it, so that the renderer does not mix their faces with the table's
+# m from a target's centre to a distractor's nearest point (at least): beyond the open gripper's reach around the
+# target (half the 8 cm opening plus the fingers), so that a grasp at a target never touches a distractor.
+DISTRACTOR_CLEARANCE = 0.07
+DISTRACTOR_TRIES = 50  # positions drawn for each distractor before it is left out (the table may be full)
 
 
 @dataclass(frozen=True)
@@ -40,6 +47,9 @@ class LookSettings:
     lighting: bool = True
     patches_max: int = 4  # flat distractor patches per scene, 0 to this many
     patch_side: tuple[float, float] = (0.03, 0.12)  # m, each side drawn in this range
+    distractors_max: int = 2  # solid distractor boxes per scene, 0 to this many (fewer where none fits)
+    distractor_side: tuple[float, float] = (0.09, 0.14)  # m, each horizontal side: wider than the gripper opens
+    distractor_height: tuple[float, float] = (0.02, 0.05)  # m: the targets' heights
     depth_noise: float = 0.004  # m, the sd of the Gaussian added to every depth pixel
     depth_dropout: float = 0.02  # share of depth pixels lost (read as the far limit)
 
@@ -53,12 +63,22 @@ class Patch:
 
 
 @dataclass(frozen=True)
+class Distractor:
+    xy: tuple[float, float]
+    yaw: float
+    size: tuple[float, float, float]  # m: the two horizontal sides and the height
+    colour: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
 class Look:
-    """One scene's draw: the table texture (or None), the light (getCameraImage keywords), the patches."""
+    """One scene's draw: the table texture (or None), the light (getCameraImage keywords), the patches and the
+    distractor objects."""
 
     texture: np.ndarray | None
     light: dict
     patches: tuple[Patch, ...]
+    distractors: tuple[Distractor, ...] = ()
 
 
 def pattern(rng: np.random.Generator, size: int = TEXTURE_SIZE) -> np.ndarray:
@@ -90,10 +110,33 @@ def light(rng: np.random.Generator) -> dict:
             "lightSpecularCoeff": float(rng.uniform(0.0, 0.3)), "shadow": int(rng.integers(2))}
 
 
+def distractors(rng: np.random.Generator, settings: LookSettings, area_centre: tuple[float, float],
+                area_side: float, targets: np.ndarray) -> tuple[Distractor, ...]:
+    """0 to settings.distractors_max boxes in the work area, each DISTRACTOR_CLEARANCE clear of every target
+    centre (targets: (k, 2) m) and apart from the others; one that finds no room in DISTRACTOR_TRIES draws is
+    left out."""
+    placed: list[Distractor] = []
+    side, height = settings.distractor_side, settings.distractor_height
+    for _ in range(int(rng.integers(settings.distractors_max + 1))):
+        for _ in range(DISTRACTOR_TRIES):
+            size = (*rng.uniform(*side, 2).tolist(), float(rng.uniform(*height)))
+            xy = (area_centre[0] + float(rng.uniform(-area_side / 2, area_side / 2)),
+                  area_centre[1] + float(rng.uniform(-area_side / 2, area_side / 2)))
+            yaw, colour = float(rng.uniform(-math.pi, math.pi)), tuple(rng.uniform(0.15, 1.0, 3).tolist())
+            radius = math.hypot(size[0], size[1]) / 2  # the box's corners lie on this circle
+            clear = all(math.dist(xy, t) >= DISTRACTOR_CLEARANCE + radius for t in np.asarray(targets)[:, :2])
+            apart = all(math.dist(xy, d.xy) >= radius + math.hypot(*d.size[:2]) / 2 for d in placed)
+            if clear and apart:
+                placed.append(Distractor(xy, yaw, size, colour))
+                break
+    return tuple(placed)
+
+
 def draw(rng: np.random.Generator, settings: LookSettings, area_centre: tuple[float, float],
-         area_side: float) -> Look:
-    """A scene's look. The draws are made in one order whatever is turned off, so turning one nuisance off
-    leaves the others as they were."""
+         area_side: float, targets: np.ndarray) -> Look:
+    """A scene's look around its targets' centres ((k, 2) m). The draws are made in one order whatever is
+    turned off, so turning one nuisance off leaves the others as they were (the distractors draw from a
+    generator of their own, seeded by one draw: how many positions they try changes no later draw)."""
     texture = pattern(rng)
     lit = light(rng)
     count = int(rng.integers(settings.patches_max + 1))
@@ -102,7 +145,9 @@ def draw(rng: np.random.Generator, settings: LookSettings, area_centre: tuple[fl
                            area_centre[1] + float(rng.uniform(-area_side / 2, area_side / 2))),
                           float(rng.uniform(-math.pi, math.pi)), tuple(rng.uniform(low, high, 2).tolist()),
                           tuple(rng.uniform(0.05, 0.95, 3).tolist())) for _ in range(count))
-    return Look(texture if settings.texture else None, lit if settings.lighting else {}, patches)
+    own = np.random.default_rng(int(rng.integers(2 ** 63)))
+    boxes = distractors(own, settings, area_centre, area_side, targets)
+    return Look(texture if settings.texture else None, lit if settings.lighting else {}, patches, boxes)
 
 
 def _texture_id(client: int, texture: np.ndarray) -> int:
@@ -118,9 +163,10 @@ def _texture_id(client: int, texture: np.ndarray) -> int:
     return p.loadTexture(str(path), physicsClientId=client)
 
 
-def apply(client: int, table: int, look: Look, table_top: float) -> list[int]:
-    """Put a look into a client: the table's texture and the patches (visual-only bodies, which no
-    collision can touch); returns the patches' body ids. The light goes to every render call (look.light)."""
+def apply(client: int, table: int, look: Look, table_top: float) -> tuple[list[int], list[int]]:
+    """Put a look into a client: the table's texture, the patches (visual-only bodies, which no collision can
+    touch) and the distractors (solid boxes fixed to the table: mass 0); returns the patches' and the
+    distractors' body ids. The light goes to every render call (look.light)."""
     if look.texture is not None:
         p.changeVisualShape(table, -1, rgbaColor=[1, 1, 1, 1], textureUniqueId=_texture_id(client, look.texture),
                             physicsClientId=client)
@@ -132,7 +178,15 @@ def apply(client: int, table: int, look: Look, table_top: float) -> list[int]:
         orientation = p.getQuaternionFromEuler((0.0, 0.0, patch.yaw))
         bodies.append(p.createMultiBody(0.0, -1, visual, [*patch.xy, table_top + PATCH_GAP + PATCH_HEIGHT / 2], orientation,
                                         physicsClientId=client))
-    return bodies
+    solid = []
+    for box in look.distractors:
+        half = [box.size[0] / 2, box.size[1] / 2, box.size[2] / 2]
+        shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=client)
+        visual = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=[*box.colour, 1.0],
+                                     physicsClientId=client)
+        solid.append(p.createMultiBody(0.0, shape, visual, [*box.xy, table_top + half[2]],
+                                       p.getQuaternionFromEuler((0.0, 0.0, box.yaw)), physicsClientId=client))
+    return bodies, solid
 
 
 def noisy_depth(depth: np.ndarray, rng: np.random.Generator, settings: LookSettings, far: float) -> np.ndarray:

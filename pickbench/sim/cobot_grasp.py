@@ -7,7 +7,7 @@ The grasp is the paper's: top-down to a table position, a fixed wrist angle (or 
 rotation variant), close, lift; success only when physics says an object was raised and is still held.
 A world with `look` settings (the cobot_grasp_hard task) adds a harder look to every scene (sim/appearance.py):
 the same objects where the plain scene of that seed has them, seen on a patterned table, in another light,
-beside flat distractors, with noisy depth.
+beside flat patches and solid distractor boxes (too wide to grasp, clear of the targets), with noisy depth.
 """
 from __future__ import annotations
 
@@ -35,8 +35,8 @@ SETTLE_SECONDS = 0.5
 MAX_OBJECTS = 3  # arrays of a scene's objects are padded to this many
 REWARD_RADIUS = 0.02  # eq. 3 of paper 2: R = 1 / (d + 1) within 2 cm, else 0
 # The last three are simulator faults: the arm folded into itself, an object left the table or the floor.
-REASONS = ("success", "closed_on_nothing", "dropped", "unreachable", "collision", "self_collision", "off_table",
-           "through_floor")
+REASONS = ("success", "closed_on_nothing", "dropped", "on_distractor", "unreachable", "collision", "self_collision",
+           "off_table", "through_floor")
 
 
 @dataclass(frozen=True)
@@ -112,6 +112,7 @@ class CobotScene:
         self.home = self.kinematics.inverse(HOME_TARGET, xarm.top_down(0.0), seed=np.zeros(6)).angles
         self.bodies: list[int] = []
         self.names: list[str] = []
+        self.distractors: list[int] = []  # the hard scene's solid distractor boxes
         self.look: appearance.Look | None = None
         self.look_rng: np.random.Generator | None = None  # draws the depth noise of this scene's picture
 
@@ -146,12 +147,13 @@ class CobotScene:
         self.bodies = [objects.spawn(c, name, xy, float(rng.uniform(-math.pi, math.pi)), rng.uniform(0.15, 1.0, 3),
                                      floor=TABLE_TOP) for name, xy in zip(self.names, placed)]
         self.arm.hold(SETTLE_SECONDS)
-        self.look, self.look_rng = None, None
+        self.look, self.look_rng, self.distractors = None, None, []
+        state = self.state()
         if w.look is not None:
-            self.look = appearance.draw(rng, w.look, (w.area_centre_x, 0.0), w.area_side)
-            appearance.apply(c, self.table, self.look, TABLE_TOP)
+            self.look = appearance.draw(rng, w.look, (w.area_centre_x, 0.0), w.area_side, state["centres"])
+            _, self.distractors = appearance.apply(c, self.table, self.look, TABLE_TOP)
             self.look_rng = rng
-        return self.state()
+        return state
 
     def state(self) -> dict:
         """The objects' names, centres (x, y, z), narrowest-width yaws and symmetries."""
@@ -177,8 +179,8 @@ class CobotScene:
         """Top-down to (x, y) with the gripper at `yaw`, close, lift, hold: judged by physics.
 
         Fingertips go to grasp_height above the table. A grasp whose fingers close on nothing ends there (the
-        paper's robot reads its finger sensors the same way). A failed grasp that left an object off the
-        table or under the floor is named by that fault.
+        paper's robot reads its finger sensors the same way), and one that came down on a distractor box ends
+        there too. A failed grasp that left an object off the table or under the floor is named by that fault.
         """
         outcome = self._execute_grasp(x, y, yaw)
         if not outcome.success:
@@ -205,6 +207,8 @@ class CobotScene:
         if any(contact[3] >= xarm.EE_LINK for contact in p.getContactPoints(arm.id, self.table,
                                                                             physicsClientId=self.client)):
             return GraspOutcome("collision", 0.0)  # the gripper hit the table (the arm's base stands on it)
+        if any(p.getContactPoints(arm.id, box, physicsClientId=self.client) for box in self.distractors):
+            return GraspOutcome("on_distractor", 0.0)
         arm.move(down, xarm.GRIPPER_CLOSED, 1.0)
         arm.hold(0.25)
         if not any(arm.touching(b) for b in self.bodies):
@@ -264,4 +268,6 @@ def world_settings(section, look=None) -> CobotWorld:
         depth_far=cam.depth_far,
         look=None if look is None else appearance.LookSettings(
             texture=look.texture, lighting=look.lighting, patches_max=look.patches_max,
-            patch_side=tuple(look.patch_side), depth_noise=look.depth_noise, depth_dropout=look.depth_dropout))
+            patch_side=tuple(look.patch_side), distractors_max=look.distractors_max,
+            distractor_side=tuple(look.distractor_side), distractor_height=tuple(look.distractor_height),
+            depth_noise=look.depth_noise, depth_dropout=look.depth_dropout))
