@@ -5,4 +5,4 @@ features:
   scale_images: 64     # images whose per-channel spread sets the scale before float16
   compile: true        # torch.compile with frozen weights (about 3x eager; compiling costs 10-60 s per backbone and batch size)
   trunk_batch: 0       # images per trunk pass; 0: by the CPU's flags: 32 with native bf16 (AMX), else 8 (on an AVX2
-                       # EPYC batch 32 ran compiled mobilenet_v2 at a quarter, densenet121 at 0.6 of batch 8's speed)
+                       # EPYC compiled batch 32 ran mobilenet_v2, mnasnet1_0 and densenet121 1.6-1.7x slower than batch 8)

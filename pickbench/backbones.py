@@ -106,9 +106,9 @@ def resolve_precision(precision: str) -> str:
     return precision
 
 
-# Images per trunk pass by precision, from make bench and batch probes on 2 threads: bf16 (the AMX machine) kept
-# its compiled speed at 32; fp32 on an AVX2 EPYC (1 MB of L2 a core) ran 1.7-3.8x faster at 8 than at 32 for
-# mobilenet_v2, densenet121 and resnext50 and the same for resnet50.
+# Images per trunk pass by precision, from make bench on 2 threads: bf16 (the AMX machine) was tuned at 32; fp32 on
+# an AVX2 EPYC (1 MB of L2 a core), compiled both ways, ran mobilenet_v2, mnasnet1_0 and densenet121 1.6-1.7x,
+# resnext50 1.15x and resnet50 and the VGGs 1.04-1.08x faster at 8 than at 32.
 TRUNK_BATCH = {"bf16": 32, "fp32": 8}
 
 
