@@ -117,6 +117,12 @@ def resolve_trunk_batch(trunk_batch: int, precision: str) -> int:
     return trunk_batch or TRUNK_BATCH[resolve_precision(precision)]
 
 
+def features_trunk(name: str, weights: str, features, seed: int, batch: int | None = None) -> "Trunk":
+    """The trunk params.yaml's `features` section describes, at its trunk batch unless `batch` is given."""
+    return Trunk(name, weights, features.layer, features.precision, seed, features.compile,
+                 batch or resolve_trunk_batch(features.trunk_batch, features.precision))
+
+
 def cached_weights_file(name: str) -> Path:
     """Where torchvision keeps the ImageNet file of a backbone (under TORCH_HOME)."""
     from torchvision.models import get_model_weights

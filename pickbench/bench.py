@@ -40,7 +40,7 @@ import torch
 from torch import nn
 
 from pickbench import config, seeding, store
-from pickbench.backbones import Trunk, cpu, cpu_has_bf16, resolve_trunk_batch
+from pickbench.backbones import Trunk, cpu, cpu_has_bf16, features_trunk
 
 REPEATS = 3
 SIZE = 224  # the pipeline's camera size (params.yaml camera.size)
@@ -193,8 +193,7 @@ def anchors(plain: Trunk, images: np.ndarray, batch_size: int, repeats: int) -> 
 def features(name: str, settings, seed: int, images: np.ndarray, repeats: int) -> dict:
     """The pipeline path's figures for one backbone: its trunk at the features stage's trunk batch."""
     # Random weights: speed does not depend on them, and nothing needs the ImageNet files.
-    pipeline = Trunk(name, "random", settings.layer, settings.precision, seed, settings.compile,
-                     resolve_trunk_batch(settings.trunk_batch, settings.precision))
+    pipeline = features_trunk(name, "random", settings, seed)
     entry = {**rate("images_per_second", len(images), timed(lambda: pipeline(images), repeats)),
              "precision": pipeline.precision, "compiled": pipeline.compiled, "batch_size": pipeline.batch,
              "layer": settings.layer}
@@ -343,7 +342,7 @@ def guide_pick_rollout(scene, name: str, settings, seed: int, repeats: int) -> d
     from pickbench.features import PairEncoder
 
     # The evaluate stage's trunk for guide_pick: one stereo pair a pass (rollout.PolicySpec.build).
-    trunk = Trunk(name, "random", settings.layer, settings.precision, seed, settings.compile, batch=2)
+    trunk = features_trunk(name, "random", settings, seed, batch=2)
     unit = np.stack([np.zeros(2 * trunk.channels), np.ones(2 * trunk.channels)]).astype(np.float32)
     encoder = PairEncoder(trunk, unit, batch_size=1)
     rng = seeding.rng(seed, "bench", "guide_pick", 1)

@@ -1,7 +1,7 @@
 """evaluate@<task>-<backbone>: trials in pybullet with fresh seeds, judged by physics -> reports/metrics/evaluate/,
 the per-trial rows, and the observation strips of a success and a failure (data/strips/)."""
 from pickbench import cobot_rollout, config, rollout, store, strips
-from pickbench.backbones import Trunk, resolve_trunk_batch
+from pickbench.backbones import Trunk, features_trunk
 from pickbench.features import PairEncoder, load_stats
 from pickbench.learn import qlearning
 from pickbench.sim import cobot_grasp, guide_pick
@@ -11,8 +11,7 @@ from stages._main import run
 def _trunk(backbone: str, params, checkpoint: dict) -> Trunk:
     """The trunk the features stage used (its batch too), checked against the one the model was trained on."""
     f = params.features
-    trunk = Trunk(backbone, params.backbones[backbone].weights, f.layer, f.precision, params.seed, f.compile,
-                  resolve_trunk_batch(f.trunk_batch, f.precision))
+    trunk = features_trunk(backbone, params.backbones[backbone].weights, f, params.seed)
     if (trunk.fingerprint, trunk.precision, f.layer) != (checkpoint["fingerprint"], checkpoint["precision"],
                                                          checkpoint["layer"]):
         raise store.DataError(f"the {backbone} trunk here ({trunk.weights_used} weights {trunk.fingerprint}, "

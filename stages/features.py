@@ -1,15 +1,14 @@
 """features@<task>-<backbone>: the frozen trunk over every stereo pair -> data/features/<task>/<backbone>/."""
 
 from pickbench import config, features, store
-from pickbench.backbones import Trunk, resolve_trunk_batch
+from pickbench.backbones import features_trunk
 from stages._main import run
 
 
 def main(task: str, backbone: str) -> None:
     params = config.load(["seed", "features", "backbones"], backbones=(backbone,))
     f = params.features
-    trunk = Trunk(backbone, params.backbones[backbone].weights, f.layer, f.precision, params.seed, f.compile,
-                  resolve_trunk_batch(f.trunk_batch, f.precision))
+    trunk = features_trunk(backbone, params.backbones[backbone].weights, f, params.seed)
     meta = {"task": task, "backbone": backbone, "weights": trunk.weights_used, "layer": f.layer,
             "precision": trunk.precision, "fingerprint": trunk.fingerprint}
     metrics = features.extract(f"data/demos/{task}", f"data/features/{task}/{backbone}", trunk, f.batch_size,

@@ -78,7 +78,7 @@ class Look:
     texture: np.ndarray | None
     light: dict
     patches: tuple[Patch, ...]
-    distractors: tuple[Distractor, ...] = ()
+    distractors: tuple[Distractor, ...]
 
 
 def pattern(rng: np.random.Generator, size: int = TEXTURE_SIZE) -> np.ndarray:
