@@ -3,8 +3,8 @@
 Three passes, so that the trunk runs batched while physics runs in worker processes:
 1. the workers render each scene (seen set, then unseen set) from its own seed;
 2. the trunk and every head choose their actions from the RGB and depth images alone;
-3. the workers rebuild each scene from the same seed and execute every head's grasp from the same settled
-   state (saveState / restoreState), so the heads are compared on identical trials.
+3. the workers rebuild each scene from the same seed for every head's grasp (cobot_scenes.grasp_job), so
+   the heads are compared on identical trials.
 """
 from __future__ import annotations
 
@@ -70,7 +70,8 @@ def evaluate(world: CobotWorld, encoder: PairEncoder, heads: dict, checkpoint: d
                                f"deterministic here")
         object_set = world.seen if sets[k] == "seen" else world.unseen
         row = {"episode": k, "object_set": sets[k], "objects": int(scene["count"])}
-        for v, reason in zip(heads, result):
+        for v, outcome in zip(heads, result):
+            reason = outcome.reason
             x, y, yaw = actions[v][k]
             # The object nearest the grasp: the one the head went for (for the by-object table).
             near = int(np.argmin(np.hypot(rendered[:, 0] - x, rendered[:, 1] - y)))

@@ -13,7 +13,7 @@ import numpy as np
 from tqdm import tqdm
 
 from pickbench import seeding, store
-from pickbench.sim.cobot_grasp import MAX_OBJECTS, CobotScene, CobotWorld, oracle_yaw
+from pickbench.sim.cobot_grasp import MAX_OBJECTS, CobotScene, CobotWorld, GraspOutcome, oracle_yaw
 
 TASK = "cobot_grasp"
 
@@ -56,19 +56,24 @@ def render_job(job) -> dict:
     return scene_arrays(state, object_set, *_scene.observe())
 
 
-def grasp_job(job) -> tuple[np.ndarray, list[str]]:
+def grasp_job(job) -> tuple[np.ndarray, list[GraspOutcome]]:
     """((seed, stage, index, object_set), actions) -> the scene's object centres and the outcome of each
-    action (x, y, yaw), each executed from the same settled scene (saveState / restoreState)."""
-    import pybullet as p
+    action (x, y, yaw), each executed in the scene rebuilt from its seed.
 
+    Rebuilt, not restored: pybullet's restoreState does not bring back all the solver carries from step to
+    step (its contact cache, we believe). Measured: the same grasp after a restore ended up to 9 mm away from
+    where it ended in a fresh scene, and elsewhere again after another head's grasp, so a head's outcome
+    depended on the heads before it. A rebuilt scene is bit-identical whatever the process ran before
+    (tests/test_determinism.py), so each head grasps the very trial it would grasp alone.
+    """
     scene_job, actions = job
     state, _ = _reset(scene_job)
-    saved = p.saveState(physicsClientId=_scene.client)
     outcomes = []
-    for x, y, yaw in actions:
-        p.restoreState(saved, physicsClientId=_scene.client)
-        outcomes.append(_scene.grasp(float(x), float(y), float(yaw)).reason)
-    p.removeState(saved, physicsClientId=_scene.client)
+    for k, (x, y, yaw) in enumerate(actions):
+        if k and not np.array_equal(_reset(scene_job)[0]["centres"], state["centres"]):
+            raise RuntimeError(f"scene {scene_job[2]} was not rebuilt identically for its grasp {k + 1}: the "
+                               f"simulation is not deterministic here")
+        outcomes.append(_scene.grasp(float(x), float(y), float(yaw)))
     return state["centres"], outcomes
 
 

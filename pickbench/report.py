@@ -289,7 +289,7 @@ def cobot_section(task: str, metrics: dict, scenes: str, decimals: int) -> tuple
 
     heads = list(first["by_head"])
     lines += ["### Every head on the same scenes (seen / unseen)", "",
-              "Each scene is rebuilt from its seed and every head's grasp is executed from the same settled state. "
+              "Each scene is rebuilt from its seed for every head's grasp, so every head grasps the same trial. "
               "The paper's action space is a fixed wrist; the rotation variant chooses among "
               "wrist angles as well (one Q-map per angle).", "",
               "| backbone | " + " | ".join(COBOT_HEADS[h] for h in heads) + " |", "|---|" + "---|" * len(heads)]

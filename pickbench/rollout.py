@@ -2,17 +2,17 @@
 
 Trials run in a pool of worker processes, each with its own scene, trunk and policy. Each trial draws from its
 own generator (seeded by evaluate.seed and its index) and every worker runs its trunk on one thread, so results
-do not depend on the order or the number of processes. At the stop pose every picking head is tried from the
-same physical state (pybullet saveState / restoreState), so the heads are compared on identical trials.
+do not depend on the order or the number of processes. At the stop pose every picking head is tried on the
+trial rebuilt for it (the same draws, the same motions), so the heads are compared on identical trials.
 """
 from __future__ import annotations
 
+import copy
 import multiprocessing as mp
 import time
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as p
 import torch
 from tqdm import tqdm
 
@@ -77,9 +77,10 @@ def run_trial(scene: GuidePickScene, policy: GuidePickPolicy, encoder: PairEncod
     failure reason: collision, lost_view, step_limit, stopped_out_of_reach, unreachable, self_collision, missed,
     dropped, through_floor). With `record`, also the stereo pairs the policy saw and the motion it chose after
     each ("frames", "actions")."""
+    start = copy.deepcopy(rng)  # the trial's generator before its first draw: to rebuild the stop pose
     drawn = scene.reset(rng, distance, bearing_deg)
     steps = 0
-    frames, actions = [], []
+    frames, actions, driven = [], [], []
 
     def end(outcomes: dict) -> dict:
         return {**drawn, "steps": steps, "outcomes": outcomes, **({"frames": frames, "actions": actions} if record else {})}
@@ -97,20 +98,36 @@ def run_trial(scene: GuidePickScene, policy: GuidePickPolicy, encoder: PairEncod
             reason = "step_limit" if scene.object_in_view() else "lost_view"
             return end({h: reason for h in heads})
         scene.drive(motion, rng)
+        driven.append(motion)
         steps += 1
         if scene.collided:
             return end({h: "collision" for h in heads})
     if not scene.object_in_reach():
         return end({h: "stopped_out_of_reach" for h in heads})
     outcomes = {}
-    state = p.saveState(physicsClientId=scene.client)
-    for head in heads:
-        # Restored before every head, the first included, so that no head starts from a fresher state.
-        p.restoreState(state, physicsClientId=scene.client)
+    stop_pose = scene.pose()
+    for k, head in enumerate(heads):
+        if k:
+            rebuild(scene, copy.deepcopy(start), distance, bearing_deg, driven, stop_pose)
         angles, reached = policy.grasp_angles(maps, head)
         outcomes[head] = scene.pick(angles).reason if reached else "unreachable"
-    p.removeState(state, physicsClientId=scene.client)
     return end(outcomes)
+
+
+def rebuild(scene: GuidePickScene, rng, distance: float, bearing_deg: float, motions: list[str], stop_pose) -> None:
+    """The trial again up to its stop pose, for the next picking head: the same draws and the same motions,
+    in physics but without rendering (the motions are those the policy chose the first time).
+
+    Rebuilt, not restored: pybullet's restoreState does not bring back all the solver carries from step to
+    step, so a pick after a restore ends differently from the same pick in the driven scene, and differently
+    again after another head's pick. Driving the same motions from the same draws ends bit-identically.
+    """
+    scene.reset(rng, distance, bearing_deg)
+    for motion in motions:
+        scene.drive(motion, rng)
+    if not all(np.array_equal(a, b) for a, b in zip(scene.pose(), stop_pose)):
+        raise RuntimeError(f"the trial did not reach the same stop pose again after {len(motions)} motions: the "
+                           f"simulation is not deterministic here")
 
 
 def distance_key(distance: float) -> str:

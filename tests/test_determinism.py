@@ -50,6 +50,34 @@ def test_cobot_demos_are_byte_identical_with_one_or_two_workers(paper_params, tm
     assert len(shards[1]) == 2 and shards[1] == shards[2]
 
 
+def _object_poses(scene) -> np.ndarray:
+    import pybullet as p
+
+    return np.array([np.concatenate(p.getBasePositionAndOrientation(b, physicsClientId=scene.client))
+                     for b in scene.bodies])
+
+
+def test_a_cobot_grasp_ends_bit_identically_after_other_scenes_and_other_heads_grasps(paper_params):
+    """A head's grasp is the trial it would grasp alone, in a fresh process: the same to the last bit after
+    the worker ran another scene, and after another head grasped the same scene first (the evaluation runs
+    every head on each scene). pybullet's restoreState failed this: 5 mm apart on this scene."""
+    world = cobot_grasp.world_settings(config.load(["cobot_grasp"], paper_params).cobot_grasp)
+    job, other_scene = (0, "evaluate", 0, world.seen), (0, "evaluate", 1, world.seen)
+    cobot_scenes._init_worker(world)
+    try:
+        x, y, _ = cobot_scenes._reset(job)[0]["centres"][0]
+        action, beside = (x, y, 0.0), (x + 0.01, y - 0.005, 0.3)
+        _, [alone] = cobot_scenes.grasp_job((job, [action]))
+        end_alone = _object_poses(cobot_scenes._scene)
+        cobot_scenes.grasp_job((other_scene, [beside]))
+        _, [first, second] = cobot_scenes.grasp_job((job, [beside, action]))
+        assert (second.reason, second.rise) == (alone.reason, alone.rise)
+        np.testing.assert_array_equal(_object_poses(cobot_scenes._scene), end_alone)
+        assert alone.success and first.rise != alone.rise  # two different grasps, the second one a lift
+    finally:
+        cobot_scenes._scene.close()
+
+
 def test_cobot_evaluation_scenes_never_repeat_a_demo_scene(paper_params):
     """cobot_grasp's scenes: demos draw from (seed, "demos", index), evaluation from (evaluate.seed, "evaluate",
     index); the streams differ even where the seeds are equal."""

@@ -16,8 +16,8 @@ class Scripted:
 
     def grasp_angles(self, maps, head):
         grasp = self.scene.expert_grasp()
-        if self.grasp == "air":
-            grasp.position[1] += 0.12
+        if self.grasp in ("air", "beside"):
+            grasp.position[1] += 0.12 if self.grasp == "air" else 0.01
         ik = self.scene.grasp_angles(grasp)
         return ik.angles, ik.ok
 
@@ -31,6 +31,31 @@ def test_the_expert_as_policy_succeeds_with_both_heads(scene):
     result = _trial(scene, Scripted(scene, "expert"), 1.0, 0)
     assert result["outcomes"] == {"projection": "success", "paper": "success"}
     assert result["steps"] > 0
+
+
+class ByHead(Scripted):
+    """The expert's motions; the "paper" head grasps 1 cm beside the object, the "projection" head where the
+    expert would."""
+
+    def grasp_angles(self, maps, head):
+        self.grasp = "beside" if head == "paper" else "expert"
+        return super().grasp_angles(maps, head)
+
+
+def test_each_picking_head_picks_the_trial_it_would_pick_alone(scene):
+    """The second head picks a trial rebuilt for it: the same to the last bit as when it picks alone, whatever
+    the first head did (pybullet's restoreState failed this)."""
+    import numpy as np
+
+    rng = lambda: seeding.rng(0, "evaluate", "guide_pick", 1)  # noqa: E731  (a trial where a restore left 0.4 mm)
+    policy = ByHead(scene, "expert")
+    both = rollout.run_trial(scene, policy, lambda pair: None, rng(), 1.0, 20.0, ("paper", "projection"))
+    end_both = scene.pose()
+    alone = rollout.run_trial(scene, policy, lambda pair: None, rng(), 1.0, 20.0, ("projection",))
+    assert both["outcomes"]["projection"] == "success" and alone["outcomes"] == {"projection": "success"}
+    assert alone["steps"] == both["steps"]
+    for a, b in zip(scene.pose(), end_both):
+        np.testing.assert_array_equal(a, b)
 
 
 def test_grasping_beside_the_object_is_a_miss(scene):

@@ -123,7 +123,14 @@ class GuidePickScene:
             return PickOutcome(True, "success", rise)
         return PickOutcome(False, "dropped" if touched else "missed", rise)
 
-    # the simulator's state: for the experts and for naming failures, never for the policy -------------------
+    # the simulator's state: for the experts, for naming failures and for checks, never for the policy -------
+    def pose(self) -> tuple[np.ndarray, ...]:
+        """The robot's planar pose (x, y, yaw), its arm's joint angles and the object's position and orientation:
+        what a trial rebuilt for another picking head must reach again (rollout.rebuild)."""
+        position, orientation = p.getBasePositionAndOrientation(self.object, physicsClientId=self.client)
+        return (np.array([*self.robot.xy, self.robot.yaw]), self.robot.arm.arm_angles(), np.array(position),
+                np.array(orientation))
+
     def object_in_base(self) -> np.ndarray:
         centre = objects.centre(self.client, self.object)
         return to_base(self.robot.xy, self.robot.yaw, centre)
