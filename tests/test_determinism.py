@@ -57,25 +57,51 @@ def _object_poses(scene) -> np.ndarray:
                      for b in scene.bodies])
 
 
-def test_a_cobot_grasp_ends_bit_identically_after_other_scenes_and_other_heads_grasps(paper_params):
-    """A head's grasp is the trial it would grasp alone, in a fresh process: the same to the last bit after
-    the worker ran another scene, and after another head grasped the same scene first (the evaluation runs
-    every head on each scene). pybullet's restoreState failed this: 5 mm apart on this scene."""
-    world = cobot_grasp.world_settings(config.load(["cobot_grasp"], paper_params).cobot_grasp)
+@pytest.mark.parametrize("task", ["cobot_grasp", "cobot_grasp_hard"])
+def test_a_cobot_scene_and_a_heads_grasp_are_bit_identical_after_other_scenes_and_other_heads(task, paper_params):
+    """A head's grasp is the trial it would grasp alone, in a fresh process: its images and its grasp are the
+    same to the last bit after the worker ran another scene and after another head grasped the same scene
+    first (the evaluation runs every head on each scene). pybullet's restoreState failed this: 5 mm apart on
+    the plain scene."""
+    world = cobot_grasp.task_world(config.load(["cobot_grasp", "cobot_grasp_hard"], paper_params), task)
     job, other_scene = (0, "evaluate", 0, world.seen), (0, "evaluate", 1, world.seen)
     cobot_scenes._init_worker(world)
     try:
         x, y, _ = cobot_scenes._reset(job)[0]["centres"][0]
         action, beside = (x, y, 0.0), (x + 0.01, y - 0.005, 0.3)
+        cobot_scenes._scene.close()
+        cobot_scenes._init_worker(world)  # a fresh client: the grasp as the first scene of a process
         _, [alone] = cobot_scenes.grasp_job((job, [action]))
         end_alone = _object_poses(cobot_scenes._scene)
+        cobot_scenes._scene.close()
+        cobot_scenes._init_worker(world)
+        images = cobot_scenes.render_job(job)["images"]
         cobot_scenes.grasp_job((other_scene, [beside]))
+        np.testing.assert_array_equal(cobot_scenes.render_job(job)["images"], images)
         _, [first, second] = cobot_scenes.grasp_job((job, [beside, action]))
         assert (second.reason, second.rise) == (alone.reason, alone.rise)
         np.testing.assert_array_equal(_object_poses(cobot_scenes._scene), end_alone)
         assert alone.success and first.rise != alone.rise  # two different grasps, the second one a lift
     finally:
         cobot_scenes._scene.close()
+
+
+def test_a_settled_cobot_scene_does_not_depend_on_the_scenes_before_it_in_its_client(paper_params):
+    """Every scene starts from resetSimulation. Scene 30 of the paper evaluation (three objects, two of them
+    close) is the one that caught a client keeping its arm loaded between scenes: it settled 3e-5 m apart
+    after any other scene, as the broadphase's history changed the solver's order."""
+    world = cobot_grasp.task_world(config.load(["cobot_grasp"], paper_params), "cobot_grasp")
+    seed = config.load(["evaluate"], paper_params).evaluate.seed
+    centres = []
+    for before in ([], [0]):
+        scene = cobot_grasp.CobotScene(world)
+        try:
+            for index in before + [30]:
+                state = scene.reset(seeding.rng(seed, "evaluate", cobot_scenes.TASK, index), world.seen)
+            centres.append(state["centres"])
+        finally:
+            scene.close()
+    np.testing.assert_array_equal(centres[0], centres[1])
 
 
 def test_cobot_evaluation_scenes_never_repeat_a_demo_scene(paper_params):

@@ -20,7 +20,7 @@ import pybullet as p
 from pickbench.sim import appearance, objects, xarm
 from pickbench.sim.camera import Pinhole
 from pickbench.sim.experts import fold
-from pickbench.sim.world import connect, data_path, disconnect
+from pickbench.sim.world import TIME_STEP, connect, data_path, disconnect
 
 TABLE_POSITION = (0.5, 0.0, 0.0)
 TABLE_TOP = 0.626  # z of table/table.urdf's top surface
@@ -32,6 +32,9 @@ PREGRASP_HEIGHT = 0.12
 LIFT_HEIGHT = 0.15
 SUCCESS_RISE = 0.05  # the object must be this much above where it rested, held by both fingers, 1 s later
 SETTLE_SECONDS = 0.5
+# pybullet's default, which resetSimulation restores: every cobot_grasp result so far ran at it, not at the 80
+# world.connect sets (found 2026-12-16). Kept, and now stated: GUIDE §8 measured 50-100 to work.
+SOLVER_ITERATIONS = 50
 MAX_OBJECTS = 3  # arrays of a scene's objects are padded to this many
 REWARD_RADIUS = 0.02  # eq. 3 of paper 2: R = 1 / (d + 1) within 2 cm, else 0
 # The last three are simulator faults: the arm folded into itself, an object left the table or the floor.
@@ -126,9 +129,13 @@ class CobotScene:
         objects, so the objects stay those of the plain scene of the same generator). Returns what was drawn
         (the simulator's state, for rewards and for naming failures; never for the policy)."""
         w, c = self.world, self.client
+        # Every scene from resetSimulation, so that none depends on the scenes before it in this client. Keeping
+        # the arm loaded (it takes 90 ms of the 107 ms reset) settled a scene 3e-5 m apart after others; with
+        # the broadphase's pairs sorted to fix that, the oracle dropped 13 of 800 objects instead of 4.
         p.resetSimulation(physicsClientId=c)
         p.setGravity(0, 0, -9.81, physicsClientId=c)
-        p.setTimeStep(1.0 / 240.0, physicsClientId=c)
+        p.setTimeStep(TIME_STEP, physicsClientId=c)
+        p.setPhysicsEngineParameter(numSolverIterations=SOLVER_ITERATIONS, physicsClientId=c)
         p.loadURDF(data_path("plane.urdf"), physicsClientId=c)
         self.table = p.loadURDF(data_path("table/table.urdf"), TABLE_POSITION, physicsClientId=c)
         p.changeVisualShape(self.table, -1, rgbaColor=[*rng.uniform(0.1, 0.9, 3), 1.0], physicsClientId=c)
