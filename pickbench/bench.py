@@ -277,7 +277,7 @@ def guide_pick_evaluate_pool(world, params, repeats: int) -> dict | None:
     checkpoint = store.load_torch(model)
     f = params.features
     stats = load_stats(Path("data/features/guide_pick") / POOL_BACKBONE, REGISTRY[POOL_BACKBONE].channels[f.layer])
-    spec = rollout.PolicySpec(POOL_BACKBONE, "auto", f.layer, f.precision, params.seed, f.compile, stats, checkpoint)
+    spec = rollout.PolicySpec(POOL_BACKBONE, "auto", f, params.seed, stats, checkpoint)
     jobs = list(enumerate([1.0] * POOL_TRIALS))
     out = {"backbone": POOL_BACKBONE, "trials": POOL_TRIALS}
     for workers in (1, POOL_WORKERS):

@@ -17,7 +17,8 @@ import torch
 from tqdm import tqdm
 
 from pickbench import seeding, stats, strips
-from pickbench.backbones import Trunk
+from pickbench.backbones import features_trunk
+from pickbench.config import Features
 from pickbench.features import PairEncoder
 from pickbench.policy import PICK_HEADS, GuidePickPolicy
 from pickbench.sim import xarm
@@ -34,16 +35,14 @@ class PolicySpec:
 
     backbone: str
     weights: str
-    layer: str
-    precision: str
+    features: Features  # params.yaml's `features` section
     seed: int
-    compile: bool
     stats: np.ndarray
     checkpoint: dict
 
     def build(self) -> tuple[PairEncoder, GuidePickPolicy]:
         # One stereo pair per step: batches of 2, so a compiled trunk is compiled for that size.
-        trunk = Trunk(self.backbone, self.weights, self.layer, self.precision, self.seed, self.compile, batch=2)
+        trunk = features_trunk(self.backbone, self.weights, self.features, self.seed, batch=2)
         return PairEncoder(trunk, self.stats, batch_size=2), GuidePickPolicy(self.checkpoint, xarm.Kinematics(ARM_MOUNT))
 
 

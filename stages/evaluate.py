@@ -29,8 +29,7 @@ def main(task: str, backbone: str) -> None:
     name = f"{task}-{backbone}"
     if task == "guide_pick":
         f = params.features
-        spec = rollout.PolicySpec(backbone, params.backbones[backbone].weights, f.layer, f.precision, params.seed,
-                                  f.compile, stats, checkpoint)
+        spec = rollout.PolicySpec(backbone, params.backbones[backbone].weights, f, params.seed, stats, checkpoint)
         settings = params.evaluate.guide_pick
         world = guide_pick.world_settings(params.guide_pick, settings.drift_scale)
         metrics, rows, observed = rollout.evaluate(world, spec, settings, params.evaluate.seed, checkpoint["primary"])
