@@ -21,7 +21,7 @@ from pickbench.heads import GuidePickNet, ProjectionPickHead, SharedPart
 from pickbench.learn.loop import fit
 from pickbench.policy import (HEIGHT_SCALE, GuidePickPolicy, decode_projection, denormalise, floor_grid,
                               yaw_soft_target)
-from pickbench.sim import xarm
+from pickbench.sim import experts, xarm
 from pickbench.sim.mobile import ARM_MOUNT, MOTIONS
 from pickbench.sim.objects import CATALOGUE
 
@@ -101,13 +101,9 @@ def joint_ranges(angles: np.ndarray, mode: str, kinematics: xarm.Kinematics) -> 
     return np.r_[xarm.GRIPPER_OPEN, low], np.r_[xarm.GRIPPER_CLOSED, high]
 
 
-def _wrap(angle):
-    return (np.asarray(angle) + math.pi) % (2 * math.pi) - math.pi
-
-
 def _pick_errors(angles_pred: np.ndarray, angles_true: np.ndarray, kinematics: xarm.Kinematics) -> dict:
     """Joint error (degrees) and where link 7 lands against the expert's grasp (cm)."""
-    joint = np.degrees(np.abs(_wrap(angles_pred - angles_true)))
+    joint = np.degrees(np.abs(experts.fold(angles_pred - angles_true, 2 * math.pi)))
     position = [np.linalg.norm(kinematics.forward(p)[0] - kinematics.forward(t)[0])
                 for p, t in zip(angles_pred, angles_true)]
     return {"joint_mae_deg": float(joint.mean()), "position_error_cm": float(100 * np.mean(position)),
