@@ -289,11 +289,13 @@ def guide_pick_evaluate_pool(world, params, repeats: int) -> dict | None:
     return out
 
 
-def precision_agreement(name: str, params, pairs: int = PRECISION_PAIRS) -> dict | None:
-    """Do bf16 features change the trained heads' decisions? The first `pairs` demo pairs of each task through
-    the pipeline's trunk in bf16 (autocast) and in fp32, then the pipeline's trained heads: guide_pick's motion
-    (argmax), cobot_grasp's chosen grasp (same wrist angle and within eq. 3's 2 cm radius, where a grasp
-    earns its reward) and greedy cell. None without the pipeline's models (run dvc repro first)."""
+def precision_agreement(name: str, params, pairs: int = PRECISION_PAIRS, root: Path = Path(".")) -> dict | None:
+    """Do bf16 features change the trained heads' decisions? The first `pairs` demo pairs of each task (in the
+    checkout at `root`) through the pipeline's trunk in bf16 (autocast) and in fp32, then the pipeline's trained
+    heads: guide_pick's motion (argmax), cobot_grasp's chosen grasp (same wrist angle and within eq. 3's 2 cm
+    radius, where a grasp earns its reward) and greedy cell; and how far apart the two precisions' features are
+    (mean absolute difference, in the standardised features' units of one spread). None without the
+    pipeline's models (run dvc repro first)."""
     from pickbench.backbones import REGISTRY
     from pickbench.features import PairEncoder, load_stats
     from pickbench.heads import SharedPart
@@ -302,18 +304,19 @@ def precision_agreement(name: str, params, pairs: int = PRECISION_PAIRS) -> dict
     from pickbench.sim import cobot_grasp, xarm
     from pickbench.sim.mobile import ARM_MOUNT
 
-    models = {task: Path("data/models") / task / f"{name}.pt" for task in ("guide_pick", "cobot_grasp")}
+    models = {task: root / MODELS / task / f"{name}.pt" for task in ("guide_pick", "cobot_grasp")}
     if not all(path.exists() for path in models.values()):
         return None
     f = params.features
     out = {"pairs": pairs}
     for task, path in models.items():
         checkpoint = store.load_torch(path)
-        stats = load_stats(Path("data/features") / task / name, REGISTRY[name].channels[f.layer])
-        demos = Path("data/demos") / task
+        stats = load_stats(root / "data" / "features" / task / name, REGISTRY[name].channels[f.layer])
+        demos = root / "data" / "demos" / task
         images = store.read_shard(demos, store.read_manifest(demos)["shards"][0], ["images"])["images"][:pairs]
         maps = {p: PairEncoder(Trunk(name, params.backbones[name].weights, f.layer, p, params.seed), stats,
                                f.batch_size)(images) for p in ("bf16", "fp32")}
+        out[f"{task}_feature_difference"] = float((maps["bf16"] - maps["fp32"]).abs().mean())
         with torch.no_grad():
             if task == "guide_pick":
                 kinematics = xarm.Kinematics(ARM_MOUNT)
@@ -470,7 +473,9 @@ def _table(out: dict) -> str:
     for name, a in out.get("precision_agreement", {}).items():
         rows.append(f"precision: {name} bf16 vs fp32 on {a['pairs']} demo pairs a task: guide_pick motion "
                     f"{a['guide_pick_motion']:.1%}, cobot_grasp grasp {a['cobot_grasp_grasp']:.1%} "
-                    f"(greedy cell {a['cobot_grasp_cell']:.1%})")
+                    f"(greedy cell {a['cobot_grasp_cell']:.1%})" + (
+                        f"; features {a['guide_pick_feature_difference']:.3f} and {a['cobot_grasp_feature_difference']:.3f} "
+                        f"spreads apart" if "guide_pick_feature_difference" in a else ""))
     p = out.get("pipeline")
     if p:
         rows.append(f"pipeline: last repro {p['paper_repro_minutes']:.1f} min, floor at these rates "
@@ -548,7 +553,8 @@ def main(argv: list[str] | None = None) -> dict:
             if agreement is not None:
                 out.setdefault("precision_agreement", {})[name] = agreement
                 print(f"{name}: bf16 and fp32 features agree on " + ", ".join(
-                    f"{k} {v:.1%}" for k, v in agreement.items() if k != "pairs"), flush=True)
+                    f"{k} {v:.1%}" for k, v in agreement.items() if k != "pairs" and "difference" not in k),
+                    flush=True)
             print(f"{name}: {entry['images_per_second']:.1f} images/s ({entry['precision']}"
                   f"{' compiled' if entry['compiled'] else ''}), {entry['speedup_vs_fp32_eager']:.1f}x fp32 eager "
                   f"batch 1, {entry['ratio_vs_best_anchor']:.2f}x the best anchor, {entry['efficiency']:.0%} of peak; "

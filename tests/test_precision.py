@@ -1,44 +1,25 @@
 """Precision must not change results: the trained heads decide the same on bf16 and on fp32 features.
 
-The tiny copy's heads were trained on the features stage's features; here the same trunk runs its demo images
-once in bf16 (autocast, as the pipeline runs it where the CPU has native bf16) and once in fp32, and the
-guiding head's motion must agree on at least AGREEMENT of them. (cobot_grasp's chosen grasp agreed within 2 cm
-on 21 of the tiny run's 24 scenes, under that bar: the check for it is still to come.)
+The tiny copy's heads were trained on the features stage's features; the bench's own check
+(bench.precision_agreement) runs the same trunk over the demo images once in bf16 (autocast, as the pipeline
+runs it where the CPU has native bf16) and once in fp32, and the guiding head's motion and cobot_grasp's
+chosen grasp (same wrist angle, within eq. 3's 2 cm) must agree on at least AGREEMENT of them.
 """
 from __future__ import annotations
 
-import numpy as np
-import pytest
-import torch
-
-from pickbench import config, store
-from pickbench.backbones import REGISTRY, Trunk
-from pickbench.features import PairEncoder, load_stats
-from pickbench.heads import SharedPart
-from pickbench.policy import GuidePickPolicy
-from pickbench.sim import xarm
-from pickbench.sim.mobile import ARM_MOUNT
+from pickbench import bench, config
 
 AGREEMENT = 0.9  # the stated tolerance: bf16 rounding may flip a decision between near-equal scores
 BACKBONE = "resnet50"  # the deepest trunk of the matrix: the most rounding on the way
+PAIRS = 48  # demo pairs a task (the tiny cobot_grasp demos have 24)
 
 
-def _maps(repo, task: str) -> dict[str, torch.Tensor]:
-    params = config.load(["seed", "features", "backbones"], repo / "params.yaml", backbones=(BACKBONE,))
-    f = params.features
-    stats = load_stats(repo / "data" / "features" / task / BACKBONE, REGISTRY[BACKBONE].channels[f.layer])
-    pairs = store.read_all(repo / "data" / "demos" / task, ["images"])["images"][:48]
-    return {precision: PairEncoder(Trunk(BACKBONE, params.backbones[BACKBONE].weights, f.layer, precision,
-                                         params.seed), stats, f.batch_size)(pairs) for precision in ("bf16", "fp32")}
-
-
-@torch.no_grad()
-def test_the_guiding_head_chooses_the_same_motions_on_bf16_and_fp32_features(reproduced):
-    maps = _maps(reproduced, "guide_pick")
-    kinematics = xarm.Kinematics(ARM_MOUNT)
-    policy = GuidePickPolicy(store.load_torch(reproduced / "data" / "models" / "guide_pick" / f"{BACKBONE}.pt"),
-                             kinematics)
-    kinematics.close()
-    motions = {p: policy.net.motion_logits(SharedPart.pool(m)).argmax(dim=1).numpy() for p, m in maps.items()}
-    assert not torch.equal(maps["bf16"], maps["fp32"])  # the two precisions really differ
-    assert np.mean(motions["bf16"] == motions["fp32"]) >= AGREEMENT
+def test_the_heads_decide_the_same_on_bf16_and_fp32_features(reproduced):
+    params = config.load(["seed", "features", "cobot_grasp", "backbones"], reproduced / "params.yaml",
+                         backbones=(BACKBONE,))
+    agreement = bench.precision_agreement(BACKBONE, params, pairs=PAIRS, root=reproduced)
+    assert agreement is not None, "the tiny repro left no trained models"
+    for task in ("guide_pick", "cobot_grasp"):  # the two precisions really differ, by a little
+        assert 0 < agreement[f"{task}_feature_difference"] < 0.1
+    assert agreement["guide_pick_motion"] >= AGREEMENT
+    assert agreement["cobot_grasp_grasp"] >= AGREEMENT
