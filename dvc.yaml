@@ -200,6 +200,7 @@ stages:
     deps:
       - stages/report.py
       - pickbench/report.py
+      - pickbench/compare.py
       - pickbench/strips.py
       - pickbench/stats.py
       - stages/_main.py

@@ -2,8 +2,8 @@
 
 Every backbone of a task is evaluated on the same trials (the same seeds), so two backbones' results are paired
 binary outcomes. Only the discordant trials (one backbone succeeded, the other failed) carry information about
-the difference; McNemar's exact test asks whether they split evenly. With seven backbones there are 21 pairs
-per task, so the p-values are corrected for multiple comparisons by Holm's step-down method.
+the difference; McNemar's exact test asks whether they split evenly. With eight backbones (the pixels control
+among them) there are 28 pairs per task, so the p-values are corrected for multiple comparisons by Holm's step-down method.
 """
 from __future__ import annotations
 
@@ -26,32 +26,50 @@ TRIALS = {
 }
 
 
-def outcomes(root: Path, task: str, backbones, heads: dict) -> dict[str, list[bool]]:
-    """Per backbone, success of each trial of its evaluation (heads: backbone -> evaluated head), in trial order."""
+def trials(root: Path, task: str, backbone: str):
+    """evaluate@<task>-<backbone>'s per-trial table, in trial order."""
     import pandas as pd
 
-    spec = TRIALS[FAMILY[task]]
-    out, reference = {}, None
-    for b in backbones:
-        path = Path(root) / "reports" / "plots" / "evaluate" / f"{task}-{b}.csv"
-        if not path.exists():
-            raise DataError(f"{path} is missing; rerun evaluate@{task}-{b} (dvc repro)")
-        table = pd.read_csv(path).sort_values(spec["trial"])
-        column = spec["outcome"](heads[b])
-        if column not in table:
-            raise DataError(f"{path} has no column {column!r}; rerun evaluate@{task}-{b}")
-        scene = table[[spec["trial"], *spec["scene"]]].reset_index(drop=True)
+    path = Path(root) / "reports" / "plots" / "evaluate" / f"{task}-{backbone}.csv"
+    if not path.exists():
+        raise DataError(f"{path} is missing; rerun evaluate@{task}-{backbone} (dvc repro)")
+    table = pd.read_csv(path).sort_values(TRIALS[FAMILY[task]]["trial"]).reset_index(drop=True)
+    if table.empty:
+        raise DataError(f"{path} has no trials; rerun evaluate@{task}-{backbone} with evaluate trials above 0")
+    return table
+
+
+def check_same_trials(tables: dict[str, tuple[str, object]]) -> None:
+    """Stop unless every run (label -> (task, its trials table)) ran the same trials: same ids, same scenes."""
+    reference = None
+    for label, (task, table) in tables.items():
+        spec = TRIALS[FAMILY[task]]
+        scene = table[[spec["trial"], *spec["scene"]]]
         if reference is None:
-            reference = (b, scene)
+            reference = (label, scene)
         elif not scene.equals(reference[1]):
-            raise DataError(f"{task}: {b} and {reference[0]} were evaluated on different trials, so they cannot be "
+            raise DataError(f"{label} and {reference[0]} were evaluated on different trials, so they cannot be "
                             f"compared trial by trial; rerun both evaluate stages with the same evaluate params")
+
+
+def outcomes(root: Path, task: str, backbones, heads: dict) -> dict[str, list[bool]]:
+    """Per backbone, success of each trial of its evaluation (heads: backbone -> evaluated head), in trial order;
+    stops unless every backbone ran the same trials."""
+    tables = {b: trials(root, task, b) for b in backbones}
+    check_same_trials({f"{task}-{b}": (task, table) for b, table in tables.items()})
+    out = {}
+    for b, table in tables.items():
+        column = TRIALS[FAMILY[task]]["outcome"](heads[b])
+        if column not in table:
+            raise DataError(f"{task}-{b}'s per-trial table has no column {column!r}; rerun evaluate@{task}-{b}")
         out[b] = (table[column] == "success").tolist()
     return out
 
 
 def mcnemar_exact(a: list[bool], b: list[bool]) -> dict:
     """Two-sided exact McNemar test of paired binary outcomes: the binomial test of the discordant trials."""
+    if len(a) != len(b):
+        raise DataError(f"paired outcomes of {len(a)} and {len(b)} trials: a paired test needs the same trials")
     a_only = sum(x and not y for x, y in zip(a, b))
     b_only = sum(y and not x for x, y in zip(a, b))
     n = a_only + b_only

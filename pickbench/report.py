@@ -74,6 +74,16 @@ def ranked_by_success(evaluate: dict) -> list[str]:
     return sorted(evaluate, key=lambda b: -evaluate[b]["success_rate"])
 
 
+def shared_ranks(rates: dict[str, float]) -> dict[str, int]:
+    """Rank 1 for the best rate; ties share the better rank (two firsts, then third)."""
+    return {b: 1 + sum(rates[o] > rates[b] for o in rates) for b in rates}
+
+
+def order_text(ranked: list[str], rates: dict[str, float]) -> str:
+    """Backbones best first, '>' between different rates and '=' between ties."""
+    return ranked[0] + "".join(f" {'=' if rates[b] == rates[a] else '>'} {b}" for a, b in zip(ranked, ranked[1:]))
+
+
 def save_figure(fig, path: Path) -> None:
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -136,8 +146,9 @@ def guide_pick_section(metrics: dict, decimals: int) -> tuple[list[str], list[di
     lines += ["", f"![success by distance](figures/guide_pick_success_by_distance.png)", ""]
 
     lines += ["### Both picking heads on the same trials", "",
-              "At every stop pose each head's grasp is executed from the same saved physics state (restored "
-              "before each head).", "",
+              "Each head grasps at the same stop pose: for every head after the first the trial is rebuilt (its "
+              "draws and the policy's motions driven again, checked to reach the stop pose bit for bit), never "
+              "restored from a saved state.", "",
               "| backbone | " + " | ".join(HEAD_NAMES) + " |", "|---|" + "---|" * len(HEAD_NAMES)]
     for b in ranked:
         lines.append(f"| {b} | " + " | ".join(cell(ev[b]["by_pick_head"][h], decimals) for h in HEAD_NAMES) + " |")
@@ -170,19 +181,25 @@ def guide_pick_section(metrics: dict, decimals: int) -> tuple[list[str], list[di
         lines.append(f"| {b} | {_pct(t['guide_accuracy'], decimals)} | {ph['paper']['joint_mae_deg']:.2f} | "
                      f"{ph['projection']['joint_mae_deg']:.2f} | {ph['paper']['position_error_cm_median']:.1f} / "
                      f"{ph['projection']['position_error_cm_median']:.1f} | {t['pick_mse']:.2e} | "
-                     f"{t['epoch_seconds']:.2f} | " + (f"{ref['test_mse']:.0e}, {ref['epoch_s']}" if ref else "not tested")
+                     f"{t['epoch_seconds']:.2f} | " + (f"{ref['test_mse']:.1e}, {ref['epoch_s']}" if ref else "not tested")
                      + " |")
     lines.append(f"| *paper 1, real robot* | {_pct(p['guide_accuracy'], decimals)} | {p['pick_error_deg']} | | | | | |")
 
     lines += ["", "### Data and features", "",
               f"Demonstrations: {demos['episodes']} expert episodes, {demos['samples']} stereo samples "
               f"({demos['pick_samples']} stop poses); the scripted expert picked {_pct(demos['expert_success_rate'], decimals)}.",
-              "", "| backbone | weights | layer | feature map (stereo) | precision | images / s |", "|---|---|---|---|---|---|"]
+              ""] + features_table(feats, ranked, "stereo")
+    return lines, rows
+
+
+def features_table(feats: dict, ranked: list[str], maps: str) -> list[str]:
+    """The features stage's weights, layer, map shape (of `maps`: what the two slots hold), precision and rate."""
+    lines = [f"| backbone | weights | layer | feature map ({maps}) | precision | images / s |", "|---|---|---|---|---|---|"]
     for b in ranked:
         f = feats[b]
         lines.append(f"| {b} | {f['weights']} | {f['layer']} | {' x '.join(map(str, f['feature_shape']))} | "
                      f"{f['precision']}{' compiled' if f['compiled'] else ''} | {f['images_per_second']:.1f} |")
-    return lines, rows
+    return lines + [""]
 
 
 def cobot_sets_figure(task: str, metrics: dict, path: Path) -> None:
@@ -243,8 +260,9 @@ def _distractors_sentence(demos: dict) -> str:
     return f" Distractor boxes per scene: {shares}."
 
 
-def cobot_scenes(look) -> dict[str, str]:
-    """What each cobot variant's scenes hold, the harder one's from the cobot_grasp_hard.look params of the run."""
+def cobot_scenes(look, objects: tuple[int, int]) -> dict[str, str]:
+    """What each cobot variant's scenes hold: objects per scene (fewest, most) as the trials had them, the harder
+    variant's look from the cobot_grasp_hard.look params of the run."""
     nuisances = [text for on, text in (
         (look.texture, "on a table patterned with checks, stripes or blotches"),
         (look.lighting, "in a random light (direction, colour, shares, shadows or not)"),
@@ -256,10 +274,10 @@ def cobot_scenes(look) -> dict[str, str]:
         (look.depth_noise > 0 or look.depth_dropout > 0,
          f"with depth noise ({1000 * look.depth_noise:g} mm sd) and {100 * look.depth_dropout:g} % of depth "
          f"pixels lost")) if on]
-    return {"cobot_grasp": "1-3 objects, random table colour",
+    return {"cobot_grasp": f"{objects[0]}-{objects[1]} objects, random table colour",
             "cobot_grasp_hard": "the same objects where cobot_grasp's scene of the same seed has them, "
                                 + ", ".join(nuisances or ["with every nuisance turned off"])
-                                + "; the same demos, training budget and trial seeds"}
+                                + "; demos of the same seeds in this look, the same training budget and trial seeds"}
 
 
 def cobot_section(task: str, metrics: dict, scenes: str, decimals: int) -> tuple[list[str], list[dict]]:
@@ -330,20 +348,14 @@ def cobot_section(task: str, metrics: dict, scenes: str, decimals: int) -> tuple
         lines.append(f"| {b} | " + " | ".join(_pct(t["by_head"][h]["train_success_rate"], decimals) for h in variants)
                      + f" | {t['final_loss']:.2e} | {t['forward_seconds']:.4f} / {t['backward_seconds']:.4f}; "
                      f"{trunk:.3f} | {t['seconds']:.0f} | "
-                     + (f"{ref['forward_s']} / {ref['backward_s']}" if ref else "not tested") + " |")
+                     + (f"{ref['forward_s']:.3f} / {ref['backward_s']:.3f}" if ref else "not tested") + " |")
     lines += ["", f"![learning curves](figures/{task}_learning_curves.png)", ""]
 
     lines += ["### Data and features", "",
               f"Demonstrations: {demos['episodes']} scenes of the seen objects, each rendered once (RGB and depth) "
               f"and grasped once by an oracle at the true centre of an object, turned across its narrowest width: "
               f"{_pct(demos['expert_success_rate'], decimals)} lifted and held."
-              + _distractors_sentence(demos), "",
-              "| backbone | weights | layer | feature map (RGB + depth) | precision | images / s |",
-              "|---|---|---|---|---|---|"]
-    for b in ranked:
-        f = feats[b]
-        lines.append(f"| {b} | {f['weights']} | {f['layer']} | {' x '.join(map(str, f['feature_shape']))} | "
-                     f"{f['precision']}{' compiled' if f['compiled'] else ''} | {f['images_per_second']:.1f} |")
+              + _distractors_sentence(demos), ""] + features_table(feats, ranked, "RGB + depth")
     return lines, rows
 
 
@@ -353,6 +365,9 @@ def variants_lines(root: Path, plain: dict, hard: dict, decimals: int) -> tuple[
     ranked = ranked_by_success(hard["evaluate"])
     outcomes = {task: compare.outcomes(root, task, ranked, {b: m["evaluate"][b]["head"] for b in ranked})
                 for task, m in (("cobot_grasp", plain), ("cobot_grasp_hard", hard))}
+    for b in ranked:  # the same scenes in both variants, or the pairing means nothing
+        compare.check_same_trials({f"{task}-{b}": (task, compare.trials(root, task, b))
+                                   for task in ("cobot_grasp", "cobot_grasp_hard")})
     tests = [compare.mcnemar_exact(outcomes["cobot_grasp"][b], outcomes["cobot_grasp_hard"][b]) for b in ranked]
     adjusted = compare.holm([t["p"] for t in tests])
     lines = ["### Both variants: what the harder scenes cost each backbone", "",
@@ -418,7 +433,7 @@ def control_lines(task: str, ranked: list[str], pairs: list[dict], rates: dict, 
                 (above if rates[other] > rates[control] else below).append(other)
         same = [b for b in ranked if b != control and b not in above + below]
         text = (f"**What a CNN adds ({task}).** The {control} control, the same heads on the downsampled images "
-                f"with no CNN, reached {_pct(rates[control], decimals)} (number {ranked.index(control) + 1} of "
+                f"with no CNN, reached {_pct(rates[control], decimals)} (rank {shared_ranks(rates)[control]} of "
                 f"{len(ranked)}). ")
         text += (f"Significantly above it: {', '.join(above)}. " if above else "No backbone is significantly above it. ")
         if below:
@@ -429,19 +444,28 @@ def control_lines(task: str, ranked: list[str], pairs: list[dict], rates: dict, 
     return lines
 
 
-def ranking_lines(ranked: list[str], paper_ranking: list[str], paper: str, random_weights: bool) -> list[str]:
-    """Our ranking beside the paper's, in a plain sentence on what differs."""
+def ranking_lines(ranked: list[str], rates: dict[str, float], paper_ranking: list[str], paper: str,
+                  random_weights: bool) -> list[str]:
+    """Our ranking beside the paper's, in a plain sentence on what differs ('=' where success ties)."""
     ours = [b for b in ranked if b in paper_ranking]
-    text = (f"Ranking here (the {', '.join(CONTROLS)} control included): {' > '.join(ranked)}. Of the backbones "
-            f"the paper compared, ours rank {' > '.join(ours)}; {paper} ranked them {' > '.join(paper_ranking)}: ")
+    text = (f"Ranking here (the {', '.join(CONTROLS)} control included): {order_text(ranked, rates)}. Of the "
+            f"backbones the paper compared, ours rank {order_text(ours, rates)}; {paper} ranked them "
+            f"{' > '.join(paper_ranking)}: ")
+    # Reversed: a pair the paper orders one way and our success strictly the other way (a tie reverses nothing).
+    reversed_pairs = [(a, b) for i, a in enumerate(paper_ranking) for b in paper_ranking[i + 1:] if rates[b] > rates[a]]
     if ours == paper_ranking:
         text += "the same order."
+    elif not reversed_pairs:
+        text += "the same order, but for ties."
     else:
-        text += (f"the order differs. The paper's best, {paper_ranking[0]}, is number {ranked.index(paper_ranking[0]) + 1} "
-                 f"of {len(ranked)} here; our best of its set is {ours[0]}.")
+        best = [b for b in ours if rates[b] == rates[ours[0]]]
+        text += (f"the order differs. The paper's best, {paper_ranking[0]}, is rank "
+                 f"{shared_ranks(rates)[paper_ranking[0]]} of {len(ranked)} here; our best of its set is "
+                 f"{' and '.join(best)}{' (tied)' if len(best) > 1 else ''}.")
     if random_weights:
-        text += (" These trunks had random weights (no ImageNet file in TORCH_HOME), so the ranking says how well "
-                 "each architecture's random features carry position, not what ImageNet pretraining adds.")
+        text += (" Some of these trunks had random weights (no ImageNet file in TORCH_HOME, or `weights: random`: "
+                 "see the weights column), so for them the ranking says how well each architecture's random "
+                 "features carry position, not what ImageNet pretraining adds.")
     return [text, ""]
 
 
@@ -461,7 +485,7 @@ def cost_figure(tasks: dict[str, dict], path: Path) -> None:
         ax.set_xlabel("feature extraction, images / s (log scale)")
         ax.set_title(task)
     axes[0].set_ylabel("success (%, 95 % Wilson interval)")
-    fig.suptitle("Success against feature cost, same machine and precision settings")
+    fig.suptitle("Success against feature cost, all on one machine (precision as in the report's tables)")
     save_figure(fig, path)
 
 
@@ -513,13 +537,13 @@ def comparison_section(tasks: dict[str, dict], decimals: int) -> tuple[list[str]
     for task, metrics in tasks.items():
         ev = metrics["evaluate"]
         # ties share the better rank
-        ranks[task] = {b: 1 + sum(ev[o]["success_rate"] > ev[b]["success_rate"] for o in ev) for b in ev}
+        ranks[task] = shared_ranks({b: ev[b]["success_rate"] for b in ev})
     mean_rank = {b: sum(r[b] for r in ranks.values()) / len(ranks) for b in ranks["guide_pick"]}
     order = sorted(mean_rank, key=lambda b: (mean_rank[b], ranks["guide_pick"][b]))
     lines = ["## Backbone comparison across the tasks", "",
              "The same frozen trunks, seeds, data and training budget on every task; each task's own evaluated "
-             "head. cobot_grasp_hard is cobot_grasp in harder scenes (patterned table, light, distractors, depth "
-             "noise). Rank 1 is the best success within the task. Images / s: the features stage's extraction rate "
+             "head. cobot_grasp_hard is cobot_grasp in harder scenes (its section below says how). Rank 1 is the "
+             "best success within the task; ties share a rank. Images / s: the features stage's extraction rate "
              "on this machine. Paper columns: the backbones each paper compared (real robot, ImageNet weights).", "",
              "| backbone | weights | precision | "
              + " | ".join(f"{t} {'seen / unseen | ' if t != 'guide_pick' else ''}success | rank" for t in tasks)
@@ -555,10 +579,11 @@ def strips_lines(root: Path, task: str, backbone: str, figures: Path) -> list[st
         return []
     name = f"{task}_observations"
     strips_figure(task, backbone, observed, figures / f"{name}.png")
-    trials = "; ".join(f"trial {strip.trial}: {strip.outcome}" for strip, _ in observed.values())
     which = "longest" if task == "guide_pick" else "first"
-    return [f"What the best backbone's policy ({backbone}, evaluated head) saw and did, in the {which} successful "
-            f"and the {which} failed trial ({trials}):", "", f"![observations](figures/{name}.png)", ""]
+    shown = " and ".join(f"the {which} {'successful' if kind == 'success' else 'failed'} trial (trial {strip.trial}: "
+                         f"{strip.outcome})" for kind, (strip, _) in observed.items())
+    return [f"What the best backbone's policy ({backbone}, evaluated head) saw and did, in {shown}:", "",
+            f"![observations](figures/{name}.png)", ""]
 
 
 def task_comparison(root: Path, task: str, evaluate: dict, head_key: str, paper_ranking: list[str], paper: str,
@@ -569,8 +594,9 @@ def task_comparison(root: Path, task: str, evaluate: dict, head_key: str, paper_
     pairs = compare.pairwise(compare.outcomes(root, task, ranked, {b: evaluate[b][head_key] for b in ranked}))
     store.write_csv(plots / f"{task}_pairwise.csv", pairs)
     lines = significance_lines(task, ranked, pairs, settings.decimals)
-    lines += control_lines(task, ranked, pairs, {b: evaluate[b]["success_rate"] for b in ranked}, settings.decimals)
-    return lines + ranking_lines(ranked, paper_ranking, paper, random_weights), ranked
+    rates = {b: evaluate[b]["success_rate"] for b in ranked}
+    lines += control_lines(task, ranked, pairs, rates, settings.decimals)
+    return lines + ranking_lines(ranked, rates, paper_ranking, paper, random_weights), ranked
 
 
 def write(root: Path, settings, profile: str, look) -> None:
@@ -596,7 +622,10 @@ def write(root: Path, settings, profile: str, look) -> None:
                             "![guiding confusion](figures/guide_pick_confusion.png)", ""]
     guide_lines += strips_lines(root, "guide_pick", ranked[0], figures)
 
-    cobot_lines, scenes = [], cobot_scenes(look)
+    import pandas as pd
+
+    counts = pd.read_csv(root / "reports" / "plots" / "evaluate" / f"cobot_grasp-{BACKBONES[0]}.csv")["objects"]
+    cobot_lines, scenes = [], cobot_scenes(look, (int(counts.min()), int(counts.max())))
     for task, metrics in (("cobot_grasp", cobot), ("cobot_grasp_hard", hard)):
         lines, rows = cobot_section(task, metrics, scenes[task], settings.decimals)
         cobot_sets_figure(task, metrics, figures / f"{task}_seen_unseen.png")

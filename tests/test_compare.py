@@ -51,3 +51,11 @@ def test_outcomes_are_matched_by_trial_and_refuse_different_trials(tmp_path):
         compare.outcomes(tmp_path, "guide_pick", ["a"], {"a": "paper"})
     with pytest.raises(DataError, match="is missing"):
         compare.outcomes(tmp_path, "guide_pick", ["d"], {"d": "projection"})
+    _write(plots / "guide_pick-e.csv", [])
+    with pytest.raises(DataError, match="has no trials"):
+        compare.outcomes(tmp_path, "guide_pick", ["e"], {"e": "projection"})
+
+
+def test_a_paired_test_refuses_outcomes_of_different_lengths():
+    with pytest.raises(DataError, match="the same trials"):
+        compare.mcnemar_exact([True, False, True], [True, False])
