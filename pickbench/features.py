@@ -47,10 +47,12 @@ class PairEncoder:
         self.mean, self.scale = stats[0].view(1, -1, 1, 1), stats[1].view(1, -1, 1, 1)
 
     def __call__(self, pairs: np.ndarray) -> torch.Tensor:
+        """float32 maps rounded through float16, the precision the features stage stores: in closed loop the
+        heads see exactly the values they were trained on (the stored features are unchanged by it)."""
         n = len(pairs)
         maps = self.trunk(pairs.reshape(2 * n, *pairs.shape[2:]))
         maps = maps.reshape(n, 2 * maps.shape[1], *maps.shape[2:])
-        return (maps - self.mean) * self.scale
+        return ((maps - self.mean) * self.scale).to(torch.float16).float()
 
 
 def encode_half(encoder: PairEncoder, pairs: np.ndarray, batch_size: int) -> torch.Tensor:

@@ -2,8 +2,9 @@
 
 Trials run in a pool of worker processes, each with its own scene, trunk and policy. Each trial draws from its
 own generator (seeded by evaluate.seed and its index) and every worker runs its trunk on one thread, so results
-do not depend on the order or the number of processes. At the stop pose every picking head is tried on the
-trial rebuilt for it (the same draws, the same motions), so the heads are compared on identical trials.
+do not depend on the order or the number of processes. At the stop pose the first picking head picks in the
+driven scene and every other head on the trial rebuilt for it (the same draws, the same motions, checked to
+reach the same stop pose), so the heads are compared on identical trials.
 """
 from __future__ import annotations
 

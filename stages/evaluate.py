@@ -9,7 +9,8 @@ from stages._main import run
 
 
 def _trunk(backbone: str, params, checkpoint: dict) -> Trunk:
-    """The trunk the features stage used (its batch too), checked against the one the model was trained on."""
+    """The trunk the features stage used (its params and batch), checked against the one the model was trained
+    on: cobot_grasp encodes with it; guide_pick's workers build their own from the same params at batch 2."""
     f = params.features
     trunk = features_trunk(backbone, params.backbones[backbone].weights, f, params.seed)
     if (trunk.fingerprint, trunk.precision, f.layer) != (checkpoint["fingerprint"], checkpoint["precision"],

@@ -97,3 +97,5 @@ def test_features_encoded_a_batch_of_pairs_at_a_time_equal_the_whole_shard_at_on
     encoder = PairEncoder(trunk, pair_stats(trunk, pairs[:4]), batch_size=4)
     half = encode_half(encoder, pairs, batch_size=4)  # chunks of 4 pairs: 8 images, two whole batches
     assert half.dtype == torch.float16 and torch.equal(half, encoder(pairs).to(torch.float16))
+    # What the evaluate stage's encoder gives the heads is what they were trained on, to the bit.
+    assert encoder(pairs[:4]).dtype == torch.float32 and torch.equal(encoder(pairs[:4]), half[:4].float())
