@@ -3,7 +3,8 @@
 Every backbone of a task is evaluated on the same trials (the same seeds), so two backbones' results are paired
 binary outcomes. Only the discordant trials (one backbone succeeded, the other failed) carry information about
 the difference; McNemar's exact test asks whether they split evenly. With eight backbones (the pixels control
-among them) there are 28 pairs per task, so the p-values are corrected for multiple comparisons by Holm's step-down method.
+among them) there are 28 pairs per task, so the p-values are corrected for multiple comparisons by Holm's
+step-down method.
 """
 from __future__ import annotations
 
