@@ -40,30 +40,24 @@ def trials(root: Path, task: str, backbone: str):
     return table
 
 
-def check_same_trials(tables: dict[str, tuple[str, object]]) -> None:
-    """Stop unless every run (label -> (task, its trials table)) ran the same trials: same ids, same scenes."""
-    reference = None
-    for label, (task, table) in tables.items():
+def outcomes(root: Path, runs: dict[str, tuple[str, str, str]]) -> dict[str, list[bool]]:
+    """Per run (label -> (task, backbone, evaluated head)), success of each trial of its evaluation, in trial
+    order; stops unless every run ran the same trials (same ids, same scenes), or the pairing means nothing."""
+    out, reference = {}, None
+    for label, (task, backbone, head) in runs.items():
         spec = TRIALS[FAMILY[task]]
+        table = trials(root, task, backbone)
         scene = table[[spec["trial"], *spec["scene"]]]
         if reference is None:
             reference = (label, scene)
         elif not scene.equals(reference[1]):
             raise DataError(f"{label} and {reference[0]} were evaluated on different trials, so they cannot be "
                             f"compared trial by trial; rerun both evaluate stages with the same evaluate params")
-
-
-def outcomes(root: Path, task: str, backbones, heads: dict) -> dict[str, list[bool]]:
-    """Per backbone, success of each trial of its evaluation (heads: backbone -> evaluated head), in trial order;
-    stops unless every backbone ran the same trials."""
-    tables = {b: trials(root, task, b) for b in backbones}
-    check_same_trials({f"{task}-{b}": (task, table) for b, table in tables.items()})
-    out = {}
-    for b, table in tables.items():
-        column = TRIALS[FAMILY[task]]["outcome"](heads[b])
+        column = spec["outcome"](head)
         if column not in table:
-            raise DataError(f"{task}-{b}'s per-trial table has no column {column!r}; rerun evaluate@{task}-{b}")
-        out[b] = (table[column] == "success").tolist()
+            raise DataError(f"{task}-{backbone}'s per-trial table has no column {column!r}; rerun "
+                            f"evaluate@{task}-{backbone}")
+        out[label] = (table[column] == "success").tolist()
     return out
 
 

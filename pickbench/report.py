@@ -363,12 +363,10 @@ def variants_lines(root: Path, plain: dict, hard: dict, decimals: int) -> tuple[
     """Each backbone in both cobot_grasp variants, on trials with the same objects: the change in success and
     whether it is real (exact McNemar, Holm-corrected over the backbones)."""
     ranked = ranked_by_success(hard["evaluate"])
-    outcomes = {task: compare.outcomes(root, task, ranked, {b: m["evaluate"][b]["head"] for b in ranked})
-                for task, m in (("cobot_grasp", plain), ("cobot_grasp_hard", hard))}
-    for b in ranked:  # the same scenes in both variants, or the pairing means nothing
-        compare.check_same_trials({f"{task}-{b}": (task, compare.trials(root, task, b))
-                                   for task in ("cobot_grasp", "cobot_grasp_hard")})
-    tests = [compare.mcnemar_exact(outcomes["cobot_grasp"][b], outcomes["cobot_grasp_hard"][b]) for b in ranked]
+    # Every backbone of both variants on the same scenes (checked), so each backbone's two runs pair up.
+    outcomes = compare.outcomes(root, {f"{task}-{b}": (task, b, m["evaluate"][b]["head"])
+                                       for task, m in (("cobot_grasp", plain), ("cobot_grasp_hard", hard)) for b in ranked})
+    tests = [compare.mcnemar_exact(outcomes[f"cobot_grasp-{b}"], outcomes[f"cobot_grasp_hard-{b}"]) for b in ranked]
     adjusted = compare.holm([t["p"] for t in tests])
     lines = ["### Both variants: what the harder scenes cost each backbone", "",
              "The same trial seeds in both variants, so the same objects in the same places: each backbone's two "
@@ -591,7 +589,7 @@ def task_comparison(root: Path, task: str, evaluate: dict, head_key: str, paper_
     """A task's backbones ranked, every two compared on the same trials (written to <task>_pairwise.csv), and
     the lines on which gaps are real, what a CNN adds and the ranking beside the paper's; (lines, ranked)."""
     ranked = ranked_by_success(evaluate)
-    pairs = compare.pairwise(compare.outcomes(root, task, ranked, {b: evaluate[b][head_key] for b in ranked}))
+    pairs = compare.pairwise(compare.outcomes(root, {b: (task, b, evaluate[b][head_key]) for b in ranked}))
     store.write_csv(plots / f"{task}_pairwise.csv", pairs)
     lines = significance_lines(task, ranked, pairs, settings.decimals)
     rates = {b: evaluate[b]["success_rate"] for b in ranked}
@@ -622,9 +620,7 @@ def write(root: Path, settings, profile: str, look) -> None:
                             "![guiding confusion](figures/guide_pick_confusion.png)", ""]
     guide_lines += strips_lines(root, "guide_pick", ranked[0], figures)
 
-    import pandas as pd
-
-    counts = pd.read_csv(root / "reports" / "plots" / "evaluate" / f"cobot_grasp-{BACKBONES[0]}.csv")["objects"]
+    counts = compare.trials(root, "cobot_grasp", BACKBONES[0])["objects"]
     cobot_lines, scenes = [], cobot_scenes(look, (int(counts.min()), int(counts.max())))
     for task, metrics in (("cobot_grasp", cobot), ("cobot_grasp_hard", hard)):
         lines, rows = cobot_section(task, metrics, scenes[task], settings.decimals)

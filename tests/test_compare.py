@@ -43,17 +43,18 @@ def test_outcomes_are_matched_by_trial_and_refuse_different_trials(tmp_path):
     _write(plots / "guide_pick-a.csv", [(1, 1.0, "duck", 3.0, "dropped"), (0, 0.5, "cube", 1.0, "success")])
     _write(plots / "guide_pick-b.csv", [(0, 0.5, "cube", 1.0, "lost_view"), (1, 1.0, "duck", 3.0, "success")])
     heads = {"a": "projection", "b": "projection", "c": "projection"}
-    assert compare.outcomes(tmp_path, "guide_pick", ["a", "b"], heads) == {"a": [True, False], "b": [False, True]}
+    runs = {b: ("guide_pick", b, heads[b]) for b in ("a", "b")}
+    assert compare.outcomes(tmp_path, runs) == {"a": [True, False], "b": [False, True]}
     _write(plots / "guide_pick-c.csv", [(0, 0.5, "duck", 1.0, "success"), (1, 1.0, "duck", 3.0, "success")])
     with pytest.raises(DataError, match="different trials"):
-        compare.outcomes(tmp_path, "guide_pick", ["a", "c"], heads)
+        compare.outcomes(tmp_path, {b: ("guide_pick", b, heads[b]) for b in ("a", "c")})
     with pytest.raises(DataError, match="no column 'outcome_paper'"):
-        compare.outcomes(tmp_path, "guide_pick", ["a"], {"a": "paper"})
+        compare.outcomes(tmp_path, {"a": ("guide_pick", "a", "paper")})
     with pytest.raises(DataError, match="is missing"):
-        compare.outcomes(tmp_path, "guide_pick", ["d"], {"d": "projection"})
+        compare.outcomes(tmp_path, {"d": ("guide_pick", "d", "projection")})
     _write(plots / "guide_pick-e.csv", [])
     with pytest.raises(DataError, match="has no trials"):
-        compare.outcomes(tmp_path, "guide_pick", ["e"], {"e": "projection"})
+        compare.outcomes(tmp_path, {"e": ("guide_pick", "e", "projection")})
 
 
 def test_a_paired_test_refuses_outcomes_of_different_lengths():
