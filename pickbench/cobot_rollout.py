@@ -39,15 +39,22 @@ def summary(outcomes: list[str], sets: list[str], names: list[str]) -> dict:
             "by_object": by_object}
 
 
+def scene_jobs(world: CobotWorld, settings, seed: int) -> tuple[list[tuple], list[str]]:
+    """The evaluation's scenes, as render and grasp jobs, and the object set of each: settings.seen_episodes of
+    the seen set, then settings.unseen_episodes of the unseen set. The unseen scenes are seeded apart from the
+    seen ones, so that changing how many seen scenes run leaves every unseen scene as it was."""
+    jobs = ([(seed, STAGE, i, world.seen) for i in range(settings.seen_episodes)]
+            + [(seed, f"{STAGE}-unseen", i, world.unseen) for i in range(settings.unseen_episodes)])
+    return jobs, ["seen"] * settings.seen_episodes + ["unseen"] * settings.unseen_episodes
+
+
 def evaluate(world: CobotWorld, encoder: PairEncoder, heads: dict, checkpoint: dict, settings, seed: int,
              primary: str) -> tuple[dict, list[dict], dict]:
     """settings.seen_episodes scenes of the seen set and settings.unseen_episodes of the unseen set; every head
     in `heads` ({variant: QMapHead}, primary first) grasps each. Returns (metrics, per-episode rows, the
     observation strips of the primary head's first success and first failure)."""
     start = time.perf_counter()
-    jobs = ([(seed, STAGE, i, world.seen) for i in range(settings.seen_episodes)]
-            + [(seed, STAGE, settings.seen_episodes + i, world.unseen) for i in range(settings.unseen_episodes)])
-    sets = ["seen"] * settings.seen_episodes + ["unseen"] * settings.unseen_episodes
+    jobs, sets = scene_jobs(world, settings, seed)
     xs, ys = np.asarray(checkpoint["cells_x"]), np.asarray(checkpoint["cells_y"])
     with pool(world, settings.workers) as workers:
         scenes = list(tqdm(workers.imap(render_job, jobs), total=len(jobs), desc="evaluate cobot_grasp: render",

@@ -10,6 +10,7 @@ import torch
 import yaml
 
 from pickbench import config
+from pickbench.cobot_rollout import scene_jobs
 from pickbench.heads import QMapHead
 from pickbench.learn import qlearning
 from pickbench.sim import cobot_grasp
@@ -79,6 +80,14 @@ def test_the_same_seed_rebuilds_the_same_scene_and_images(scene):
     assert np.array_equal(a["centres"], b["centres"]) and a["names"] == b["names"]
     assert np.array_equal(rgb_a, rgb_b) and np.array_equal(depth_a, depth_b)
     assert depth_a.dtype == np.uint8 and 0 < depth_a.mean() < 255
+
+
+def test_the_unseen_scenes_do_not_move_when_the_seen_count_changes(world):
+    few, few_sets = scene_jobs(world, SimpleNamespace(seen_episodes=3, unseen_episodes=4), 0)
+    many, many_sets = scene_jobs(world, SimpleNamespace(seen_episodes=5, unseen_episodes=4), 0)
+    assert few_sets == ["seen"] * 3 + ["unseen"] * 4 and many_sets == ["seen"] * 5 + ["unseen"] * 4
+    assert few[3:] == many[5:] and few[:3] == many[:3]
+    assert len({job[:3] for job in many}) == len(many)  # no two scenes share a seed
 
 
 def test_reward_is_eq3_within_2_cm_and_zero_beyond():
