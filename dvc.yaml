@@ -1,6 +1,10 @@
 # The pipeline, in the order data flows: demos -> features -> train -> evaluate -> report.
-# Each stage lists only the params it reads, so a change reruns only its branch. The task-backbone pairs
-# and each task's own code are the vars below; adding a backbone to a task is one entry in `pairs`.
+# Each stage lists only the params it reads and exactly the code it imports (tests/test_dvc_deps.py), so a change
+# reruns only its branch. The task-backbone pairs and each task's own code are the vars below; adding a backbone
+# to a task is one entry in `pairs`. A task's code, one file per slot: demos_code records its demos, sim is its
+# world and sim_part the one sim module only that world uses, learn trains its heads, policy acts with them,
+# rollout evaluates, pool is where the evaluation's worker processes live (guide_pick's rollout holds its own:
+# DVC accepts a file listed twice).
 vars:
   - tasks:
       guide_pick:
@@ -8,9 +12,11 @@ vars:
         family: guide_pick
         demos_code: pickbench/demos.py
         sim: pickbench/sim/guide_pick.py
+        sim_part: pickbench/sim/mobile.py
         learn: pickbench/learn/imitation.py
-        rollout: pickbench/rollout.py
         policy: pickbench/policy.py
+        rollout: pickbench/rollout.py
+        pool: pickbench/rollout.py
         x: epoch
         y: held_out_loss
       cobot_grasp:
@@ -18,9 +24,11 @@ vars:
         family: cobot_grasp
         demos_code: pickbench/cobot_scenes.py
         sim: pickbench/sim/cobot_grasp.py
+        sim_part: pickbench/sim/appearance.py
         learn: pickbench/learn/qlearning.py
+        policy: pickbench/cobot_policy.py
         rollout: pickbench/cobot_rollout.py
-        policy: pickbench/cobot_scenes.py
+        pool: pickbench/cobot_scenes.py
         x: episode
         y: accuracy
       cobot_grasp_hard:
@@ -28,36 +36,38 @@ vars:
         family: cobot_grasp
         demos_code: pickbench/cobot_scenes.py
         sim: pickbench/sim/cobot_grasp.py
+        sim_part: pickbench/sim/appearance.py
         learn: pickbench/learn/qlearning.py
+        policy: pickbench/cobot_policy.py
         rollout: pickbench/cobot_rollout.py
-        policy: pickbench/cobot_scenes.py
+        pool: pickbench/cobot_scenes.py
         x: episode
         y: accuracy
   - pairs:
-      guide_pick-resnet50: {task: guide_pick, family: guide_pick, backbone: resnet50, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
-      guide_pick-vgg16: {task: guide_pick, family: guide_pick, backbone: vgg16, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
-      guide_pick-vgg19: {task: guide_pick, family: guide_pick, backbone: vgg19, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
-      guide_pick-densenet121: {task: guide_pick, family: guide_pick, backbone: densenet121, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
-      guide_pick-resnext50_32x4d: {task: guide_pick, family: guide_pick, backbone: resnext50_32x4d, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
-      guide_pick-mobilenet_v2: {task: guide_pick, family: guide_pick, backbone: mobilenet_v2, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
-      guide_pick-mnasnet1_0: {task: guide_pick, family: guide_pick, backbone: mnasnet1_0, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
-      guide_pick-pixels: {task: guide_pick, family: guide_pick, backbone: pixels, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, learn: pickbench/learn/imitation.py, rollout: pickbench/rollout.py, policy: pickbench/policy.py, x: epoch, y: held_out_loss}
-      cobot_grasp-resnet50: {task: cobot_grasp, family: cobot_grasp, backbone: resnet50, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp-vgg16: {task: cobot_grasp, family: cobot_grasp, backbone: vgg16, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp-vgg19: {task: cobot_grasp, family: cobot_grasp, backbone: vgg19, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp-densenet121: {task: cobot_grasp, family: cobot_grasp, backbone: densenet121, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp-resnext50_32x4d: {task: cobot_grasp, family: cobot_grasp, backbone: resnext50_32x4d, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp-mobilenet_v2: {task: cobot_grasp, family: cobot_grasp, backbone: mobilenet_v2, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp-mnasnet1_0: {task: cobot_grasp, family: cobot_grasp, backbone: mnasnet1_0, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp-pixels: {task: cobot_grasp, family: cobot_grasp, backbone: pixels, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp_hard-resnet50: {task: cobot_grasp_hard, family: cobot_grasp, backbone: resnet50, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp_hard-vgg16: {task: cobot_grasp_hard, family: cobot_grasp, backbone: vgg16, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp_hard-vgg19: {task: cobot_grasp_hard, family: cobot_grasp, backbone: vgg19, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp_hard-densenet121: {task: cobot_grasp_hard, family: cobot_grasp, backbone: densenet121, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp_hard-resnext50_32x4d: {task: cobot_grasp_hard, family: cobot_grasp, backbone: resnext50_32x4d, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp_hard-mobilenet_v2: {task: cobot_grasp_hard, family: cobot_grasp, backbone: mobilenet_v2, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp_hard-mnasnet1_0: {task: cobot_grasp_hard, family: cobot_grasp, backbone: mnasnet1_0, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp_hard-pixels: {task: cobot_grasp_hard, family: cobot_grasp, backbone: pixels, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, learn: pickbench/learn/qlearning.py, rollout: pickbench/cobot_rollout.py, policy: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      guide_pick-resnet50: {task: guide_pick, family: guide_pick, backbone: resnet50, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, sim_part: pickbench/sim/mobile.py, learn: pickbench/learn/imitation.py, policy: pickbench/policy.py, rollout: pickbench/rollout.py, pool: pickbench/rollout.py, x: epoch, y: held_out_loss}
+      guide_pick-vgg16: {task: guide_pick, family: guide_pick, backbone: vgg16, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, sim_part: pickbench/sim/mobile.py, learn: pickbench/learn/imitation.py, policy: pickbench/policy.py, rollout: pickbench/rollout.py, pool: pickbench/rollout.py, x: epoch, y: held_out_loss}
+      guide_pick-vgg19: {task: guide_pick, family: guide_pick, backbone: vgg19, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, sim_part: pickbench/sim/mobile.py, learn: pickbench/learn/imitation.py, policy: pickbench/policy.py, rollout: pickbench/rollout.py, pool: pickbench/rollout.py, x: epoch, y: held_out_loss}
+      guide_pick-densenet121: {task: guide_pick, family: guide_pick, backbone: densenet121, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, sim_part: pickbench/sim/mobile.py, learn: pickbench/learn/imitation.py, policy: pickbench/policy.py, rollout: pickbench/rollout.py, pool: pickbench/rollout.py, x: epoch, y: held_out_loss}
+      guide_pick-resnext50_32x4d: {task: guide_pick, family: guide_pick, backbone: resnext50_32x4d, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, sim_part: pickbench/sim/mobile.py, learn: pickbench/learn/imitation.py, policy: pickbench/policy.py, rollout: pickbench/rollout.py, pool: pickbench/rollout.py, x: epoch, y: held_out_loss}
+      guide_pick-mobilenet_v2: {task: guide_pick, family: guide_pick, backbone: mobilenet_v2, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, sim_part: pickbench/sim/mobile.py, learn: pickbench/learn/imitation.py, policy: pickbench/policy.py, rollout: pickbench/rollout.py, pool: pickbench/rollout.py, x: epoch, y: held_out_loss}
+      guide_pick-mnasnet1_0: {task: guide_pick, family: guide_pick, backbone: mnasnet1_0, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, sim_part: pickbench/sim/mobile.py, learn: pickbench/learn/imitation.py, policy: pickbench/policy.py, rollout: pickbench/rollout.py, pool: pickbench/rollout.py, x: epoch, y: held_out_loss}
+      guide_pick-pixels: {task: guide_pick, family: guide_pick, backbone: pixels, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, sim_part: pickbench/sim/mobile.py, learn: pickbench/learn/imitation.py, policy: pickbench/policy.py, rollout: pickbench/rollout.py, pool: pickbench/rollout.py, x: epoch, y: held_out_loss}
+      cobot_grasp-resnet50: {task: cobot_grasp, family: cobot_grasp, backbone: resnet50, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp-vgg16: {task: cobot_grasp, family: cobot_grasp, backbone: vgg16, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp-vgg19: {task: cobot_grasp, family: cobot_grasp, backbone: vgg19, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp-densenet121: {task: cobot_grasp, family: cobot_grasp, backbone: densenet121, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp-resnext50_32x4d: {task: cobot_grasp, family: cobot_grasp, backbone: resnext50_32x4d, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp-mobilenet_v2: {task: cobot_grasp, family: cobot_grasp, backbone: mobilenet_v2, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp-mnasnet1_0: {task: cobot_grasp, family: cobot_grasp, backbone: mnasnet1_0, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp-pixels: {task: cobot_grasp, family: cobot_grasp, backbone: pixels, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp_hard-resnet50: {task: cobot_grasp_hard, family: cobot_grasp, backbone: resnet50, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp_hard-vgg16: {task: cobot_grasp_hard, family: cobot_grasp, backbone: vgg16, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp_hard-vgg19: {task: cobot_grasp_hard, family: cobot_grasp, backbone: vgg19, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp_hard-densenet121: {task: cobot_grasp_hard, family: cobot_grasp, backbone: densenet121, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp_hard-resnext50_32x4d: {task: cobot_grasp_hard, family: cobot_grasp, backbone: resnext50_32x4d, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp_hard-mobilenet_v2: {task: cobot_grasp_hard, family: cobot_grasp, backbone: mobilenet_v2, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp_hard-mnasnet1_0: {task: cobot_grasp_hard, family: cobot_grasp, backbone: mnasnet1_0, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      cobot_grasp_hard-pixels: {task: cobot_grasp_hard, family: cobot_grasp, backbone: pixels, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
 
 stages:
   demos:
@@ -68,15 +78,15 @@ stages:
       - stages/demos.py
       - ${item.demos_code}
       - ${item.sim}
+      - ${item.sim_part}
       - pickbench/sim/world.py
       - pickbench/sim/xarm.py
       - pickbench/sim/camera.py
       - pickbench/sim/objects.py
       - pickbench/sim/experts.py
-      - pickbench/sim/mobile.py
-      - pickbench/sim/appearance.py
       - stages/_main.py
       - pickbench/config.py
+      - pickbench/errors.py
       - pickbench/seeding.py
       - pickbench/store.py
       params:
@@ -97,8 +107,11 @@ stages:
       - stages/features.py
       - pickbench/features.py
       - pickbench/backbones.py
+      - pickbench/sim/objects.py
+      - pickbench/sim/world.py
       - stages/_main.py
       - pickbench/config.py
+      - pickbench/errors.py
       - pickbench/seeding.py
       - pickbench/store.py
       - data/demos/${item.task}
@@ -119,19 +132,19 @@ stages:
       deps:
       - stages/train.py
       - ${item.learn}
+      - ${item.policy}
       - pickbench/learn/loop.py
       - pickbench/heads.py
-      - ${item.policy}
       - ${item.sim}
+      - ${item.sim_part}
       - pickbench/sim/world.py
       - pickbench/sim/xarm.py
       - pickbench/sim/camera.py
       - pickbench/sim/objects.py
       - pickbench/sim/experts.py
-      - pickbench/sim/mobile.py
-      - pickbench/sim/appearance.py
       - stages/_main.py
       - pickbench/config.py
+      - pickbench/errors.py
       - pickbench/seeding.py
       - pickbench/store.py
       - data/demos/${item.task}
@@ -158,23 +171,23 @@ stages:
       deps:
       - stages/evaluate.py
       - ${item.rollout}
+      - ${item.pool}
       - ${item.policy}
-      - ${item.learn}
       - pickbench/heads.py
       - pickbench/features.py
       - pickbench/backbones.py
       - pickbench/stats.py
       - pickbench/strips.py
       - ${item.sim}
+      - ${item.sim_part}
       - pickbench/sim/world.py
       - pickbench/sim/xarm.py
       - pickbench/sim/camera.py
       - pickbench/sim/objects.py
       - pickbench/sim/experts.py
-      - pickbench/sim/mobile.py
-      - pickbench/sim/appearance.py
       - stages/_main.py
       - pickbench/config.py
+      - pickbench/errors.py
       - pickbench/seeding.py
       - pickbench/store.py
       - data/features/${item.task}/${item.backbone}/channel_stats.npy
@@ -202,11 +215,11 @@ stages:
       - pickbench/report.py
       - pickbench/compare.py
       - pickbench/strips.py
-      - pickbench/stats.py
-      - stages/_main.py
       - pickbench/config.py
-      - pickbench/seeding.py
+      - pickbench/errors.py
       - pickbench/store.py
+      - pickbench/sim/objects.py
+      - pickbench/sim/world.py
       # every pair's metrics, learning curves and per-trial outcomes (a folder dep follows every stage writing in it)
       - reports/metrics/demos
       - reports/metrics/features

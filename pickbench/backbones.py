@@ -18,7 +18,8 @@ import torch.nn.functional as F
 from torch import nn
 
 from pickbench import seeding
-from pickbench.config import BACKBONES, ParamsError
+from pickbench.config import BACKBONES
+from pickbench.errors import ParamsError
 
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)

@@ -41,6 +41,7 @@ from torch import nn
 
 from pickbench import config, seeding, store
 from pickbench.backbones import Trunk, cpu, cpu_has_bf16, features_trunk
+from pickbench.errors import DataError
 
 REPEATS = 3
 SIZE = 224  # the pipeline's camera size (params.yaml camera.size)
@@ -299,7 +300,7 @@ def precision_agreement(name: str, params, pairs: int = PRECISION_PAIRS, root: P
     from pickbench.backbones import REGISTRY
     from pickbench.features import PairEncoder, load_stats
     from pickbench.heads import SharedPart
-    from pickbench.learn import qlearning
+    from pickbench import cobot_policy
     from pickbench.policy import GuidePickPolicy
     from pickbench.sim import cobot_grasp, xarm
     from pickbench.sim.mobile import ARM_MOUNT
@@ -326,13 +327,13 @@ def precision_agreement(name: str, params, pairs: int = PRECISION_PAIRS, root: P
                 out["guide_pick_motion"] = float(np.mean(motion["bf16"] == motion["fp32"]))
             else:
                 world = cobot_grasp.world_settings(params.cobot_grasp)
-                head = qlearning.heads_from_checkpoint(checkpoint, world)[checkpoint["primary"]]
+                head = cobot_policy.heads_from_checkpoint(checkpoint, world)[checkpoint["primary"]]
                 xs, ys = np.asarray(checkpoint["cells_x"]), np.asarray(checkpoint["cells_y"])
                 yaws = np.asarray(checkpoint["yaws"][checkpoint["primary"]])
                 q = {p: head(m) for p, m in maps.items()}
-                cell = {p: qlearning.greedy(v) for p, v in q.items()}
-                grasp = {p: qlearning.choose(v, xs, ys, yaws) for p, v in q.items()}
-                near = np.hypot(*(grasp["bf16"][:, :2] - grasp["fp32"][:, :2]).T) <= qlearning.REWARD_RADIUS
+                cell = {p: cobot_policy.greedy(v) for p, v in q.items()}
+                grasp = {p: cobot_policy.choose(v, xs, ys, yaws) for p, v in q.items()}
+                near = np.hypot(*(grasp["bf16"][:, :2] - grasp["fp32"][:, :2]).T) <= config.REWARD_RADIUS
                 out["cobot_grasp_grasp"] = float(np.mean(near & (grasp["bf16"][:, 2] == grasp["fp32"][:, 2])))
                 out["cobot_grasp_cell"] = float(np.mean((cell["bf16"] == cell["fp32"]).all(axis=1)))
     return out
@@ -585,7 +586,7 @@ def record(path, run: dict) -> dict:
     path = Path(path)
     runs = store.read_json(path, "bench results") if path.exists() else {}
     if "machine" in runs or not all(isinstance(v, dict) and "machine" in v for v in runs.values()):
-        raise store.DataError(f"{path} is not a bench file of runs keyed by machine class; move it aside")
+        raise DataError(f"{path} is not a bench file of runs keyed by machine class; move it aside")
     runs[run["machine"]["class"]] = run
     store.write_json(path, runs)
     return runs

@@ -14,10 +14,10 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from pickbench import stats, store, strips
+from pickbench import stats, strips
+from pickbench.cobot_policy import choose
 from pickbench.cobot_scenes import grasp_job, pool, render_job
 from pickbench.features import PairEncoder
-from pickbench.learn.qlearning import choose
 from pickbench.sim.cobot_grasp import REASONS, CobotWorld
 
 STAGE = "evaluate"

@@ -13,7 +13,8 @@ import numpy as np
 from tqdm import tqdm
 
 from pickbench import seeding, store
-from pickbench.sim.cobot_grasp import MAX_OBJECTS, CobotScene, CobotWorld, GraspOutcome, oracle_yaw
+from pickbench.config import MAX_OBJECTS
+from pickbench.sim.cobot_grasp import CobotScene, CobotWorld, GraspOutcome, oracle_yaw
 
 TASK = "cobot_grasp"
 

@@ -13,7 +13,7 @@ from itertools import combinations
 from pathlib import Path
 
 from pickbench.config import FAMILY
-from pickbench.store import DataError
+from pickbench.errors import DataError
 
 ALPHA = 0.05  # family-wise error rate per task, after Holm's correction
 

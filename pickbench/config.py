@@ -14,7 +14,7 @@ from pathlib import Path
 
 import yaml
 
-from pickbench.sim.cobot_grasp import MAX_OBJECTS, REWARD_RADIUS
+from pickbench.errors import ParamsError
 from pickbench.sim.objects import CATALOGUE
 
 TASKS = ("guide_pick", "cobot_grasp", "cobot_grasp_hard")
@@ -26,11 +26,11 @@ CNN_BACKBONES = ("resnet50", "vgg16", "vgg19", "mobilenet_v2", "densenet121", "r
 CONTROLS = ("pixels",)
 BACKBONES = CNN_BACKBONES + CONTROLS
 OBJECTS = tuple(CATALOGUE)  # the objects the worlds can spawn
+# cobot_grasp's fixed limits, here rather than in the simulator so that checking params imports no task's code
+# (dvc.yaml lists what each stage imports).
+MAX_OBJECTS = 3  # arrays of a scene's objects are padded to this many
+REWARD_RADIUS = 0.02  # eq. 3 of paper 2: R = 1 / (d + 1) within 2 cm, else 0
 COBOT_VARIANTS = ("paper-fixed", "paper-rotation", "projection-fixed", "projection-rotation")  # mapping-action
-
-
-class ParamsError(ValueError):
-    """A params.yaml that cannot be used; the message says what is wrong and what would be valid."""
 
 
 def choice(*values, **kw):
@@ -55,7 +55,7 @@ class Camera:
 
 @dataclass(frozen=True)
 class Drift:
-    length: float = bounded(0.0, 1.0)  # relative sd of a step's length
+    length: float = bounded(0.0, 1.0)  # relative sd of a step's length (and of a turn's size)
     heading_deg: float = bounded(0.0, 90.0)  # sd of a step's direction
     yaw_deg: float = bounded(0.0, 90.0)  # sd of the heading change per step
 

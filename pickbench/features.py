@@ -19,7 +19,7 @@ from tqdm import tqdm
 
 from pickbench import store
 from pickbench.backbones import Trunk
-from pickbench.config import ParamsError
+from pickbench.errors import DataError, ParamsError
 
 STATS = "channel_stats.npy"
 
@@ -94,8 +94,8 @@ def extract(demos_dir, out_dir, trunk: Trunk, batch_size: int, scale_images: int
             compute += time.perf_counter() - t0
             images += 2 * len(pairs)
             if not torch.isfinite(half).all():
-                raise store.DataError(f"{trunk.name}: features overflow float16 after scaling; raise "
-                                      f"features.scale_images (now {scale_images}) for steadier channel statistics")
+                raise DataError(f"{trunk.name}: features overflow float16 after scaling; raise "
+                                f"features.scale_images (now {scale_images}) for steadier channel statistics")
             writer.write({"features": half.numpy()})
             bar.update(len(pairs))
         out = writer.close()
@@ -119,12 +119,12 @@ def load_stats(features_dir, channels: int) -> np.ndarray:
     """The (2, 2 * channels) statistics a features stage stored for a trunk of `channels` channels."""
     path = Path(features_dir) / STATS
     if not path.exists():
-        raise store.DataError(f"{path} is missing; rerun the features stage")
+        raise DataError(f"{path} is missing; rerun the features stage")
     try:
         stats = np.load(path)
     except ValueError as error:
-        raise store.DataError(f"{path} is corrupt ({error}); rerun the features stage") from None
+        raise DataError(f"{path} is corrupt ({error}); rerun the features stage") from None
     if stats.shape != (2, 2 * channels) or not np.isfinite(stats).all():
-        raise store.DataError(f"{path} holds {stats.shape} values, the trunk has 2 x {channels} channels (or they are "
-                              f"not finite); rerun the features stage")
+        raise DataError(f"{path} holds {stats.shape} values, the trunk has 2 x {channels} channels (or they are "
+                        f"not finite); rerun the features stage")
     return stats

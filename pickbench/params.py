@@ -11,6 +11,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from pickbench.errors import ParamsError
+
 
 def profiles(root: Path) -> list[str]:
     return sorted(p.stem for p in (root / "conf" / "profile").glob("*.yaml"))
@@ -26,7 +28,7 @@ def compose(root: Path, overrides: list[str], output: Path) -> None:
     for override in overrides:
         key, _, value = override.partition("=")
         if key == "profile" and value not in profiles(root):
-            raise config.ParamsError(f"unknown profile {value!r}; valid profiles: {', '.join(profiles(root))}")
+            raise ParamsError(f"unknown profile {value!r}; valid profiles: {', '.join(profiles(root))}")
     output.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=output.parent, prefix=".params-") as tmp:
         composed = Path(tmp) / output.name
@@ -34,14 +36,12 @@ def compose(root: Path, overrides: list[str], output: Path) -> None:
             compose_and_dump(composed, str((root / "conf").resolve()), None, "config", str(root), overrides)
         except (HydraException, OmegaConfBaseException) as error:
             first = str(error).strip().splitlines()[0]
-            raise config.ParamsError(f"the overrides {' '.join(overrides)} do not compose: {first}") from None
+            raise ParamsError(f"the overrides {' '.join(overrides)} do not compose: {first}") from None
         config.load(list(config.SECTIONS), composed, backbones=config.BACKBONES)
         composed.replace(output)
 
 
 def main(argv: list[str]) -> None:
-    from pickbench.config import ParamsError
-
     root = Path.cwd()
     try:
         compose(root, argv, root / "params.yaml")

@@ -17,6 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from pickbench import compare, store, strips  # noqa: E402
 from pickbench.config import BACKBONES, CONTROLS  # noqa: E402
+from pickbench.errors import DataError  # noqa: E402
 
 # Paper 1 (guide_pick), real robot: Table 2 (trials by initial distance), Table 1 (backbones), text.
 PAPER_GUIDE_PICK = {
@@ -233,7 +234,7 @@ def cobot_curves_figure(root: Path, task: str, metrics: dict, path: Path) -> Non
     for b, t in metrics["train"].items():
         curve = root / "reports" / "plots" / "train" / f"{task}-{b}" / f"{t['head']}.csv"
         if not curve.exists():
-            raise store.DataError(f"{curve} is missing; rerun train@{task}-{b}")
+            raise DataError(f"{curve} is missing; rerun train@{task}-{b}")
         table = pd.read_csv(curve)
         for ax, session in zip(axes, (1, 2)):
             part = table[table["session"] == session]

@@ -17,11 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
+from pickbench.errors import DataError
+
 MANIFEST = "manifest.json"
-
-
-class DataError(RuntimeError):
-    """A missing, truncated or corrupt input; the message says which file and what to run."""
 
 
 def remove_stale_temporaries(path: Path) -> None:

@@ -24,7 +24,8 @@ import time
 from pathlib import Path
 
 from pickbench import stats, store
-from pickbench.config import BACKBONES, ParamsError
+from pickbench.config import BACKBONES
+from pickbench.errors import DataError, ParamsError
 from pickbench.report import cell, plt, save_figure  # matplotlib without a display, as the report draws
 
 DRIFTS = (0.0, 1.0, 2.0, 3.0)  # 1.0 again, for 2.0 m (its other distances repeat the workspace's trials)
@@ -71,7 +72,7 @@ def points(rows: list[dict]) -> dict:
     params outside evaluate.guide_pick; the entry with most trials wins, and of equals a named experiment or
     commit before the workspace (whose results are one of theirs or not yet committed)."""
     if not rows or rows[0]["name"] != "workspace":
-        raise store.DataError("dvc exp show --json did not start with the workspace; is this the project's root?")
+        raise DataError("dvc exp show --json did not start with the workspace; is this the project's root?")
     base = {k: v for k, v in rows[0]["params"].items() if not k.startswith(SWEPT)}
     out = {}
     for row in rows[1:] + rows[:1]:
@@ -166,8 +167,8 @@ def table(out: Path = OUT, commits: int = 1) -> list[dict]:
     rows = experiments(json.loads(dvc("exp", "show", "--json", "--no-pager", "-n", str(commits))))
     found = points(rows)
     if not found:
-        raise store.DataError("no guide_pick evaluate metrics with a drift_scale in `dvc exp show`; run "
-                              "`make repro` first, then `make sweeps`")
+        raise DataError("no guide_pick evaluate metrics with a drift_scale in `dvc exp show`; run "
+                        "`make repro` first, then `make sweeps`")
     distances = sorted({k[2] for k in found})
     drift = {k.split(".")[-1]: v for k, v in rows[0]["params"].items() if k.startswith("guide_pick.drift.")}
     listed = table_rows(found)
@@ -224,7 +225,7 @@ def main(argv=None) -> None:
             run(args.drifts, args.pairs, args.distances, args.sets)
         else:
             print(f"sweeps: wrote {OUT}/README.md for {len(table(commits=args.commits))} backbone-drift rows")
-    except (ParamsError, store.DataError, RuntimeError) as error:
+    except (ParamsError, DataError, RuntimeError) as error:
         sys.exit(f"error: {error}")
 
 

@@ -3,9 +3,8 @@ from __future__ import annotations
 
 import sys
 
-from pickbench.config import ParamsError, check_backbone, check_task
-from pickbench.learn.loop import TrainingError
-from pickbench.store import DataError
+from pickbench.config import check_backbone, check_task
+from pickbench.errors import DataError, ParamsError, TrainingError
 
 
 def run(main, usage: str, with_backbone: bool) -> None:

@@ -1,18 +1,31 @@
-"""demos@<task>: scripted demonstrations in pybullet -> data/demos/<task>/, reports/metrics/demos/<task>.json."""
-from pickbench import cobot_scenes, config, demos, store
-from pickbench.sim import cobot_grasp, guide_pick
+"""demos@<task>: scripted demonstrations in pybullet -> data/demos/<task>/, reports/metrics/demos/<task>.json.
+
+Each task family's code is imported inside its own function: a stage imports, and dvc.yaml lists, only its
+family's modules (tests/test_dvc_deps.py checks the two agree).
+"""
+from pickbench import config, store
 from stages._main import run
 
 
+def guide_pick(task: str) -> dict:
+    from pickbench import demos
+    from pickbench.sim.guide_pick import world_settings
+
+    params = config.load(["seed", "guide_pick", "demos"])
+    return demos.record(world_settings(params.guide_pick), params.demos.guide_pick, params.seed, f"data/demos/{task}")
+
+
+def cobot_grasp(task: str) -> dict:
+    """cobot_grasp and its harder variant, with cobot_grasp's demos settings."""
+    from pickbench import cobot_scenes
+    from pickbench.sim.cobot_grasp import task_world
+
+    params = config.load(["seed", task, "demos"])
+    return cobot_scenes.record(task_world(params, task), params.demos.cobot_grasp, params.seed, f"data/demos/{task}")
+
+
 def main(task: str) -> None:
-    if task == "guide_pick":
-        params = config.load(["seed", "guide_pick", "demos"])
-        metrics = demos.record(guide_pick.world_settings(params.guide_pick), params.demos.guide_pick, params.seed,
-                               f"data/demos/{task}")
-    else:  # cobot_grasp and its harder variant, with cobot_grasp's demos settings
-        params = config.load(["seed", task, "demos"])
-        metrics = cobot_scenes.record(cobot_grasp.task_world(params, task), params.demos.cobot_grasp,
-                                      params.seed, f"data/demos/{task}")
+    metrics = {"guide_pick": guide_pick, "cobot_grasp": cobot_grasp}[config.FAMILY[task]](task)
     store.write_metrics(f"reports/metrics/demos/{task}.json", metrics)
     print(f"demos {task}: {metrics['episodes']} episodes, {metrics['samples']} samples, "
           f"expert success {metrics['expert_success_rate']:.1%}")

@@ -1,10 +1,12 @@
 """evaluate@<task>-<backbone>: trials in pybullet with fresh seeds, judged by physics -> reports/metrics/evaluate/,
-the per-trial rows, and the observation strips of a success and a failure (data/strips/)."""
-from pickbench import cobot_rollout, config, rollout, store, strips
+the per-trial rows, and the observation strips of a success and a failure (data/strips/).
+
+Each task family's code is imported inside its own function (see stages/demos.py).
+"""
+from pickbench import config, store, strips
 from pickbench.backbones import Trunk, features_trunk
-from pickbench.features import PairEncoder, load_stats
-from pickbench.learn import qlearning
-from pickbench.sim import cobot_grasp, guide_pick
+from pickbench.errors import DataError
+from pickbench.features import load_stats
 from stages._main import run
 
 
@@ -15,11 +17,40 @@ def _trunk(backbone: str, params, checkpoint: dict) -> Trunk:
     trunk = features_trunk(backbone, params.backbones[backbone].weights, f, params.seed)
     if (trunk.fingerprint, trunk.precision, f.layer) != (checkpoint["fingerprint"], checkpoint["precision"],
                                                          checkpoint["layer"]):
-        raise store.DataError(f"the {backbone} trunk here ({trunk.weights_used} weights {trunk.fingerprint}, "
-                              f"{trunk.precision}, layer {f.layer}) is not the one the model was trained on "
-                              f"({checkpoint['weights']} {checkpoint['fingerprint']}, {checkpoint['precision']}, "
-                              f"layer {checkpoint['layer']}); rerun features and train")
+        raise DataError(f"the {backbone} trunk here ({trunk.weights_used} weights {trunk.fingerprint}, "
+                        f"{trunk.precision}, layer {f.layer}) is not the one the model was trained on "
+                        f"({checkpoint['weights']} {checkpoint['fingerprint']}, {checkpoint['precision']}, "
+                        f"layer {checkpoint['layer']}); rerun features and train")
     return trunk
+
+
+def guide_pick(task: str, backbone: str, params, checkpoint: dict, trunk: Trunk, stats) -> tuple[dict, list, list, str]:
+    from pickbench import rollout
+    from pickbench.sim.guide_pick import world_settings
+
+    f = params.features
+    spec = rollout.PolicySpec(backbone, params.backbones[backbone].weights, f, params.seed, stats, checkpoint)
+    settings = params.evaluate.guide_pick
+    world = world_settings(params.guide_pick, settings.drift_scale)
+    metrics, rows, observed = rollout.evaluate(world, spec, settings, params.evaluate.seed, checkpoint["primary"])
+    by = ", ".join(f"{d} m {v['success_rate']:.0%}" for d, v in metrics["by_distance"].items())
+    return metrics, rows, observed, by
+
+
+def cobot_grasp(task: str, backbone: str, params, checkpoint: dict, trunk: Trunk, stats) -> tuple[dict, list, list, str]:
+    from pickbench import cobot_policy, cobot_rollout
+    from pickbench.features import PairEncoder
+    from pickbench.sim.cobot_grasp import task_world
+
+    world = task_world(params, task)
+    encoder = PairEncoder(trunk, stats, batch_size=params.features.batch_size)
+    trained = cobot_policy.heads_from_checkpoint(checkpoint, world)
+    primary = checkpoint["primary"]
+    heads = {primary: trained[primary]} | {v: h for v, h in trained.items() if v != primary}
+    metrics, rows, observed = cobot_rollout.evaluate(world, encoder, heads, checkpoint, params.evaluate.cobot_grasp,
+                                                     params.evaluate.seed, primary)
+    by = ", ".join(f"{s} {v['success_rate']:.0%}" for s, v in metrics["by_object_set"].items())
+    return metrics, rows, observed, by
 
 
 def main(task: str, backbone: str) -> None:
@@ -28,22 +59,8 @@ def main(task: str, backbone: str) -> None:
     trunk = _trunk(backbone, params, checkpoint)
     stats = load_stats(f"data/features/{task}/{backbone}", trunk.channels)
     name = f"{task}-{backbone}"
-    if task == "guide_pick":
-        f = params.features
-        spec = rollout.PolicySpec(backbone, params.backbones[backbone].weights, f, params.seed, stats, checkpoint)
-        settings = params.evaluate.guide_pick
-        world = guide_pick.world_settings(params.guide_pick, settings.drift_scale)
-        metrics, rows, observed = rollout.evaluate(world, spec, settings, params.evaluate.seed, checkpoint["primary"])
-        by = ", ".join(f"{d} m {v['success_rate']:.0%}" for d, v in metrics["by_distance"].items())
-    else:
-        world = cobot_grasp.task_world(params, task)
-        encoder = PairEncoder(trunk, stats, batch_size=params.features.batch_size)
-        trained = qlearning.heads_from_checkpoint(checkpoint, world)
-        primary = checkpoint["primary"]
-        heads = {primary: trained[primary]} | {v: h for v, h in trained.items() if v != primary}
-        metrics, rows, observed = cobot_rollout.evaluate(world, encoder, heads, checkpoint, params.evaluate.cobot_grasp,
-                                               params.evaluate.seed, primary)
-        by = ", ".join(f"{s} {v['success_rate']:.0%}" for s, v in metrics["by_object_set"].items())
+    evaluate = {"guide_pick": guide_pick, "cobot_grasp": cobot_grasp}[config.FAMILY[task]]
+    metrics, rows, observed, by = evaluate(task, backbone, params, checkpoint, trunk, stats)
     metrics["weights"] = trunk.weights_used
     store.write_metrics(f"reports/metrics/evaluate/{name}.json", metrics)
     store.write_csv(f"reports/plots/evaluate/{name}.csv", rows)

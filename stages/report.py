@@ -3,8 +3,7 @@ import sys
 from pathlib import Path
 
 from pickbench import config, report
-from pickbench.config import ParamsError
-from pickbench.store import DataError
+from pickbench.errors import DataError, ParamsError
 
 
 def main() -> None:

@@ -1,31 +1,44 @@
-"""train@<task>-<backbone>: heads on the cached features -> data/models/<task>/<backbone>.pt."""
+"""train@<task>-<backbone>: heads on the cached features -> data/models/<task>/<backbone>.pt.
+
+Each task family's code is imported inside its own function (see stages/demos.py).
+"""
 from pickbench import config, store
-from pickbench.learn import imitation, qlearning
-from pickbench.sim import cobot_grasp, guide_pick
 from stages._main import run
+
+
+def guide_pick(task: str, features_dir: str, meta: dict) -> tuple[dict, dict, dict, str]:
+    from pickbench.learn import imitation
+    from pickbench.sim.guide_pick import world_settings
+
+    params = config.load(["seed", "guide_pick", "train"])
+    checkpoint, metrics = imitation.train(f"data/demos/{task}", features_dir, params.train.guide_pick,
+                                          world_settings(params.guide_pick).camera, params.guide_pick.objects,
+                                          params.seed, meta)
+    summary = (f"guiding accuracy {metrics['guide_accuracy']:.1%}, picking ({metrics['pick_head']}) joint error "
+               f"{metrics['pick_joint_mae_deg']:.2f} deg")
+    return checkpoint, metrics, metrics.pop("history"), summary
+
+
+def cobot_grasp(task: str, features_dir: str, meta: dict) -> tuple[dict, dict, dict, str]:
+    from pickbench.learn import qlearning
+    from pickbench.sim.cobot_grasp import task_world
+
+    params = config.load(["seed", task, "train"])
+    checkpoint, metrics = qlearning.train(f"data/demos/{task}", features_dir, task_world(params, task),
+                                          params.train.cobot_grasp, params.seed, meta)
+    summary = (f"{metrics['head']} greedy hit rate on held-out scenes {metrics['train_success_rate']:.1%} "
+               f"after {metrics['episodes']} episodes")
+    return checkpoint, metrics, metrics.pop("curves"), summary
 
 
 def main(task: str, backbone: str) -> None:
     features_dir = f"data/features/{task}/{backbone}"
     meta = {k: v for k, v in store.read_manifest(features_dir).items() if k != "shards"}
     name = f"{task}-{backbone}"
-    if task == "guide_pick":
-        params = config.load(["seed", "guide_pick", "train"])
-        checkpoint, metrics = imitation.train(f"data/demos/{task}", features_dir, params.train.guide_pick,
-                                              guide_pick.world_settings(params.guide_pick).camera,
-                                              params.guide_pick.objects, params.seed, meta)
-        for head, rows in metrics.pop("history").items():
-            store.write_csv(f"reports/plots/train/{name}/{head}.csv", rows)
-        summary = (f"guiding accuracy {metrics['guide_accuracy']:.1%}, picking ({metrics['pick_head']}) joint error "
-                   f"{metrics['pick_joint_mae_deg']:.2f} deg")
-    else:
-        params = config.load(["seed", task, "train"])
-        checkpoint, metrics = qlearning.train(f"data/demos/{task}", features_dir, cobot_grasp.task_world(params, task),
-                                              params.train.cobot_grasp, params.seed, meta)
-        for head, rows in metrics.pop("curves").items():
-            store.write_csv(f"reports/plots/train/{name}/{head}.csv", rows)
-        summary = (f"{metrics['head']} greedy hit rate on held-out scenes {metrics['train_success_rate']:.1%} "
-                   f"after {metrics['episodes']} episodes")
+    train = {"guide_pick": guide_pick, "cobot_grasp": cobot_grasp}[config.FAMILY[task]]
+    checkpoint, metrics, curves, summary = train(task, features_dir, meta)
+    for head, rows in curves.items():
+        store.write_csv(f"reports/plots/train/{name}/{head}.csv", rows)
     store.save_torch(f"data/models/{task}/{backbone}.pt", checkpoint)
     store.write_metrics(f"reports/metrics/train/{name}.json", metrics)
     print(f"train {name}: {summary}")

@@ -8,6 +8,7 @@ import torch
 
 from pickbench import backbones
 from pickbench.backbones import Trunk
+from pickbench.errors import ParamsError
 
 
 @pytest.fixture()
@@ -67,7 +68,7 @@ def test_the_pixels_control_is_the_downsampled_image_itself(torch_home):
     block = images[0, top:top + 4, left:left + 4, c] / 255.0
     expected = (block.mean() - backbones.IMAGENET_MEAN[c]) / backbones.IMAGENET_STD[c]
     assert out[0, c * 16 + 4 * i + j, r, q].item() == pytest.approx(expected, abs=1e-5)
-    with pytest.raises(backbones.ParamsError, match="no weights"):
+    with pytest.raises(ParamsError, match="no weights"):
         Trunk("pixels", "imagenet", "stride16", "fp32", seed=0)
     # Under bf16 autocast its pooling still runs in float32, and it says so.
     autocast = Trunk("pixels", "auto", "stride16", "bf16", seed=0)
@@ -83,8 +84,6 @@ def test_bf16_features_agree_with_fp32(torch_home):
 
 
 def test_imagenet_without_the_file_or_network_says_where_to_put_it(torch_home):
-    from pickbench.config import ParamsError
-
     with pytest.raises(ParamsError, match="Put the file at .*mobilenet_v2-7ebf99e0.pth"):
         backbones.build("mobilenet_v2", "imagenet", seed=0)
 

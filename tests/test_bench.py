@@ -57,7 +57,7 @@ def test_bench_file_keeps_each_machine_class(tmp_path):
 
 
 def test_bench_file_of_one_run_is_refused(tmp_path):
-    from pickbench.store import DataError
+    from pickbench.errors import DataError
 
     path = tmp_path / "bench.json"
     path.write_text(json.dumps(_run("amx", 1.0)))  # a single run, not runs keyed by class

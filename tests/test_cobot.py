@@ -9,8 +9,9 @@ import pytest
 import torch
 import yaml
 
-from pickbench import config
+from pickbench import cobot_policy, config
 from pickbench.cobot_rollout import scene_jobs
+from pickbench.errors import ParamsError
 from pickbench.heads import QMapHead
 from pickbench.learn import qlearning
 from pickbench.sim import cobot_grasp
@@ -124,7 +125,7 @@ def test_the_two_object_sets_never_share_an_object(paper_params, tmp_path):
     data["cobot_grasp"]["unseen"] = ["screwdriver", "duck"]
     bad = tmp_path / "params.yaml"
     bad.write_text(yaml.safe_dump(data))
-    with pytest.raises(config.ParamsError, match="share duck"):
+    with pytest.raises(ParamsError, match="share duck"):
         config.load(["cobot_grasp"], bad)
 
 
@@ -133,7 +134,7 @@ def test_a_grid_too_coarse_for_the_reward_radius_is_refused(paper_params, tmp_pa
     data["cobot_grasp"]["grid_cells"] = 8
     bad = tmp_path / "params.yaml"
     bad.write_text(yaml.safe_dump(data))
-    with pytest.raises(config.ParamsError, match="at least 12 cells"):
+    with pytest.raises(ParamsError, match="at least 12 cells"):
         config.load(["cobot_grasp"], bad)
 
 
@@ -189,6 +190,6 @@ def test_the_chosen_grasp_is_the_centre_of_the_rewarded_disc_not_just_its_best_c
     gx, gy = np.meshgrid(xs, ys, indexing="ij")
     edge = np.unravel_index(np.argmax(np.where(q[0, 0].numpy() > 0, np.hypot(gx - 0.153, gy - 0.161), -1)), gx.shape)
     q[0, 0][edge] += 0.05  # the best cell: on the disc's edge
-    (x, y, yaw), = qlearning.choose(q, xs, ys, np.zeros(1))
-    assert qlearning.greedy(q)[0].tolist() == [0, *edge]
+    (x, y, yaw), = cobot_policy.choose(q, xs, ys, np.zeros(1))
+    assert cobot_policy.greedy(q)[0].tolist() == [0, *edge]
     assert math.hypot(x - 0.153, y - 0.161) < 0.004 < math.hypot(xs[edge[0]] - 0.153, ys[edge[1]] - 0.161)

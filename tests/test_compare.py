@@ -4,7 +4,7 @@ from __future__ import annotations
 import pytest
 
 from pickbench import compare
-from pickbench.store import DataError
+from pickbench.errors import DataError
 
 
 def test_mcnemar_exact_counts_only_the_discordant_trials():

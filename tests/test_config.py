@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 from pickbench import config
-from pickbench.config import ParamsError
+from pickbench.errors import ParamsError
 
 
 def test_committed_params_are_what_conf_composes(root, paper_params):

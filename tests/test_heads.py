@@ -6,7 +6,8 @@ import torch
 import torch.nn.functional as F
 
 from pickbench.heads import GuidePickNet, ProjectionPickHead
-from pickbench.learn.loop import TrainingError, fit
+from pickbench.learn.loop import fit
+from pickbench.errors import TrainingError
 from pickbench.policy import decode_projection, floor_grid
 
 import pytest

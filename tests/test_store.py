@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from pickbench import store
+from pickbench.errors import DataError
 
 
 def test_atomic_dir_leaves_nothing_when_interrupted(tmp_path):
@@ -63,12 +64,12 @@ def test_a_truncated_shard_is_refused(tmp_path):
     _write(tmp_path / "s")
     shard = tmp_path / "s" / "shard-0001.npz"
     shard.write_bytes(shard.read_bytes()[:-20])
-    with pytest.raises(store.DataError, match="shard-0001.npz is truncated or corrupt"):
+    with pytest.raises(DataError, match="shard-0001.npz is truncated or corrupt"):
         store.read_all(tmp_path / "s")
 
 
 def test_a_missing_manifest_says_what_to_run(tmp_path):
-    with pytest.raises(store.DataError, match="missing.*dvc repro"):
+    with pytest.raises(DataError, match="missing.*dvc repro"):
         store.read_manifest(tmp_path / "nothing")
 
 
@@ -79,5 +80,5 @@ def test_a_checkpoint_that_needs_code_to_load_is_refused(tmp_path):
 
     path = tmp_path / "model.pt"
     torch.save({"object": argparse.Namespace(code="would run on load")}, path)
-    with pytest.raises(store.DataError, match="weights_only=True"):
+    with pytest.raises(DataError, match="weights_only=True"):
         store.load_torch(path)

@@ -4,7 +4,7 @@ from __future__ import annotations
 import pytest
 
 from pickbench import stats, sweeps
-from pickbench.config import ParamsError
+from pickbench.errors import ParamsError
 
 
 def _row(name, params, drift=None, trials=1, rate=1.0):

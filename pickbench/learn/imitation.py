@@ -17,6 +17,7 @@ import torch
 import torch.nn.functional as F
 
 from pickbench import seeding, store
+from pickbench.errors import DataError
 from pickbench.heads import GuidePickNet, ProjectionPickHead, SharedPart
 from pickbench.learn.loop import fit
 from pickbench.policy import (HEIGHT_SCALE, GuidePickPolicy, decode_projection, denormalise, floor_grid,
@@ -53,8 +54,8 @@ def load(demos_dir: Path, features_dir: Path, object_names: tuple[str, ...]) -> 
     demos = store.read_manifest(demos_dir)
     feats = store.read_manifest(features_dir)
     if feats.get("demos_shards") != [entry["sha256"] for entry in demos["shards"]]:
-        raise store.DataError(f"{features_dir} was made from other demos ({feats.get('demos_samples')} samples, "
-                              f"{demos_dir} has {demos['samples']}); rerun the features stage")
+        raise DataError(f"{features_dir} was made from other demos ({feats.get('demos_samples')} samples, "
+                        f"{demos_dir} has {demos['samples']}); rerun the features stage")
     keys = ["motion", "episode", "object", "is_stop", "pick_success", "pick_angles", "pick_grasp"]
     labels = [store.read_shard(demos_dir, entry, keys) for entry in demos["shards"]]
     keeps = [label["is_stop"] & label["pick_success"] for label in labels]
@@ -122,8 +123,8 @@ def train(demos_dir, features_dir, settings, camera, object_names, seed: int, me
     stop_part = np.where(np.isin(data.stop_episode, test_episodes), 2,
                          np.where(np.isin(data.stop_episode, val_episodes), 1, 0))
     if any(not (p == k).any() for p in (part, stop_part) for k in (0, 1, 2)):
-        raise store.DataError(f"{len(np.unique(data.episode))} episodes with {len(data.angles)} successful picks "
-                              f"cannot be split into training, validation and test parts; record more episodes")
+        raise DataError(f"{len(np.unique(data.episode))} episodes with {len(data.angles)} successful picks "
+                        f"cannot be split into training, validation and test parts; record more episodes")
 
     def indices(which, k):
         return torch.from_numpy(np.flatnonzero(which == k))

@@ -9,10 +9,7 @@ import torch
 from tqdm import tqdm
 
 from pickbench import seeding
-
-
-class TrainingError(FloatingPointError):
-    """A loss that became NaN or exploded; the message says where and what to try."""
+from pickbench.errors import TrainingError
 
 
 def step(optimiser: torch.optim.Optimizer, loss: torch.Tensor, where: str, lr_key: str, lr: float) -> float:

@@ -24,9 +24,12 @@ import torch.nn.functional as F
 from tqdm import tqdm
 
 from pickbench import seeding, store
+from pickbench.cobot_policy import greedy, grids_for
+from pickbench.config import REWARD_RADIUS
+from pickbench.errors import DataError
 from pickbench.heads import QMapHead
 from pickbench.learn.loop import step
-from pickbench.sim.cobot_grasp import REWARD_RADIUS, CobotWorld, closing_fits
+from pickbench.sim.cobot_grasp import CobotWorld, closing_fits
 
 TASK = "cobot_grasp"
 
@@ -57,54 +60,6 @@ def reward_maps(centres, narrow_yaws, symmetries, xs, ys, yaws, tolerance: float
                 if np.isfinite(narrow_yaws[i, o]):
                     fits[i, o] = closing_fits(yaws, float(narrow_yaws[i, o]), float(symmetries[i, o]), tolerance)
     return (per_object[:, :, None] * fits[:, :, :, None, None]).max(axis=1).astype(np.float32)
-
-
-def grids_for(world: CobotWorld, yaws) -> tuple[torch.Tensor, torch.Tensor]:
-    """The projection head's grids for each wrist yaw (heads.QMapHead): where the table grid turned by the yaw
-    about the work area's centre projects in the image, and where each table cell lies in that turned grid."""
-    xs, ys = world.cells()
-    cell = xs[1] - xs[0]
-    gx, gy = np.meshgrid(xs - world.area_centre_x, ys, indexing="ij")
-    sample, back = [], []
-    for yaw in yaws:
-        c, s = math.cos(yaw), math.sin(yaw)
-        turned = np.stack([world.area_centre_x + c * gx - s * gy, s * gx + c * gy], -1)
-        sample.append(2.0 * world.table_pixels(turned) / world.camera.size - 1.0)
-        # Cell (x, y) sits at turned-grid coordinates R(-yaw) (x, y): rows along x, columns along y.
-        local_x, local_y = c * gx + s * gy, -s * gx + c * gy
-        row = (local_x - (xs[0] - world.area_centre_x)) / cell
-        col = (local_y - ys[0]) / cell
-        back.append(np.stack([(2 * col + 1) / len(ys) - 1, (2 * row + 1) / len(xs) - 1], -1))
-    return torch.from_numpy(np.stack(sample)).float(), torch.from_numpy(np.stack(back)).float()
-
-
-def greedy(q: torch.Tensor) -> np.ndarray:
-    """(n, angles, rows, cols) -> (n, 3) integer actions (angle, row, col) of the highest Q-value."""
-    n, angles, rows, cols = q.shape
-    flat = q.reshape(n, -1).argmax(dim=1).numpy()
-    return np.stack([flat // (rows * cols), (flat // cols) % rows, flat % cols], 1)
-
-
-def choose(q: torch.Tensor, xs, ys, yaws) -> np.ndarray:
-    """(n, angles, rows, cols) Q-values -> (n, 3) grasps (x, y, yaw) for the robot to execute.
-
-    The greedy action's angle, at a position refined from the greedy cell to the centroid of the cells around
-    it (within twice eq. 3's radius) whose best Q-value over the angles is at least half the greedy one: eq. 3
-    is nearly flat over its 2 cm disc (1 to 0.98), so the greedy cell may lie anywhere on it, while the
-    disc's centroid is the object's centre.
-    """
-    actions = greedy(q)
-    best = q.amax(dim=1).numpy().astype(np.float64)
-    gx, gy = np.meshgrid(np.asarray(xs), np.asarray(ys), indexing="ij")
-    out = np.zeros((len(actions), 3))
-    for k, (angle, i, j) in enumerate(actions):
-        x, y = gx[i, j], gy[i, j]
-        if best[k, i, j] > 0:
-            near = np.hypot(gx - x, gy - y) <= 2 * REWARD_RADIUS
-            weight = np.where(near & (best[k] >= 0.5 * best[k, i, j]), best[k], 0.0)
-            x, y = (weight * gx).sum() / weight.sum(), (weight * gy).sum() / weight.sum()
-        out[k] = (x, y, yaws[angle])
-    return out
 
 
 def epsilon(episode: int, s) -> float:
@@ -168,8 +123,8 @@ def split(n: int, val_fraction: float, seed: int) -> tuple[np.ndarray, np.ndarra
     order = seeding.rng(seed, "train", TASK, 0).permutation(n)
     n_val = max(1, int(round(val_fraction * n)))
     if n - n_val < 1:
-        raise store.DataError(f"{n} demo scenes leave none for training after holding out {n_val}; "
-                              f"raise demos.cobot_grasp.episodes")
+        raise DataError(f"{n} demo scenes leave none for training after holding out {n_val}; "
+                        f"raise demos.cobot_grasp.episodes")
     return np.sort(order[n_val:]), np.sort(order[:n_val])
 
 
@@ -178,8 +133,8 @@ def train(demos_dir, features_dir, world: CobotWorld, s, seed: int, meta: dict) 
     demos = store.read_all(demos_dir, ["centres", "narrow_yaws", "symmetries"])
     maps = torch.from_numpy(store.read_all(features_dir, ["features"])["features"])
     if len(maps) != len(demos["centres"]):
-        raise store.DataError(f"{features_dir} has {len(maps)} samples, {demos_dir} {len(demos['centres'])}; "
-                              f"rerun the features stage")
+        raise DataError(f"{features_dir} has {len(maps)} samples, {demos_dir} {len(demos['centres'])}; "
+                        f"rerun the features stage")
     train_idx, val_idx = split(len(maps), s.val_fraction, seed)
     xs, ys = world.cells()
     channels = maps.shape[1] // 2
@@ -220,15 +175,3 @@ def train(demos_dir, features_dir, world: CobotWorld, s, seed: int, meta: dict) 
     checkpoint = {**meta, "task": TASK, "primary": primary, "channels": channels, "width": s.width,
                   "heads": heads, "cells_x": xs.tolist(), "cells_y": ys.tolist(), "yaws": yaws_by}
     return checkpoint, {**metrics, "curves": curves}
-
-
-def heads_from_checkpoint(checkpoint: dict, world: CobotWorld) -> dict[str, QMapHead]:
-    """The trained heads of a checkpoint, ready to act (eval mode)."""
-    out = {}
-    for variant, state in checkpoint["heads"].items():
-        with seeding.torch_init(0):  # the initial weights are replaced by the checkpoint's; never a global draw
-            head = QMapHead(checkpoint["channels"], variant.split("-")[0],
-                            *grids_for(world, checkpoint["yaws"][variant]), checkpoint["width"])
-        head.load_state_dict(state)
-        out[variant] = head.eval()
-    return out

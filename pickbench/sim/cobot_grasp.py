@@ -35,8 +35,6 @@ SETTLE_SECONDS = 0.5
 # pybullet's default, which resetSimulation restores: every cobot_grasp result so far ran at it, not at the 80
 # world.connect sets (found 2026-12-16). Kept, and now stated: GUIDE §8 measured 50-100 to work.
 SOLVER_ITERATIONS = 50
-MAX_OBJECTS = 3  # arrays of a scene's objects are padded to this many
-REWARD_RADIUS = 0.02  # eq. 3 of paper 2: R = 1 / (d + 1) within 2 cm, else 0
 # The last three are simulator faults: the arm folded into itself, an object left the table or the floor.
 REASONS = ("success", "closed_on_nothing", "dropped", "on_distractor", "unreachable", "collision", "self_collision",
            "off_table", "through_floor")

@@ -88,7 +88,8 @@ class MobileManipulator:
     def drive(self, motion: str, step_length: float, turn: float, seconds: float, drift, rng) -> None:
         """Execute one motion command: a fixed step, with wheel drift on its length, heading and yaw.
 
-        drift: (relative length sd, heading sd in radians, yaw sd in radians), drawn from rng.
+        drift: (relative length sd, heading sd in radians, yaw sd in radians), drawn from rng. The relative
+        sd scales a turn's size too (a turn is the wheels' travel as much as a step is).
         """
         forward, left, spin = _DIRECTIONS[motion]
         length_sd, heading_sd, yaw_sd = drift
