@@ -45,6 +45,15 @@ def test_a_look_is_a_function_of_its_seed_and_turning_one_nuisance_off_keeps_the
     assert plain.distractors == first.distractors
     bare = _draw(1, appearance.LookSettings(distractors_max=0))
     assert bare.distractors == () and bare.patches == first.patches and bare.light == first.light
+    unpatched = _draw(1, appearance.LookSettings(patches_max=0))
+    assert unpatched.patches == () and unpatched.distractors == first.distractors
+    assert first.patches and first.distractors  # the seed draws both, so the two checks above can fail
+    rng = seeding.rng(0, "test", "look", 1)
+    appearance.draw(rng, appearance.LookSettings(patches_max=0), (0.45, 0.0), 0.32, TARGETS)
+    after = rng.random()  # what the scene draws next (its depth noise): the same whatever the look held
+    rng = seeding.rng(0, "test", "look", 1)
+    appearance.draw(rng, SETTINGS, (0.45, 0.0), 0.32, TARGETS)
+    assert rng.random() == after
     textures = [_draw(i).texture for i in range(30)]
     assert all(t.shape == (appearance.TEXTURE_SIZE, appearance.TEXTURE_SIZE, 3) and t.dtype == np.uint8
                for t in textures)
@@ -69,7 +78,9 @@ def test_distractors_stand_clear_of_the_targets_and_apart_and_are_too_wide_to_gr
 def test_texture_patches_and_light_change_the_image_and_not_the_physics(scene):
     state = scene.reset(seeding.rng(0, "test", "look-scene"), ("duck", "cube"))
     plain = _render(scene)
-    look = appearance.draw(seeding.rng(0, "test", "look", 3), SETTINGS, (0.45, 0.0), 0.32, state["centres"])
+    looks = (appearance.draw(seeding.rng(0, "test", "look", i), SETTINGS, (0.45, 0.0), 0.32, state["centres"])
+             for i in range(50))
+    look = next(look for look in looks if look.patches and look.distractors)
     patches, boxes = appearance.apply(scene.client, scene.table, look, cobot_grasp.TABLE_TOP)
     textured = _render(scene)
     assert len(patches) == len(look.patches) and len(boxes) == len(look.distractors) > 0

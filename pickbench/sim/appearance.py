@@ -135,18 +135,20 @@ def distractors(rng: np.random.Generator, settings: LookSettings, area_centre: t
 def draw(rng: np.random.Generator, settings: LookSettings, area_centre: tuple[float, float],
          area_side: float, targets: np.ndarray) -> Look:
     """A scene's look around its targets' centres ((k, 2) m). The draws are made in one order whatever is
-    turned off, so turning one nuisance off leaves the others as they were (the distractors draw from a
-    generator of their own, seeded by one draw: how many positions they try changes no later draw)."""
+    turned off, so turning one nuisance off leaves the others as they were: the patches and the distractors
+    draw from generators of their own, each seeded by one draw, so how many patches a scene has, or how many
+    positions the boxes try, changes no other draw (nor the depth noise drawn after the look)."""
     texture = pattern(rng)
     lit = light(rng)
-    count = int(rng.integers(settings.patches_max + 1))
+    patch_rng, box_rng = (np.random.default_rng(int(rng.integers(2 ** 63))) for _ in range(2))
+    count = int(patch_rng.integers(settings.patches_max + 1))
     low, high = settings.patch_side
-    patches = tuple(Patch((area_centre[0] + float(rng.uniform(-area_side / 2, area_side / 2)),
-                           area_centre[1] + float(rng.uniform(-area_side / 2, area_side / 2))),
-                          float(rng.uniform(-math.pi, math.pi)), tuple(rng.uniform(low, high, 2).tolist()),
-                          tuple(rng.uniform(0.05, 0.95, 3).tolist())) for _ in range(count))
-    own = np.random.default_rng(int(rng.integers(2 ** 63)))
-    boxes = distractors(own, settings, area_centre, area_side, targets)
+    half = area_side / 2
+    patches = tuple(Patch((area_centre[0] + float(patch_rng.uniform(-half, half)),
+                           area_centre[1] + float(patch_rng.uniform(-half, half))),
+                          float(patch_rng.uniform(-math.pi, math.pi)), tuple(patch_rng.uniform(low, high, 2).tolist()),
+                          tuple(patch_rng.uniform(0.05, 0.95, 3).tolist())) for _ in range(count))
+    boxes = distractors(box_rng, settings, area_centre, area_side, targets)
     return Look(texture if settings.texture else None, lit if settings.lighting else {}, patches, boxes)
 
 
