@@ -144,7 +144,7 @@ def guide_pick_section(metrics: dict, decimals: int) -> tuple[list[str], list[di
                              if d in p["by_distance"] else "" for d in distances)
     lines.append(f"| *paper 1, real robot* | ImageNet VGG19 | {paper_cells} | "
                  f"{p['total'][0]}/{p['total'][1]} = {_pct(p['total'][0] / p['total'][1], decimals)} |")
-    lines += ["", f"![success by distance](figures/guide_pick_success_by_distance.png)", ""]
+    lines += ["", "![success by distance](figures/guide_pick_success_by_distance.png)", ""]
 
     lines += ["### Both picking heads on the same trials", "",
               "Each head grasps at the same stop pose: for every head after the first the trial is rebuilt (its "
