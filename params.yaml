@@ -161,6 +161,7 @@ train:
     width: 16
     accuracy_every: 10
     accuracy_attempts: 10
+    workers: 2
 evaluate:
   seed: 1000
   guide_pick:

@@ -108,9 +108,14 @@ def resolve_precision(precision: str) -> str:
 
 
 # Images per trunk pass by precision, from make bench on 2 threads: bf16 (the AMX machine) was tuned at 32; fp32 on
-# an AVX2 EPYC (1 MB of L2 a core), compiled both ways, ran mobilenet_v2, mnasnet1_0 and densenet121 1.6-1.7x,
-# resnext50 1.15x and resnet50 and the VGGs 1.04-1.08x faster at 8 than at 32.
-TRUNK_BATCH = {"bf16": 32, "fp32": 8}
+# an AVX2 EPYC (1 MB of L2 a core) ran faster the smaller the batch: 8 beat 32 by 1.04-1.7x, and 2 beat 8
+# (compiled, 2026-12-17): mobilenet_v2 1.58x, resnext50 1.18x, densenet121 1.14x, resnet50 1.10x (mnasnet1_0
+# 0.93x, within that run's noise).
+TRUNK_BATCH = {"bf16": 32, "fp32": 2}
+# Trunks that run fp32 faster eager than compiled: the VGGs' plain 3x3 convolutions are oneDNN's own best case,
+# and inductor's freezing only added overhead (same AVX2 EPYC, batch 2: vgg16 4.9 eager against 3.9 compiled,
+# vgg19 3.4 against 2.8 at batch 8 images/s; make bench's compiled anchor was below fp32 eager on both).
+EAGER_IN_FP32 = {"vgg16", "vgg19"}
 
 
 def resolve_trunk_batch(trunk_batch: int, precision: str) -> int:
@@ -184,8 +189,8 @@ class Trunk:
         # bf16 as autocast over fp32 weights, compiled with the weights frozen (folded and pre-packed in bf16):
         # on the AMX machine 1.4x the same compiled on bf16 weights for resnet50 (make bench's anchors).
         self.module = self.module.to(memory_format=torch.channels_last)
-        self.compiled = compile
-        if compile:
+        self.compiled = compile and not (self.precision == "fp32" and name in EAGER_IN_FP32)
+        if self.compiled:
             import torch._inductor.config as inductor
 
             inductor.freezing = True

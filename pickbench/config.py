@@ -242,6 +242,7 @@ class CobotGraspTrain:
     width: int = bounded(4, 512)  # channels of the output CNN
     accuracy_every: int = bounded(1, 1_000_000)  # episodes between accuracy measurements
     accuracy_attempts: int = bounded(1, 100_000)  # held-out scenes per measurement
+    workers: int = bounded(1, 64)  # processes, a head variant each at a time: results do not depend on their number
 
     def __post_init__(self):
         if f"{self.mapping}-{self.action}" not in self.heads:

@@ -167,7 +167,8 @@ def test_a_second_fresh_copy_with_one_worker_gives_the_same_results(reproduced, 
     """The tiny pipeline again, in another fresh copy, with one worker process where the first had two: every
     output byte-identical and every metric equal, timings aside."""
     second = fresh_copy(root, tmp_path / "pickbench", "demos.guide_pick.workers=1", "demos.cobot_grasp.workers=1",
-                        "evaluate.cobot_grasp.workers=1", "evaluate.guide_pick.workers=1")
+                        "train.cobot_grasp.workers=1", "evaluate.cobot_grasp.workers=1",
+                        "evaluate.guide_pick.workers=1")
     run(["dvc", "repro", "evaluate@guide_pick-mobilenet_v2", "evaluate@cobot_grasp-mnasnet1_0"], second, env)
     for stage in BRANCHES:
         assert stage_result(second, stage) == stage_result(reproduced, stage), f"{stage} differs"

@@ -16,6 +16,7 @@ Accuracy is measured as the paper did: every `accuracy_every` episodes, the gree
 from __future__ import annotations
 
 import math
+import multiprocessing as mp
 import time
 
 import numpy as np
@@ -80,7 +81,7 @@ def run_session(head: QMapHead, session: int, maps: torch.Tensor, rewards: np.nd
     n = len(maps)
     replay: list[int] = []
     rows_out, forward, backward, losses = [], [], [], []
-    for episode in tqdm(range(episodes), desc=f"{desc} session {session}", unit="episode", leave=False):
+    for episode in range(episodes):  # in a worker process: the stage's bar counts the finished heads
         head.train()
         scene = int(rng.integers(n))
         t0 = time.perf_counter()
@@ -128,50 +129,78 @@ def split(n: int, val_fraction: float, seed: int) -> tuple[np.ndarray, np.ndarra
     return np.sort(order[n_val:]), np.sort(order[:n_val])
 
 
-def train(demos_dir, features_dir, world: CobotWorld, s, seed: int, meta: dict) -> tuple[dict, dict]:
-    """Sessions 1 and 2 for every head variant of s.heads (mapping-action); returns (checkpoint, metrics)."""
-    demos = store.read_all(demos_dir, ["centres", "narrow_yaws", "symmetries"])
-    maps = torch.from_numpy(store.read_all(features_dir, ["features"])["features"])
-    if len(maps) != len(demos["centres"]):
-        raise DataError(f"{features_dir} has {len(maps)} samples, {demos_dir} {len(demos['centres'])}; "
-                        f"rerun the features stage")
-    train_idx, val_idx = split(len(maps), s.val_fraction, seed)
+_worker: dict = {}
+
+
+def _init_worker(demos_dir, features_dir, world: CobotWorld, s, seed: int) -> None:
+    # One thread per worker whatever their number, so that every head's arithmetic, and so its weights, are
+    # the same with 1 or 3 workers. Nothing here can fail: a pool respawns a worker whose initializer raised,
+    # forever, so the data is read by the worker's first job, whose errors reach the stage.
+    torch.set_num_threads(1)
+    _worker.update(args=(demos_dir, features_dir, world, s, seed))
+
+
+def _data() -> tuple:
+    """The worker's demos, maps and split, read once: (demos, maps, train_idx, val_idx, world, s, seed)."""
+    if "data" not in _worker:
+        demos_dir, features_dir, world, s, seed = _worker["args"]
+        demos = store.read_all(demos_dir, ["centres", "narrow_yaws", "symmetries"])
+        maps = torch.from_numpy(store.read_all(features_dir, ["features"])["features"])
+        if len(maps) != len(demos["centres"]):
+            raise DataError(f"{features_dir} has {len(maps)} samples, {demos_dir} {len(demos['centres'])}; "
+                            f"rerun the features stage")
+        _worker["data"] = (demos, maps, *split(len(maps), s.val_fraction, seed), world, s, seed)
+    return _worker["data"]
+
+
+def _train_variant(variant: str) -> dict:
+    """Sessions 1 and 2 of one head variant (mapping-action), from its own seeds, in a worker process."""
+    demos, maps, train_idx, val_idx, world, s, seed = _data()
     xs, ys = world.cells()
-    channels = maps.shape[1] // 2
-    primary = f"{s.mapping}-{s.action}"
-    heads, metrics_by, curves, yaws_by = {}, {}, {}, {}
+    mapping, action = variant.split("-")
+    yaws = world.wrist_yaws(action)
+    tolerance = math.radians(world.angle_tolerance_deg) if action == "rotation" else None
+    rewards = reward_maps(demos["centres"], demos["narrow_yaws"], demos["symmetries"], xs, ys, yaws, tolerance)
+    with seeding.torch_init(seeding.torch_seed(seed, "train", f"{TASK}-{variant}", 0)):
+        head = QMapHead(maps.shape[1] // 2, mapping, *grids_for(world, yaws), s.width)
+    rng = seeding.rng(seed, "train", f"{TASK}-{variant}", 0)
+    t0 = time.perf_counter()
+    rows1, timing1 = run_session(head, 1, maps[train_idx], rewards[train_idx], maps[val_idx], rewards[val_idx],
+                                 s, rng, variant)
+    rows2, timing2 = run_session(head, 2, maps[train_idx], rewards[train_idx], maps[val_idx], rewards[val_idx],
+                                 s, rng, variant)
+    metrics = {
+        "train_success_rate": float(_hits(head, maps[val_idx], rewards[val_idx]).mean()),
+        "session1_accuracy": rows1[-1]["accuracy"], "session1_final_loss": timing1["final_loss"],
+        "final_loss": timing2["final_loss"], "forward_seconds": timing2["forward_seconds"],
+        "backward_seconds": timing2["backward_seconds"], "seconds": time.perf_counter() - t0,
+    }
+    return {"variant": variant, "state": head.state_dict(), "metrics": metrics, "curve": rows1 + rows2,
+            "yaws": yaws.tolist(), "channels": maps.shape[1] // 2, "train_scenes": len(train_idx),
+            "val_scenes": len(val_idx)}
+
+
+def train(demos_dir, features_dir, world: CobotWorld, s, seed: int, meta: dict) -> tuple[dict, dict]:
+    """Sessions 1 and 2 for every head variant of s.heads (mapping-action), the variants in s.workers worker
+    processes (they share nothing but the data); returns (checkpoint, metrics)."""
     start = time.perf_counter()
-    for variant in s.heads:
-        mapping, action = variant.split("-")
-        yaws = world.wrist_yaws(action)
-        yaws_by[variant] = yaws.tolist()
-        tolerance = math.radians(world.angle_tolerance_deg) if action == "rotation" else None
-        rewards = reward_maps(demos["centres"], demos["narrow_yaws"], demos["symmetries"], xs, ys, yaws, tolerance)
-        with seeding.torch_init(seeding.torch_seed(seed, "train", f"{TASK}-{variant}", 0)):
-            head = QMapHead(channels, mapping, *grids_for(world, yaws), s.width)
-        rng = seeding.rng(seed, "train", f"{TASK}-{variant}", 0)
-        t0 = time.perf_counter()
-        rows1, timing1 = run_session(head, 1, maps[train_idx], rewards[train_idx], maps[val_idx], rewards[val_idx],
-                                     s, rng, variant)
-        rows2, timing2 = run_session(head, 2, maps[train_idx], rewards[train_idx], maps[val_idx], rewards[val_idx],
-                                     s, rng, variant)
-        seconds = time.perf_counter() - t0
-        heads[variant] = {k: v.clone() for k, v in head.state_dict().items()}
-        metrics_by[variant] = {
-            "train_success_rate": float(_hits(head, maps[val_idx], rewards[val_idx]).mean()),
-            "session1_accuracy": rows1[-1]["accuracy"], "session1_final_loss": timing1["final_loss"],
-            "final_loss": timing2["final_loss"], "forward_seconds": timing2["forward_seconds"],
-            "backward_seconds": timing2["backward_seconds"], "seconds": seconds,
-        }
-        curves[variant] = rows1 + rows2
-    p = metrics_by[primary]
+    primary = f"{s.mapping}-{s.action}"
+    # s.heads in order, each to the next free worker: the primary (rotation: 4 wrist angles) is the longest.
+    with mp.get_context("spawn").Pool(min(s.workers, len(s.heads)), initializer=_init_worker,
+                                      initargs=(demos_dir, features_dir, world, s, seed)) as workers:
+        done = {r["variant"]: r for r in tqdm(workers.imap(_train_variant, s.heads), total=len(s.heads),
+                                              desc=f"train {TASK} heads", unit="head")}
+    p = done[primary]["metrics"]
     metrics = {
         "episodes": s.session1_episodes + s.session2_episodes,
         "final_loss": p["final_loss"], "train_success_rate": p["train_success_rate"],
         "forward_seconds": p["forward_seconds"], "backward_seconds": p["backward_seconds"],
-        "head": primary, "by_head": metrics_by, "train_scenes": len(train_idx), "val_scenes": len(val_idx),
+        "head": primary, "by_head": {v: done[v]["metrics"] for v in s.heads},
+        "train_scenes": done[primary]["train_scenes"], "val_scenes": done[primary]["val_scenes"],
         "seconds": time.perf_counter() - start,
     }
-    checkpoint = {**meta, "task": TASK, "primary": primary, "channels": channels, "width": s.width,
-                  "heads": heads, "cells_x": xs.tolist(), "cells_y": ys.tolist(), "yaws": yaws_by}
-    return checkpoint, {**metrics, "curves": curves}
+    xs, ys = world.cells()
+    checkpoint = {**meta, "task": TASK, "primary": primary, "channels": done[primary]["channels"], "width": s.width,
+                  "heads": {v: done[v]["state"] for v in s.heads}, "cells_x": xs.tolist(), "cells_y": ys.tolist(),
+                  "yaws": {v: done[v]["yaws"] for v in s.heads}}
+    return checkpoint, {**metrics, "curves": {v: done[v]["curve"] for v in s.heads}}
