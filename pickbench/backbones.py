@@ -112,21 +112,25 @@ def resolve_precision(precision: str) -> str:
 # (compiled, 2026-12-17): mobilenet_v2 1.58x, resnext50 1.18x, densenet121 1.14x, resnet50 1.10x (mnasnet1_0
 # 0.93x, within that run's noise).
 TRUNK_BATCH = {"bf16": 32, "fp32": 2}
-# Trunks that run fp32 faster eager than compiled: the VGGs' plain 3x3 convolutions are oneDNN's own best case,
-# and inductor's freezing only added overhead (same AVX2 EPYC, batch 2: vgg16 4.9 eager against 3.9 compiled,
-# vgg19 3.4 against 2.8 at batch 8 images/s; make bench's compiled anchor was below fp32 eager on both).
+# Trunks that run fp32 fastest as plain eager passes of one image: the VGGs' 3x3 convolutions are oneDNN's own
+# best case, and inductor's freezing only added overhead (same AVX2 EPYC: vgg16 4.9 images/s eager against 3.9
+# compiled at batch 2, vgg19 3.4 against 2.8; then make bench, median of 3: eager batch 1 5.9 and 4.5 against
+# eager batch 2 5.6 and 4.3, at 96-101 % of the fp32 matmul peak).
 EAGER_IN_FP32 = {"vgg16", "vgg19"}
 
 
-def resolve_trunk_batch(trunk_batch: int, precision: str) -> int:
-    """features.trunk_batch: a number as given, 0 the CPU's choice for the resolved precision."""
-    return trunk_batch or TRUNK_BATCH[resolve_precision(precision)]
+def resolve_trunk_batch(trunk_batch: int, precision: str, name: str) -> int:
+    """features.trunk_batch: a number as given, 0 the CPU's choice for the resolved precision and the trunk."""
+    if trunk_batch:
+        return trunk_batch
+    precision = resolve_precision(precision)
+    return 1 if precision == "fp32" and name in EAGER_IN_FP32 else TRUNK_BATCH[precision]
 
 
 def features_trunk(name: str, weights: str, features, seed: int, batch: int | None = None) -> "Trunk":
     """The trunk params.yaml's `features` section describes, at its trunk batch unless `batch` is given."""
     return Trunk(name, weights, features.layer, features.precision, seed, features.compile,
-                 batch or resolve_trunk_batch(features.trunk_batch, features.precision))
+                 batch or resolve_trunk_batch(features.trunk_batch, features.precision, name))
 
 
 def cached_weights_file(name: str) -> Path:
