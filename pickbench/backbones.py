@@ -107,30 +107,31 @@ def resolve_precision(precision: str) -> str:
     return precision
 
 
-# Images per trunk pass by precision, from make bench on 2 threads: bf16 (the AMX machine) was tuned at 32; fp32 on
-# an AVX2 EPYC (1 MB of L2 a core) ran faster the smaller the batch: 8 beat 32 by 1.04-1.7x, and 2 beat 8
-# (compiled, 2026-12-17): mobilenet_v2 1.58x, resnext50 1.18x, densenet121 1.14x, resnet50 1.10x (mnasnet1_0
-# 0.93x, within that run's noise).
+# Images per trunk pass by precision: bf16 (the AMX machine) was tuned at 32 in make bench; fp32 on an AVX2 EPYC
+# (1 MB of L2 a core, 2 threads) ran faster the smaller the batch. Timed by hand (2026-12-16 and 17; make bench
+# times only the pipeline's batch): 8 beat 32 by 1.04-1.7x, and 2 beat 8 compiled: mobilenet_v2 1.58x, resnext50
+# 1.18x, densenet121 1.14x, resnet50 1.10x (mnasnet1_0 0.93x, within that run's noise).
 TRUNK_BATCH = {"bf16": 32, "fp32": 2}
 # Trunks that run fp32 fastest as plain eager passes of one image: the VGGs' 3x3 convolutions are oneDNN's own
-# best case, and inductor's freezing only added overhead (same AVX2 EPYC: vgg16 4.9 images/s eager against 3.9
-# compiled at batch 2, vgg19 3.4 against 2.8; then make bench, median of 3: eager batch 1 5.9 and 4.5 against
-# eager batch 2 5.6 and 4.3, at 96-101 % of the fp32 matmul peak).
+# best case, and inductor's freezing only added overhead. Same AVX2 EPYC, measured by hand (2026-12-17): vgg16 4.9
+# images/s eager against 3.9 compiled at batch 2, vgg19 3.4 against 2.8; then in make bench, median of 3: eager
+# batch 1 5.9 and 4.5 against eager batch 2 5.6 and 4.3, at 96-101 % of the fp32 matmul peak.
 EAGER_IN_FP32 = {"vgg16", "vgg19"}
 
 
-def resolve_trunk_batch(trunk_batch: int, precision: str, name: str) -> int:
-    """features.trunk_batch: a number as given, 0 the CPU's choice for the resolved precision and the trunk."""
-    if trunk_batch:
-        return trunk_batch
-    precision = resolve_precision(precision)
-    return 1 if precision == "fp32" and name in EAGER_IN_FP32 else TRUNK_BATCH[precision]
+def trunk_recipe(name: str, precision: str, trunk_batch: int, compile: bool) -> tuple[int, bool]:
+    """How a trunk runs on this CPU: (images a pass, compiled). features.trunk_batch is taken as given, 0 is the
+    CPU's choice for the resolved precision; the VGGs in fp32 run eager, one image a pass, whatever
+    features.compile says."""
+    eager_fp32 = resolve_precision(precision) == "fp32" and name in EAGER_IN_FP32
+    batch = trunk_batch or (1 if eager_fp32 else TRUNK_BATCH[resolve_precision(precision)])
+    return batch, compile and not eager_fp32
 
 
 def features_trunk(name: str, weights: str, features, seed: int, batch: int | None = None) -> "Trunk":
     """The trunk params.yaml's `features` section describes, at its trunk batch unless `batch` is given."""
-    return Trunk(name, weights, features.layer, features.precision, seed, features.compile,
-                 batch or resolve_trunk_batch(features.trunk_batch, features.precision, name))
+    recipe_batch, compiled = trunk_recipe(name, features.precision, features.trunk_batch, features.compile)
+    return Trunk(name, weights, features.layer, features.precision, seed, compiled, batch or recipe_batch)
 
 
 def cached_weights_file(name: str) -> Path:
@@ -193,7 +194,7 @@ class Trunk:
         # bf16 as autocast over fp32 weights, compiled with the weights frozen (folded and pre-packed in bf16):
         # on the AMX machine 1.4x the same compiled on bf16 weights for resnet50 (make bench's anchors).
         self.module = self.module.to(memory_format=torch.channels_last)
-        self.compiled = compile and not (self.precision == "fp32" and name in EAGER_IN_FP32)
+        self.compiled = compile
         if self.compiled:
             import torch._inductor.config as inductor
 

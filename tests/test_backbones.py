@@ -98,3 +98,25 @@ def test_features_encoded_a_batch_of_pairs_at_a_time_equal_the_whole_shard_at_on
     assert half.dtype == torch.float16 and torch.equal(half, encoder(pairs).to(torch.float16))
     # What the evaluate stage's encoder gives the heads is what they were trained on, to the bit.
     assert encoder(pairs[:4]).dtype == torch.float32 and torch.equal(encoder(pairs[:4]), half[:4].float())
+
+
+def test_trunk_recipe_runs_the_vggs_eager_one_image_a_pass_in_fp32():
+    fp32, bf16 = backbones.TRUNK_BATCH["fp32"], backbones.TRUNK_BATCH["bf16"]
+    assert backbones.trunk_recipe("vgg16", "fp32", 0, True) == (1, False)
+    assert backbones.trunk_recipe("vgg19", "fp32", 0, True) == (1, False)
+    assert backbones.trunk_recipe("vgg19", "fp32", 4, True) == (4, False)  # a given batch stays, still eager
+    assert backbones.trunk_recipe("vgg16", "bf16", 0, True) == (bf16, True)
+    assert backbones.trunk_recipe("resnet50", "fp32", 0, True) == (fp32, True)
+    assert backbones.trunk_recipe("resnet50", "fp32", 0, False) == (fp32, False)
+    assert backbones.trunk_recipe("resnet50", "bf16", 5, True) == (5, True)
+
+
+def test_features_trunk_builds_the_recipe(torch_home):
+    from types import SimpleNamespace
+
+    features = SimpleNamespace(layer="stride16", precision="fp32", compile=True, trunk_batch=0)
+    vgg = backbones.features_trunk("vgg16", "random", features, seed=0)
+    assert (vgg.batch, vgg.compiled, vgg.precision) == (1, False, "fp32")
+    eager = backbones.features_trunk("mobilenet_v2", "random", SimpleNamespace(**{**vars(features), "compile": False}),
+                                     seed=0, batch=3)
+    assert (eager.batch, eager.compiled) == (3, False)
