@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import multiprocessing as mp
+import queue
 import time
 
 import numpy as np
@@ -74,14 +75,17 @@ def _hits(head: QMapHead, maps: torch.Tensor, rewards: np.ndarray) -> np.ndarray
 
 
 def run_session(head: QMapHead, session: int, maps: torch.Tensor, rewards: np.ndarray, val_maps: torch.Tensor,
-                val_rewards: np.ndarray, s, rng: np.random.Generator, desc: str) -> tuple[list[dict], dict]:
-    """One training session (1: from scratch, 2: reward shaping); returns its curve rows and timings."""
+                val_rewards: np.ndarray, s, rng: np.random.Generator, desc: str,
+                progress=lambda episodes: None) -> tuple[list[dict], dict]:
+    """One training session (1: from scratch, 2: reward shaping); returns its curve rows and timings.
+    progress(k) is called with every k episodes done."""
     optimiser = torch.optim.Adam(head.parameters(), lr=s.lr, weight_decay=s.weight_decay)
     episodes = s.session1_episodes if session == 1 else s.session2_episodes
     n = len(maps)
     replay: list[int] = []
     rows_out, forward, backward, losses = [], [], [], []
-    for episode in range(episodes):  # in a worker process: the stage's bar counts the finished heads
+    reported = 0  # episodes passed to progress()
+    for episode in range(episodes):
         head.train()
         scene = int(rng.integers(n))
         t0 = time.perf_counter()
@@ -114,6 +118,8 @@ def run_session(head: QMapHead, session: int, maps: torch.Tensor, rewards: np.nd
             accuracy = float(_hits(head, val_maps[pick], val_rewards[pick]).mean())
             rows_out.append({"session": session, "episode": episode + 1, "loss": float(np.mean(losses[-s.accuracy_every:])),
                              "accuracy": accuracy, "epsilon": epsilon(episode, s)})
+            progress(episode + 1 - reported)
+            reported = episode + 1
     head.eval()
     return rows_out, {"forward_seconds": float(np.median(forward)), "backward_seconds": float(np.median(backward)),
                       "final_loss": float(np.mean(losses[-s.accuracy_every:]))}
@@ -132,52 +138,56 @@ def split(n: int, val_fraction: float, seed: int) -> tuple[np.ndarray, np.ndarra
 _worker: dict = {}
 
 
-def _init_worker(demos_dir, features_dir, world: CobotWorld, s, seed: int) -> None:
+def _init_worker(demos_dir, features_dir, world: CobotWorld, s, seed: int, progress) -> None:
     # One thread per worker whatever their number, so that every head's arithmetic, and so its weights, are
     # the same with 1 or 3 workers. Nothing here can fail: a pool respawns a worker whose initializer raised,
     # forever, so the data is read by the worker's first job, whose errors reach the stage.
     torch.set_num_threads(1)
-    _worker.update(args=(demos_dir, features_dir, world, s, seed))
+    _worker.update(args=(demos_dir, features_dir), world=world, s=s, seed=seed, progress=progress)
 
 
-def _data() -> tuple:
-    """The worker's demos, maps and split, read once: (demos, maps, train_idx, val_idx, world, s, seed)."""
+def _data() -> dict:
+    """The worker's training and held-out maps and the demos' object geometry, read once per worker; the
+    whole feature set is dropped once split, so a worker holds one copy of it."""
     if "data" not in _worker:
-        demos_dir, features_dir, world, s, seed = _worker["args"]
+        demos_dir, features_dir = _worker["args"]
         demos = store.read_all(demos_dir, ["centres", "narrow_yaws", "symmetries"])
         maps = torch.from_numpy(store.read_all(features_dir, ["features"])["features"])
         if len(maps) != len(demos["centres"]):
             raise DataError(f"{features_dir} has {len(maps)} samples, {demos_dir} {len(demos['centres'])}; "
                             f"rerun the features stage")
-        _worker["data"] = (demos, maps, *split(len(maps), s.val_fraction, seed), world, s, seed)
+        train_idx, val_idx = split(len(maps), _worker["s"].val_fraction, _worker["seed"])
+        _worker["data"] = {"demos": demos, "train_idx": train_idx, "val_idx": val_idx, "channels": maps.shape[1] // 2,
+                           "train_maps": maps[train_idx], "val_maps": maps[val_idx]}
     return _worker["data"]
 
 
 def _train_variant(variant: str) -> dict:
     """Sessions 1 and 2 of one head variant (mapping-action), from its own seeds, in a worker process."""
-    demos, maps, train_idx, val_idx, world, s, seed = _data()
+    d, world, s, seed = _data(), _worker["world"], _worker["s"], _worker["seed"]
     xs, ys = world.cells()
     mapping, action = variant.split("-")
     yaws = world.wrist_yaws(action)
     tolerance = math.radians(world.angle_tolerance_deg) if action == "rotation" else None
+    demos = d["demos"]
     rewards = reward_maps(demos["centres"], demos["narrow_yaws"], demos["symmetries"], xs, ys, yaws, tolerance)
+    train_rewards, val_rewards = rewards[d["train_idx"]], rewards[d["val_idx"]]
     with seeding.torch_init(seeding.torch_seed(seed, "train", f"{TASK}-{variant}", 0)):
-        head = QMapHead(maps.shape[1] // 2, mapping, *grids_for(world, yaws), s.width)
+        head = QMapHead(d["channels"], mapping, *grids_for(world, yaws), s.width)
     rng = seeding.rng(seed, "train", f"{TASK}-{variant}", 0)
     t0 = time.perf_counter()
-    rows1, timing1 = run_session(head, 1, maps[train_idx], rewards[train_idx], maps[val_idx], rewards[val_idx],
-                                 s, rng, variant)
-    rows2, timing2 = run_session(head, 2, maps[train_idx], rewards[train_idx], maps[val_idx], rewards[val_idx],
-                                 s, rng, variant)
+    data = (d["train_maps"], train_rewards, d["val_maps"], val_rewards, s, rng, variant, _worker["progress"].put)
+    rows1, timing1 = run_session(head, 1, *data)
+    rows2, timing2 = run_session(head, 2, *data)
     metrics = {
-        "train_success_rate": float(_hits(head, maps[val_idx], rewards[val_idx]).mean()),
+        "train_success_rate": float(_hits(head, d["val_maps"], val_rewards).mean()),
         "session1_accuracy": rows1[-1]["accuracy"], "session1_final_loss": timing1["final_loss"],
         "final_loss": timing2["final_loss"], "forward_seconds": timing2["forward_seconds"],
         "backward_seconds": timing2["backward_seconds"], "seconds": time.perf_counter() - t0,
     }
     return {"variant": variant, "state": head.state_dict(), "metrics": metrics, "curve": rows1 + rows2,
-            "yaws": yaws.tolist(), "channels": maps.shape[1] // 2, "train_scenes": len(train_idx),
-            "val_scenes": len(val_idx)}
+            "yaws": yaws.tolist(), "channels": d["channels"], "train_scenes": len(d["train_idx"]),
+            "val_scenes": len(d["val_idx"])}
 
 
 def train(demos_dir, features_dir, world: CobotWorld, s, seed: int, meta: dict) -> tuple[dict, dict]:
@@ -185,11 +195,21 @@ def train(demos_dir, features_dir, world: CobotWorld, s, seed: int, meta: dict) 
     processes (they share nothing but the data); returns (checkpoint, metrics)."""
     start = time.perf_counter()
     primary = f"{s.mapping}-{s.action}"
+    context = mp.get_context("spawn")
+    progress = context.Queue()  # episodes done, from every worker: one bar over all heads
     # s.heads in order, each to the next free worker: the primary (rotation: 4 wrist angles) is the longest.
-    with mp.get_context("spawn").Pool(min(s.workers, len(s.heads)), initializer=_init_worker,
-                                      initargs=(demos_dir, features_dir, world, s, seed)) as workers:
-        done = {r["variant"]: r for r in tqdm(workers.imap(_train_variant, s.heads), total=len(s.heads),
-                                              desc=f"train {TASK} heads", unit="head")}
+    with context.Pool(min(s.workers, len(s.heads)), initializer=_init_worker,
+                      initargs=(demos_dir, features_dir, world, s, seed, progress)) as workers, \
+            tqdm(total=len(s.heads) * (s.session1_episodes + s.session2_episodes), desc=f"train {TASK}",
+                 unit="episode") as bar:
+        pending = workers.map_async(_train_variant, s.heads, chunksize=1)
+        while not pending.ready():
+            try:
+                bar.update(progress.get(timeout=0.5))
+            except queue.Empty:
+                pass
+        done = {r["variant"]: r for r in pending.get()}  # a worker's error is raised here
+        bar.update(bar.total - bar.n)
     p = done[primary]["metrics"]
     metrics = {
         "episodes": s.session1_episodes + s.session2_episodes,
