@@ -6,10 +6,13 @@ of each machine class (machine_class) side by side; a run replaces only its own 
 one entry is measured in one run on one machine, because speeds are only compared within a run:
 - `machine`: the CPU, the threads torch uses, its native bf16 flags, the torch version;
 - `peak`: dense torch.mm of two 2048 x 2048 matrices in fp32, and in bf16 where the CPU has native bf16
-  (GFLOP/s, 2 FLOPs per multiply-add);
+  (GFLOP/s, 2 FLOPs per multiply-add), at the start of the run;
 - `features.<backbone>`: images/s of the pipeline's own extraction path (backbones.Trunk with params.yaml's
   `features`), its FLOPs per image (FlopCounterMode on the eager fp32 trunk: convolutions and matmuls only),
-  the GFLOP/s and the share of the matmul peak that makes, and the same trunk under plain recipes (anchors);
+  the GFLOP/s and the share of the matmul peak that makes, and the same trunk under plain recipes (anchors).
+  The peak that share is taken of is measured again right after the trunk (`features.<backbone>.peak`): some
+  machines' speed swings by a fifth within a minute, and a peak from minutes earlier put trunks at 130-144 %
+  of it;
 - `render`: images/s of the guide_pick stereo camera and of the cobot_grasp scene (reset + RGB-D render) in
   one process, and through a pool of POOL_WORKERS workers;
 - `rollout`: closed-loop guide_pick steps/s (render, pipeline trunk at batch 2, drive; no learned head) per
@@ -450,13 +453,13 @@ def _table(out: dict) -> str:
         return "-" if value is None else f"{value:.1f}"
 
     rows = [_peak_line(out),
-            f"{'backbone':<16}{'img/s':>8}{'prec':>6}{'bat':>4}{'GF/img':>8}{'GF/s':>8}{'eff':>6}{'fp32b1':>8}{'fp32bat':>8}"
+            f"{'backbone':<16}{'img/s':>8}{'prec':>6}{'bat':>4}{'GF/img':>8}{'GF/s':>8}{'eff':>6}{'peak':>6}{'fp32b1':>8}{'fp32bat':>8}"
             f"{'bf16bat':>8}{'compfrz':>8}{'vs b1':>7}{'vs best':>8}{'steps/s':>8}"]
     for name, f in out["features"].items():
         a = f["anchors"]
         frozen = a.get("bf16_compiled_frozen_images_per_second") or a.get("fp32_compiled_frozen_images_per_second")
         rows.append(f"{name:<16}{f['images_per_second']:>8.1f}{f['precision']:>6}{f['batch_size']:>4}{f['gflops_per_image']:>8.2f}{f['gflops']:>8.0f}"
-                    f"{f['efficiency']:>6.0%}{num(a['fp32_eager_images_per_second']):>8}"
+                    f"{f['efficiency']:>6.0%}{f['gflops'] / f['efficiency']:>6.0f}{num(a['fp32_eager_images_per_second']):>8}"
                     f"{num(a['fp32_eager_batched_images_per_second']):>8}"
                     f"{num(a['bf16_eager_batched_images_per_second']):>8}{num(frozen):>8}"
                     f"{f['speedup_vs_fp32_eager']:>6.1f}x{f['ratio_vs_best_anchor']:>7.2f}x"
@@ -547,7 +550,8 @@ def main(argv: list[str] | None = None) -> dict:
             # before this reset, every backbone after the third was timed eager under "compiled".
             torch._dynamo.reset()
             entry = features(name, params.features, seed, images, repeats)
-            entry |= derived(entry, out["peak"])
+            entry["peak"] = peaks(repeats)  # the roofline of this minute (see the module's docstring)
+            entry |= derived(entry, entry["peak"])
             out["features"][name] = entry
             out["rollout"]["guide_pick"][name] = guide_pick_rollout(scene, name, params.features, seed, repeats)
             agreement = precision_agreement(name, params)
@@ -558,7 +562,8 @@ def main(argv: list[str] | None = None) -> dict:
                     flush=True)
             print(f"{name}: {entry['images_per_second']:.1f} images/s ({entry['precision']}"
                   f"{' compiled' if entry['compiled'] else ''}), {entry['speedup_vs_fp32_eager']:.1f}x fp32 eager "
-                  f"batch 1, {entry['ratio_vs_best_anchor']:.2f}x the best anchor, {entry['efficiency']:.0%} of peak; "
+                  f"batch 1, {entry['ratio_vs_best_anchor']:.2f}x the best anchor, {entry['efficiency']:.0%} of "
+                  f"the {entry['gflops'] / entry['efficiency']:.0f} GFLOP/s peak; "
                   f"guide_pick loop {out['rollout']['guide_pick'][name]['steps_per_second']:.2f} steps/s", flush=True)
     finally:
         scene.close()
@@ -594,7 +599,8 @@ def record(path, run: dict) -> dict:
 
 LEGEND = """img/s: the pipeline's extraction (params.yaml's `features`: on this class, the precision in `prec`,
 channels_last, compiled with frozen weights, at the trunk batch in `bat`); GF/img: FLOPs per image; eff: GFLOP/s over the matmul
-peak of that precision; then the plain recipes (fp32 eager batch 1, fp32 batched, bf16 autocast batched
+peak of that precision, measured again right after the trunk (peak, GFLOP/s; in runs before
+2026-12-17's last, the run's opening peak); then the plain recipes (fp32 eager batch 1, fp32 batched, bf16 autocast batched
 where the CPU has native bf16, the best of them compiled and frozen), the speedup over fp32 eager batch 1 and
 the ratio to the best plain recipe; steps/s: guide_pick's closed loop without the learned head."""
 
