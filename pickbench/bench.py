@@ -151,13 +151,17 @@ def gflops_per_image(module: nn.Module, size: int = SIZE) -> float:
     return counter.get_total_flops() / 1e9
 
 
+def roofline(peak: dict, precision: str) -> float:
+    """The matmul GFLOP/s a trunk run in `precision` is held against."""
+    return peak["bf16_gflops"] if precision == "bf16" else peak["fp32_gflops"]
+
+
 def derived(entry: dict, peak: dict) -> dict:
     """The figures computed from the measured ones: GFLOP/s, its share of the matmul peak of the precision
     used, and the pipeline's speed against the fp32 eager batch-1 anchor and against the fastest anchor."""
     gflops = entry["gflops_per_image"] * entry["images_per_second"]
     anchors = [v for k, v in entry["anchors"].items() if k.endswith("_images_per_second") and v is not None]
-    top = peak["bf16_gflops"] if entry["precision"] == "bf16" else peak["fp32_gflops"]
-    return {"gflops": gflops, "efficiency": gflops / top,
+    return {"gflops": gflops, "efficiency": gflops / roofline(peak, entry["precision"]),
             "speedup_vs_fp32_eager": entry["images_per_second"] / entry["anchors"]["fp32_eager_images_per_second"],
             "ratio_vs_best_anchor": entry["images_per_second"] / max(anchors)}
 
@@ -458,8 +462,10 @@ def _table(out: dict) -> str:
     for name, f in out["features"].items():
         a = f["anchors"]
         frozen = a.get("bf16_compiled_frozen_images_per_second") or a.get("fp32_compiled_frozen_images_per_second")
+        # Runs before the per-trunk peak held eff against the opening peak on the table's first line.
+        trunk_peak = f"{roofline(f['peak'], f['precision']):.0f}" if "peak" in f else "-"
         rows.append(f"{name:<16}{f['images_per_second']:>8.1f}{f['precision']:>6}{f['batch_size']:>4}{f['gflops_per_image']:>8.2f}{f['gflops']:>8.0f}"
-                    f"{f['efficiency']:>6.0%}{f['gflops'] / f['efficiency']:>6.0f}{num(a['fp32_eager_images_per_second']):>8}"
+                    f"{f['efficiency']:>6.0%}{trunk_peak:>6}{num(a['fp32_eager_images_per_second']):>8}"
                     f"{num(a['fp32_eager_batched_images_per_second']):>8}"
                     f"{num(a['bf16_eager_batched_images_per_second']):>8}{num(frozen):>8}"
                     f"{f['speedup_vs_fp32_eager']:>6.1f}x{f['ratio_vs_best_anchor']:>7.2f}x"
@@ -563,7 +569,7 @@ def main(argv: list[str] | None = None) -> dict:
             print(f"{name}: {entry['images_per_second']:.1f} images/s ({entry['precision']}"
                   f"{' compiled' if entry['compiled'] else ''}), {entry['speedup_vs_fp32_eager']:.1f}x fp32 eager "
                   f"batch 1, {entry['ratio_vs_best_anchor']:.2f}x the best anchor, {entry['efficiency']:.0%} of "
-                  f"the {entry['gflops'] / entry['efficiency']:.0f} GFLOP/s peak; "
+                  f"the {roofline(entry['peak'], entry['precision']):.0f} GFLOP/s peak; "
                   f"guide_pick loop {out['rollout']['guide_pick'][name]['steps_per_second']:.2f} steps/s", flush=True)
     finally:
         scene.close()
@@ -599,8 +605,8 @@ def record(path, run: dict) -> dict:
 
 LEGEND = """img/s: the pipeline's extraction (params.yaml's `features`: on this class, the precision in `prec`,
 channels_last, compiled with frozen weights, at the trunk batch in `bat`); GF/img: FLOPs per image; eff: GFLOP/s over the matmul
-peak of that precision, measured again right after the trunk (peak, GFLOP/s; in runs before
-2026-12-17's last, the run's opening peak); then the plain recipes (fp32 eager batch 1, fp32 batched, bf16 autocast batched
+peak of that precision, measured again right after the trunk (peak, GFLOP/s; "-" in runs before
+2026-12-17's last, whose eff is against the run's opening peak on the first line); then the plain recipes (fp32 eager batch 1, fp32 batched, bf16 autocast batched
 where the CPU has native bf16, the best of them compiled and frozen), the speedup over fp32 eager batch 1 and
 the ratio to the best plain recipe; steps/s: guide_pick's closed loop without the learned head."""
 

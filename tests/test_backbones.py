@@ -117,6 +117,11 @@ def test_features_trunk_builds_the_recipe(torch_home):
     features = SimpleNamespace(layer="stride16", precision="fp32", compile=True, trunk_batch=0)
     vgg = backbones.features_trunk("vgg16", "random", features, seed=0)
     assert (vgg.batch, vgg.compiled, vgg.precision) == (1, False, "fp32")
+    # Any other trunk: the precision's batch, compiled as asked; a given batch replaces the batch only.
+    mobilenet = backbones.features_trunk("mobilenet_v2", "random", features, seed=0)
+    assert (mobilenet.batch, mobilenet.compiled) == (backbones.TRUNK_BATCH["fp32"], True)
+    given = backbones.features_trunk("mobilenet_v2", "random", features, seed=0, batch=3)
+    assert (given.batch, given.compiled) == (3, True)
     eager = backbones.features_trunk("mobilenet_v2", "random", SimpleNamespace(**{**vars(features), "compile": False}),
-                                     seed=0, batch=3)
-    assert (eager.batch, eager.compiled) == (3, False)
+                                     seed=0)
+    assert eager.compiled is False

@@ -56,6 +56,18 @@ def test_bench_file_keeps_each_machine_class(tmp_path):
     assert "bf16 1 GFLOP/s" in text and "no native bf16" in text  # avx2 has no bf16 peak
 
 
+def test_table_holds_each_trunk_against_its_own_peak():
+    run = _run("avx2", 3.0)
+    before = bench._table(run)  # a run from before the per-trunk peak: no peak to print
+    run["features"]["vgg16"]["peak"] = {"fp32_gflops": 171.0, "bf16_gflops": None}
+    after = bench._table(run)
+
+    def peak_column(table):
+        return next(line for line in table.splitlines() if line.startswith("vgg16")).split()[7]
+
+    assert peak_column(before) == "-" and peak_column(after) == "171"
+
+
 def test_bench_file_of_one_run_is_refused(tmp_path):
     from pickbench.errors import DataError
 
@@ -93,6 +105,7 @@ def test_derived_figures():
     assert bf16["speedup_vs_fp32_eager"] == 10.0
     assert bf16["ratio_vs_best_anchor"] == 0.8  # 100 / 125: spreads and nulls are not anchors
     assert bench.derived(_entry("fp32"), peak)["efficiency"] == pytest.approx(0.5)
+    assert bench.roofline(peak, "bf16") == 1000.0 and bench.roofline(peak, "fp32") == 400.0
 
 
 def _write(path, data):
