@@ -12,7 +12,7 @@ import yaml
 
 from conftest import run
 
-from pickbench import strips, sweeps
+from pickbench import config, strips, sweeps
 from pickbench.config import BACKBONES, CONTROLS, TASKS  # every backbone runs on every task
 from pickbench.sim import cobot_grasp
 
@@ -87,17 +87,19 @@ def test_evaluate_keeps_what_the_policy_saw_in_a_success_and_a_failure(reproduce
     head = _metrics(reproduced, "evaluate", f"{task}-mobilenet_v2")["pick_head" if task == "guide_pick" else "head"]
     outcomes = list(trials[f"outcome_{head}" if task == "guide_pick" else f"{head}_outcome"])
     observed = strips.load(reproduced / "data" / "strips" / task / "mobilenet_v2.npz")
+    params = yaml.safe_load((reproduced / "params.yaml").read_text())
+    side = params[config.FAMILY[task]]["camera"]["size"] // strips.SCALE  # the frames are kept at a reduced size
     assert set(observed) == {"success" if o == "success" else "failure" for o in outcomes}
     for kind, (strip, steps) in observed.items():
         assert outcomes[strip.trial] == strip.outcome and (strip.outcome == "success") == (kind == "success")
-        assert strip.frames.dtype == np.uint8 and strip.frames.shape[1:] == (2, 112, 112, 3)
+        assert strip.frames.dtype == np.uint8 and strip.frames.shape[1:] == (2, side, side, 3)
         assert len(strip.frames) == len(strip.actions) == len(steps) <= strips.MAX_FRAMES
         if task == "guide_pick":  # a frame per step (thinned evenly), the last where the trial ended
             assert list(steps) == sorted(set(steps)) and steps[-1] - trials["steps"][strip.trial] in (-1, 0)
             same_kind = [s for s, o in zip(trials["steps"], outcomes) if (o == "success") == (kind == "success")]
             assert trials["steps"][strip.trial] == max(same_kind)  # the longest trial of its kind
         else:  # the chosen cell marked inside the image
-            assert ((0 <= strip.marks) & (strip.marks < 112)).all()
+            assert ((0 <= strip.marks) & (strip.marks < side)).all()
 
 
 def test_report_shows_every_backbone_beside_the_paper(reproduced):

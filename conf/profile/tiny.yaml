@@ -1,6 +1,13 @@
 # @package _global_
 # The tests' profile: the whole pipeline in minutes. `dvc exp run -S profile=tiny`.
 profile: tiny
+# Small images: every trunk's cost falls with the pixels, and 64 still leaves a 4 x 4 map at stride 16.
+guide_pick:
+  camera:
+    size: 64
+cobot_grasp:       # and cobot_grasp_hard, whose world is cobot_grasp's
+  camera:
+    size: 64
 demos:
   guide_pick:
     episodes: 10
