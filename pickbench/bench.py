@@ -297,12 +297,26 @@ def guide_pick_evaluate_pool(world, params, repeats: int) -> dict | None:
     return out
 
 
+def first_images(demos: Path, count: int) -> np.ndarray:
+    """The first `count` image pairs of a demos folder (fewer where it holds fewer), over as many shards as that
+    takes."""
+    manifest, parts, total = store.read_manifest(demos), [], 0
+    for entry in manifest["shards"]:
+        if total >= count:
+            break
+        parts.append(store.read_shard(demos, entry, ["images"])["images"])
+        total += len(parts[-1])
+    return np.concatenate(parts)[:count]
+
+
 def precision_agreement(name: str, params, pairs: int = PRECISION_PAIRS, root: Path = Path(".")) -> dict | None:
     """Do bf16 features change the trained heads' decisions? The first `pairs` demo pairs of each task (in the
     checkout at `root`) through the pipeline's trunk in bf16 (autocast) and in fp32, then the pipeline's trained
     heads: guide_pick's motion (argmax), cobot_grasp's chosen grasp (same wrist angle and within eq. 3's 2 cm
     radius, where a grasp earns its reward) and greedy cell; and how far apart the two precisions' features are
-    (mean absolute difference, in the standardised features' units of one spread). None without the
+    (mean absolute difference, in the standardised features' units of one spread); per task, the pairs used
+    (`<task>_pairs`) and how many different decisions fp32 made on them (`<task>_fp32_distinct`: motions,
+    greedy cells), since agreement on a head that always decides the same says nothing. None without the
     pipeline's models (run dvc repro first)."""
     from pickbench.backbones import REGISTRY
     from pickbench.features import PairEncoder, load_stats
@@ -321,7 +335,8 @@ def precision_agreement(name: str, params, pairs: int = PRECISION_PAIRS, root: P
         checkpoint = store.load_torch(path)
         stats = load_stats(root / "data" / "features" / task / name, REGISTRY[name].channels[f.layer])
         demos = root / "data" / "demos" / task
-        images = store.read_shard(demos, store.read_manifest(demos)["shards"][0], ["images"])["images"][:pairs]
+        images = first_images(demos, pairs)
+        out[f"{task}_pairs"] = len(images)
         maps = {p: PairEncoder(Trunk(name, params.backbones[name].weights, f.layer, p, params.seed), stats,
                                f.batch_size)(images) for p in ("bf16", "fp32")}
         out[f"{task}_feature_difference"] = float((maps["bf16"] - maps["fp32"]).abs().mean())
@@ -332,6 +347,7 @@ def precision_agreement(name: str, params, pairs: int = PRECISION_PAIRS, root: P
                 kinematics.close()
                 motion = {p: policy.net.motion_logits(SharedPart.pool(m)).argmax(dim=1).numpy() for p, m in maps.items()}
                 out["guide_pick_motion"] = float(np.mean(motion["bf16"] == motion["fp32"]))
+                out["guide_pick_fp32_distinct"] = len(np.unique(motion["fp32"]))
             else:
                 world = cobot_grasp.world_settings(params.cobot_grasp)
                 head = cobot_policy.heads_from_checkpoint(checkpoint, world)[checkpoint["primary"]]
@@ -343,6 +359,7 @@ def precision_agreement(name: str, params, pairs: int = PRECISION_PAIRS, root: P
                 near = np.hypot(*(grasp["bf16"][:, :2] - grasp["fp32"][:, :2]).T) <= config.REWARD_RADIUS
                 out["cobot_grasp_grasp"] = float(np.mean(near & (grasp["bf16"][:, 2] == grasp["fp32"][:, 2])))
                 out["cobot_grasp_cell"] = float(np.mean((cell["bf16"] == cell["fp32"]).all(axis=1)))
+                out["cobot_grasp_fp32_distinct"] = len({tuple(c) for c in np.asarray(cell["fp32"])})
     return out
 
 

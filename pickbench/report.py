@@ -6,6 +6,7 @@ real-robot results.
 """
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import matplotlib
@@ -56,6 +57,10 @@ def _pct(value: float, decimals: int) -> str:
     return f"{100 * value:.{decimals}f} %"
 
 
+def _same_or_each(values: list[str]) -> str:
+    return values[0] if len(set(values)) == 1 else " / ".join(values)
+
+
 def cell(entry: dict, decimals: int) -> str:
     wins = round(entry["success_rate"] * entry["trials"])
     low, high = entry["ci95"]
@@ -87,11 +92,10 @@ def order_text(ranked: list[str], rates: dict[str, float]) -> str:
 
 def save_figure(fig, path: Path) -> None:
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=110)
+    png = io.BytesIO()
+    fig.savefig(png, format="png", dpi=110)
     plt.close(fig)
-    tmp.replace(path)
+    store.atomic_write_bytes(path, png.getvalue())
 
 
 def success_figure(metrics: dict, path: Path) -> None:
@@ -484,7 +488,7 @@ def cost_figure(tasks: dict[str, dict], path: Path) -> None:
         ax.set_xlabel("feature extraction, images / s (log scale)")
         ax.set_title(task)
     axes[0].set_ylabel("success (%, 95 % Wilson interval)")
-    fig.suptitle("Success against feature cost, all on one machine (precision as in the report's tables)")
+    fig.suptitle("Success against feature cost: each features stage's rate where it ran (precision as in the tables)")
     save_figure(fig, path)
 
 
@@ -542,8 +546,10 @@ def comparison_section(tasks: dict[str, dict], decimals: int) -> tuple[list[str]
     lines = ["## Backbone comparison across the tasks", "",
              "The same frozen trunks, seeds, data and training budget on every task; each task's own evaluated "
              "head. cobot_grasp_hard is cobot_grasp in harder scenes (its section below says how). Rank 1 is the "
-             "best success within the task; ties share a rank. Images / s: the features stage's extraction rate "
-             "on this machine. Paper columns: the backbones each paper compared (real robot, ImageNet weights).", "",
+             "best success within the task; ties share a rank. Images / s: each features stage's own rate, its "
+             "images over its compute time (the first batch's compilation and the statistics pass included), "
+             "on whichever machine ran it (`make bench` times this machine's trunks). Paper columns: the "
+             "backbones each paper compared (real robot, ImageNet weights).", "",
              "| backbone | weights | precision | "
              + " | ".join(f"{t} {'seen / unseen | ' if t != 'guide_pick' else ''}success | rank" for t in tasks)
              + " | mean rank | images / s (" + " / ".join(tasks) + ") | in paper |",
@@ -551,9 +557,10 @@ def comparison_section(tasks: dict[str, dict], decimals: int) -> tuple[list[str]
     rows = []
     for b in order:
         feats = {t: m["features"][b] for t, m in tasks.items()}
-        first = feats["guide_pick"]
+        # one value where every task's features agree, else each task's, in the tables' order
+        weights, precision = (_same_or_each([str(f[key]) for f in feats.values()]) for key in ("weights", "precision"))
         papers = [name for name, tested in (("1", b in PAPER_GUIDE_PICK["table1"]), ("2", b in PAPER_COBOT)) if tested]
-        cells, row = [], {"backbone": b, "weights": first["weights"]}
+        cells, row = [], {"backbone": b, "weights": weights, "precision": precision}
         for t, m in tasks.items():
             e = m["evaluate"][b]
             if t != "guide_pick":
@@ -563,7 +570,7 @@ def comparison_section(tasks: dict[str, dict], decimals: int) -> tuple[list[str]
             cells += [cell(e, decimals), str(ranks[t][b])]
             row |= {f"{t}_success_rate": e["success_rate"], f"{t}_rank": ranks[t][b],
                     f"{t}_images_per_second": feats[t]["images_per_second"]}
-        lines.append(f"| {b} | {first['weights']} | {first['precision']} | " + " | ".join(cells)
+        lines.append(f"| {b} | {weights} | {precision} | " + " | ".join(cells)
                      + f" | {mean_rank[b]:.1f} | " + " / ".join(f"{f['images_per_second']:.0f}" for f in feats.values())
                      + f" | {', '.join('paper ' + p for p in papers) or ('control, no CNN' if b in CONTROLS else 'no')} |")
         rows.append(row | {"mean_rank": mean_rank[b]})

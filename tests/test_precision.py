@@ -7,7 +7,7 @@ chosen grasp (same wrist angle, within eq. 3's 2 cm) must agree on at least AGRE
 """
 from __future__ import annotations
 
-from pickbench import bench, config
+from pickbench import bench, config, store
 
 AGREEMENT = 0.9  # the stated tolerance: bf16 rounding may flip a decision between near-equal scores
 BACKBONE = "resnet50"  # the deepest trunk of the matrix: the most rounding on the way
@@ -19,7 +19,11 @@ def test_the_heads_decide_the_same_on_bf16_and_fp32_features(reproduced):
                          backbones=(BACKBONE,))
     agreement = bench.precision_agreement(BACKBONE, params, pairs=PAIRS, root=reproduced)
     assert agreement is not None, "the tiny repro left no trained models"
-    for task in ("guide_pick", "cobot_grasp"):  # the two precisions really differ, by a little
-        assert 0 < agreement[f"{task}_feature_difference"] < 0.1
+    for task in ("guide_pick", "cobot_grasp"):
+        demos = store.read_manifest(reproduced / "data" / "demos" / task)
+        assert agreement[f"{task}_pairs"] == min(PAIRS, demos["samples"])
+        assert 0 < agreement[f"{task}_feature_difference"] < 0.1  # the two precisions really differ, by a little
+        # agreement means something only where the heads' decisions vary over the pairs
+        assert agreement[f"{task}_fp32_distinct"] >= 2
     assert agreement["guide_pick_motion"] >= AGREEMENT
     assert agreement["cobot_grasp_grasp"] >= AGREEMENT
