@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import hashlib
+import json
 import os
 import re
 import subprocess
@@ -38,6 +39,13 @@ class Case:
 def _truncate_first_shard(work: Path) -> None:
     shard = work / COBOT / "shard-0000.npz"
     shard.write_bytes(shard.read_bytes()[: shard.stat().st_size // 2])
+
+
+def _features_of_other_demos(work: Path) -> None:
+    manifest = work / COBOT_FEATURES / "manifest.json"
+    data = json.loads(manifest.read_text())
+    data["demos_shards"][0] = "0" * 64  # as if the demos had been rerun after the features
+    manifest.write_text(json.dumps(data))
 
 
 def _garbage_model(work: Path) -> None:
@@ -86,6 +94,8 @@ CASES = {
     "truncated shard": Case([FEATURES, "cobot_grasp", "mnasnet1_0"],
                             f"{COBOT}/shard-0000.npz is truncated or corrupt (checksum differs from manifest.json)",
                             data=(COBOT,), damage=_truncate_first_shard),
+    "features of other demos": Case(COBOT_TRAIN, f"{COBOT_FEATURES} was made from other demos (",
+                                    data=(COBOT, COBOT_FEATURES), damage=_features_of_other_demos),
     "missing model": Case(COBOT_EVALUATE, f"{COBOT_MODEL} is missing; run the train stage that writes it",
                           data=(COBOT_FEATURES,)),
     "corrupt model": Case(COBOT_EVALUATE, f"{COBOT_MODEL} does not load as a safe checkpoint (weights_only=True)",

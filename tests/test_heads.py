@@ -72,6 +72,13 @@ def test_a_nan_loss_stops_training_with_a_message():
              lambda: 0.0, 8, epochs=1)
 
 
+def test_a_nan_held_out_loss_stops_training_with_a_message():
+    model = torch.nn.Linear(2, 1)
+    with pytest.raises(TrainingError, match="held-out loss became nan.*lr"):
+        _fit(model, model.parameters(), lambda b: model(torch.ones(len(b), 2)).pow(2).mean(),
+             lambda: float("nan"), 8, epochs=3)
+
+
 def test_projection_head_survives_a_checkpoint_round_trip(world, tmp_path):
     """Saved and loaded as the policy loads it, the head gives the same scores (each grid keeps its own values)."""
     from pickbench import store

@@ -19,7 +19,7 @@ import torch.nn.functional as F
 from pickbench import seeding, store
 from pickbench.errors import DataError
 from pickbench.heads import GuidePickNet, ProjectionPickHead, SharedPart
-from pickbench.learn.loop import fit
+from pickbench.learn.loop import check_made_from, fit
 from pickbench.policy import (HEIGHT_SCALE, GuidePickPolicy, decode_projection, denormalise, floor_grid,
                               yaw_soft_target)
 from pickbench.sim import experts, xarm
@@ -53,9 +53,7 @@ def load(demos_dir: Path, features_dir: Path, object_names: tuple[str, ...]) -> 
     pooled maps of every sample and the raw maps of the stop samples are copied into tensors allocated once."""
     demos = store.read_manifest(demos_dir)
     feats = store.read_manifest(features_dir)
-    if feats.get("demos_shards") != [entry["sha256"] for entry in demos["shards"]]:
-        raise DataError(f"{features_dir} was made from other demos ({feats.get('demos_samples')} samples, "
-                        f"{demos_dir} has {demos['samples']}); rerun the features stage")
+    check_made_from(feats, demos, features_dir, demos_dir)
     keys = ["motion", "episode", "object", "is_stop", "pick_success", "pick_angles", "pick_grasp"]
     labels = [store.read_shard(demos_dir, entry, keys) for entry in demos["shards"]]
     keeps = [label["is_stop"] & label["pick_success"] for label in labels]

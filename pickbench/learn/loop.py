@@ -1,4 +1,5 @@
-"""One training loop for every head: Adam, shuffled mini-batches, early stopping on held-out data."""
+"""One training loop for every head: Adam, shuffled mini-batches, early stopping on held-out data; and the check
+that a head's features and demos belong together."""
 from __future__ import annotations
 
 import copy
@@ -9,7 +10,15 @@ import torch
 from tqdm import tqdm
 
 from pickbench import seeding
-from pickbench.errors import TrainingError
+from pickbench.errors import DataError, TrainingError
+
+
+def check_made_from(features: dict, demos: dict, features_dir, demos_dir) -> None:
+    """Stop unless the features (manifest) were extracted from exactly these demos (manifest): every head trains
+    on features and demo labels side by side, sample for sample."""
+    if features.get("demos_shards") != [entry["sha256"] for entry in demos["shards"]]:
+        raise DataError(f"{features_dir} was made from other demos ({features.get('demos_samples')} samples, "
+                        f"{demos_dir} has {demos['samples']}); rerun the features stage")
 
 
 def step(optimiser: torch.optim.Optimizer, loss: torch.Tensor, where: str, lr_key: str, lr: float) -> float:
@@ -43,6 +52,9 @@ def fit(model: torch.nn.Module, parameters, batch_loss, held_out_loss, n_train: 
             model.eval()
             with torch.no_grad():
                 held = float(held_out_loss())
+            if not math.isfinite(held):  # else no epoch would count as best and the untrained weights would stay
+                raise TrainingError(f"{desc}: epoch {epoch + 1}: the held-out loss became {held}; lower train.*.lr "
+                                    f"(now {lr}) or check the features for NaN")
             history.append({"epoch": epoch + 1, "train_loss": total / n_train, "held_out_loss": held})
             bar.set_postfix(train=f"{total / n_train:.4f}", held_out=f"{held:.4f}")
             if held < best - 1e-7:

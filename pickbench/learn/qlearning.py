@@ -30,7 +30,7 @@ from pickbench.cobot_policy import greedy, grids_for
 from pickbench.config import REWARD_RADIUS
 from pickbench.errors import DataError
 from pickbench.heads import QMapHead
-from pickbench.learn.loop import step
+from pickbench.learn.loop import check_made_from, step
 from pickbench.sim.cobot_grasp import CobotWorld, closing_fits
 
 TASK = "cobot_grasp"
@@ -153,9 +153,6 @@ def _data() -> dict:
         demos_dir, features_dir = _worker["args"]
         demos = store.read_all(demos_dir, ["centres", "narrow_yaws", "symmetries"])
         maps = torch.from_numpy(store.read_all(features_dir, ["features"])["features"])
-        if len(maps) != len(demos["centres"]):
-            raise DataError(f"{features_dir} has {len(maps)} samples, {demos_dir} {len(demos['centres'])}; "
-                            f"rerun the features stage")
         train_idx, val_idx = split(len(maps), _worker["s"].val_fraction, _worker["seed"])
         _worker["data"] = {"demos": demos, "train_idx": train_idx, "val_idx": val_idx, "channels": maps.shape[1] // 2,
                            "train_maps": maps[train_idx], "val_maps": maps[val_idx]}
@@ -194,6 +191,7 @@ def train(demos_dir, features_dir, world: CobotWorld, s, seed: int, meta: dict) 
     """Sessions 1 and 2 for every head variant of s.heads (mapping-action), the variants in s.workers worker
     processes (they share nothing but the data); returns (checkpoint, metrics)."""
     start = time.perf_counter()
+    check_made_from(store.read_manifest(features_dir), store.read_manifest(demos_dir), features_dir, demos_dir)
     primary = f"{s.mapping}-{s.action}"
     context = mp.get_context("spawn")
     progress = context.Queue()  # episodes done, from every worker: one bar over all heads
@@ -220,7 +218,7 @@ def train(demos_dir, features_dir, world: CobotWorld, s, seed: int, meta: dict) 
         "seconds": time.perf_counter() - start,
     }
     xs, ys = world.cells()
-    checkpoint = {**meta, "task": TASK, "primary": primary, "channels": done[primary]["channels"], "width": s.width,
+    checkpoint = {**meta, "primary": primary, "channels": done[primary]["channels"], "width": s.width,
                   "heads": {v: done[v]["state"] for v in s.heads}, "cells_x": xs.tolist(), "cells_y": ys.tolist(),
                   "yaws": {v: done[v]["yaws"] for v in s.heads}}
     return checkpoint, {**metrics, "curves": {v: done[v]["curve"] for v in s.heads}}
