@@ -3,8 +3,9 @@
 # reruns only its branch. The task-backbone pairs and each task's own code are the vars below; adding a backbone
 # to a task is one entry in `pairs`. A task's code, one file per slot: demos_code records its demos, sim is its
 # world and sim_part the one sim module only that world uses, learn trains its heads, policy acts with them,
-# rollout evaluates, pool is where the evaluation's worker processes live (guide_pick's rollout holds its own:
-# DVC accepts a file listed twice).
+# rollout evaluates, pool is where the evaluation's worker processes are started (guide_pick's rollout starts its
+# own: DVC accepts a file listed twice), train_pool the worker pool training imports (cobot_grasp's head variants
+# train side by side; guide_pick's training has none, so its slot repeats its learn file).
 vars:
   - tasks:
       guide_pick:
@@ -17,6 +18,7 @@ vars:
         policy: pickbench/policy.py
         rollout: pickbench/rollout.py
         pool: pickbench/rollout.py
+        train_pool: pickbench/learn/imitation.py
         x: epoch
         y: held_out_loss
       cobot_grasp:
@@ -29,6 +31,7 @@ vars:
         policy: pickbench/cobot_policy.py
         rollout: pickbench/cobot_rollout.py
         pool: pickbench/cobot_scenes.py
+        train_pool: pickbench/pool.py
         x: episode
         y: accuracy
       cobot_grasp_hard:
@@ -41,33 +44,34 @@ vars:
         policy: pickbench/cobot_policy.py
         rollout: pickbench/cobot_rollout.py
         pool: pickbench/cobot_scenes.py
+        train_pool: pickbench/pool.py
         x: episode
         y: accuracy
   - pairs:
-      guide_pick-resnet50: {task: guide_pick, family: guide_pick, backbone: resnet50, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, sim_part: pickbench/sim/mobile.py, learn: pickbench/learn/imitation.py, policy: pickbench/policy.py, rollout: pickbench/rollout.py, pool: pickbench/rollout.py, x: epoch, y: held_out_loss}
-      guide_pick-vgg16: {task: guide_pick, family: guide_pick, backbone: vgg16, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, sim_part: pickbench/sim/mobile.py, learn: pickbench/learn/imitation.py, policy: pickbench/policy.py, rollout: pickbench/rollout.py, pool: pickbench/rollout.py, x: epoch, y: held_out_loss}
-      guide_pick-vgg19: {task: guide_pick, family: guide_pick, backbone: vgg19, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, sim_part: pickbench/sim/mobile.py, learn: pickbench/learn/imitation.py, policy: pickbench/policy.py, rollout: pickbench/rollout.py, pool: pickbench/rollout.py, x: epoch, y: held_out_loss}
-      guide_pick-densenet121: {task: guide_pick, family: guide_pick, backbone: densenet121, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, sim_part: pickbench/sim/mobile.py, learn: pickbench/learn/imitation.py, policy: pickbench/policy.py, rollout: pickbench/rollout.py, pool: pickbench/rollout.py, x: epoch, y: held_out_loss}
-      guide_pick-resnext50_32x4d: {task: guide_pick, family: guide_pick, backbone: resnext50_32x4d, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, sim_part: pickbench/sim/mobile.py, learn: pickbench/learn/imitation.py, policy: pickbench/policy.py, rollout: pickbench/rollout.py, pool: pickbench/rollout.py, x: epoch, y: held_out_loss}
-      guide_pick-mobilenet_v2: {task: guide_pick, family: guide_pick, backbone: mobilenet_v2, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, sim_part: pickbench/sim/mobile.py, learn: pickbench/learn/imitation.py, policy: pickbench/policy.py, rollout: pickbench/rollout.py, pool: pickbench/rollout.py, x: epoch, y: held_out_loss}
-      guide_pick-mnasnet1_0: {task: guide_pick, family: guide_pick, backbone: mnasnet1_0, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, sim_part: pickbench/sim/mobile.py, learn: pickbench/learn/imitation.py, policy: pickbench/policy.py, rollout: pickbench/rollout.py, pool: pickbench/rollout.py, x: epoch, y: held_out_loss}
-      guide_pick-pixels: {task: guide_pick, family: guide_pick, backbone: pixels, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, sim_part: pickbench/sim/mobile.py, learn: pickbench/learn/imitation.py, policy: pickbench/policy.py, rollout: pickbench/rollout.py, pool: pickbench/rollout.py, x: epoch, y: held_out_loss}
-      cobot_grasp-resnet50: {task: cobot_grasp, family: cobot_grasp, backbone: resnet50, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp-vgg16: {task: cobot_grasp, family: cobot_grasp, backbone: vgg16, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp-vgg19: {task: cobot_grasp, family: cobot_grasp, backbone: vgg19, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp-densenet121: {task: cobot_grasp, family: cobot_grasp, backbone: densenet121, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp-resnext50_32x4d: {task: cobot_grasp, family: cobot_grasp, backbone: resnext50_32x4d, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp-mobilenet_v2: {task: cobot_grasp, family: cobot_grasp, backbone: mobilenet_v2, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp-mnasnet1_0: {task: cobot_grasp, family: cobot_grasp, backbone: mnasnet1_0, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp-pixels: {task: cobot_grasp, family: cobot_grasp, backbone: pixels, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp_hard-resnet50: {task: cobot_grasp_hard, family: cobot_grasp, backbone: resnet50, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp_hard-vgg16: {task: cobot_grasp_hard, family: cobot_grasp, backbone: vgg16, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp_hard-vgg19: {task: cobot_grasp_hard, family: cobot_grasp, backbone: vgg19, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp_hard-densenet121: {task: cobot_grasp_hard, family: cobot_grasp, backbone: densenet121, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp_hard-resnext50_32x4d: {task: cobot_grasp_hard, family: cobot_grasp, backbone: resnext50_32x4d, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp_hard-mobilenet_v2: {task: cobot_grasp_hard, family: cobot_grasp, backbone: mobilenet_v2, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp_hard-mnasnet1_0: {task: cobot_grasp_hard, family: cobot_grasp, backbone: mnasnet1_0, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
-      cobot_grasp_hard-pixels: {task: cobot_grasp_hard, family: cobot_grasp, backbone: pixels, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, x: episode, y: accuracy}
+      guide_pick-resnet50: {task: guide_pick, family: guide_pick, backbone: resnet50, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, sim_part: pickbench/sim/mobile.py, learn: pickbench/learn/imitation.py, policy: pickbench/policy.py, rollout: pickbench/rollout.py, pool: pickbench/rollout.py, train_pool: pickbench/learn/imitation.py, x: epoch, y: held_out_loss}
+      guide_pick-vgg16: {task: guide_pick, family: guide_pick, backbone: vgg16, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, sim_part: pickbench/sim/mobile.py, learn: pickbench/learn/imitation.py, policy: pickbench/policy.py, rollout: pickbench/rollout.py, pool: pickbench/rollout.py, train_pool: pickbench/learn/imitation.py, x: epoch, y: held_out_loss}
+      guide_pick-vgg19: {task: guide_pick, family: guide_pick, backbone: vgg19, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, sim_part: pickbench/sim/mobile.py, learn: pickbench/learn/imitation.py, policy: pickbench/policy.py, rollout: pickbench/rollout.py, pool: pickbench/rollout.py, train_pool: pickbench/learn/imitation.py, x: epoch, y: held_out_loss}
+      guide_pick-densenet121: {task: guide_pick, family: guide_pick, backbone: densenet121, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, sim_part: pickbench/sim/mobile.py, learn: pickbench/learn/imitation.py, policy: pickbench/policy.py, rollout: pickbench/rollout.py, pool: pickbench/rollout.py, train_pool: pickbench/learn/imitation.py, x: epoch, y: held_out_loss}
+      guide_pick-resnext50_32x4d: {task: guide_pick, family: guide_pick, backbone: resnext50_32x4d, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, sim_part: pickbench/sim/mobile.py, learn: pickbench/learn/imitation.py, policy: pickbench/policy.py, rollout: pickbench/rollout.py, pool: pickbench/rollout.py, train_pool: pickbench/learn/imitation.py, x: epoch, y: held_out_loss}
+      guide_pick-mobilenet_v2: {task: guide_pick, family: guide_pick, backbone: mobilenet_v2, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, sim_part: pickbench/sim/mobile.py, learn: pickbench/learn/imitation.py, policy: pickbench/policy.py, rollout: pickbench/rollout.py, pool: pickbench/rollout.py, train_pool: pickbench/learn/imitation.py, x: epoch, y: held_out_loss}
+      guide_pick-mnasnet1_0: {task: guide_pick, family: guide_pick, backbone: mnasnet1_0, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, sim_part: pickbench/sim/mobile.py, learn: pickbench/learn/imitation.py, policy: pickbench/policy.py, rollout: pickbench/rollout.py, pool: pickbench/rollout.py, train_pool: pickbench/learn/imitation.py, x: epoch, y: held_out_loss}
+      guide_pick-pixels: {task: guide_pick, family: guide_pick, backbone: pixels, demos_code: pickbench/demos.py, sim: pickbench/sim/guide_pick.py, sim_part: pickbench/sim/mobile.py, learn: pickbench/learn/imitation.py, policy: pickbench/policy.py, rollout: pickbench/rollout.py, pool: pickbench/rollout.py, train_pool: pickbench/learn/imitation.py, x: epoch, y: held_out_loss}
+      cobot_grasp-resnet50: {task: cobot_grasp, family: cobot_grasp, backbone: resnet50, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, train_pool: pickbench/pool.py, x: episode, y: accuracy}
+      cobot_grasp-vgg16: {task: cobot_grasp, family: cobot_grasp, backbone: vgg16, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, train_pool: pickbench/pool.py, x: episode, y: accuracy}
+      cobot_grasp-vgg19: {task: cobot_grasp, family: cobot_grasp, backbone: vgg19, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, train_pool: pickbench/pool.py, x: episode, y: accuracy}
+      cobot_grasp-densenet121: {task: cobot_grasp, family: cobot_grasp, backbone: densenet121, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, train_pool: pickbench/pool.py, x: episode, y: accuracy}
+      cobot_grasp-resnext50_32x4d: {task: cobot_grasp, family: cobot_grasp, backbone: resnext50_32x4d, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, train_pool: pickbench/pool.py, x: episode, y: accuracy}
+      cobot_grasp-mobilenet_v2: {task: cobot_grasp, family: cobot_grasp, backbone: mobilenet_v2, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, train_pool: pickbench/pool.py, x: episode, y: accuracy}
+      cobot_grasp-mnasnet1_0: {task: cobot_grasp, family: cobot_grasp, backbone: mnasnet1_0, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, train_pool: pickbench/pool.py, x: episode, y: accuracy}
+      cobot_grasp-pixels: {task: cobot_grasp, family: cobot_grasp, backbone: pixels, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, train_pool: pickbench/pool.py, x: episode, y: accuracy}
+      cobot_grasp_hard-resnet50: {task: cobot_grasp_hard, family: cobot_grasp, backbone: resnet50, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, train_pool: pickbench/pool.py, x: episode, y: accuracy}
+      cobot_grasp_hard-vgg16: {task: cobot_grasp_hard, family: cobot_grasp, backbone: vgg16, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, train_pool: pickbench/pool.py, x: episode, y: accuracy}
+      cobot_grasp_hard-vgg19: {task: cobot_grasp_hard, family: cobot_grasp, backbone: vgg19, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, train_pool: pickbench/pool.py, x: episode, y: accuracy}
+      cobot_grasp_hard-densenet121: {task: cobot_grasp_hard, family: cobot_grasp, backbone: densenet121, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, train_pool: pickbench/pool.py, x: episode, y: accuracy}
+      cobot_grasp_hard-resnext50_32x4d: {task: cobot_grasp_hard, family: cobot_grasp, backbone: resnext50_32x4d, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, train_pool: pickbench/pool.py, x: episode, y: accuracy}
+      cobot_grasp_hard-mobilenet_v2: {task: cobot_grasp_hard, family: cobot_grasp, backbone: mobilenet_v2, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, train_pool: pickbench/pool.py, x: episode, y: accuracy}
+      cobot_grasp_hard-mnasnet1_0: {task: cobot_grasp_hard, family: cobot_grasp, backbone: mnasnet1_0, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, train_pool: pickbench/pool.py, x: episode, y: accuracy}
+      cobot_grasp_hard-pixels: {task: cobot_grasp_hard, family: cobot_grasp, backbone: pixels, demos_code: pickbench/cobot_scenes.py, sim: pickbench/sim/cobot_grasp.py, sim_part: pickbench/sim/appearance.py, learn: pickbench/learn/qlearning.py, policy: pickbench/cobot_policy.py, rollout: pickbench/cobot_rollout.py, pool: pickbench/cobot_scenes.py, train_pool: pickbench/pool.py, x: episode, y: accuracy}
 
 stages:
   demos:
@@ -77,6 +81,7 @@ stages:
       deps:
       - stages/demos.py
       - ${item.demos_code}
+      - pickbench/pool.py
       - ${item.sim}
       - ${item.sim_part}
       - pickbench/sim/world.py
@@ -132,6 +137,7 @@ stages:
       deps:
       - stages/train.py
       - ${item.learn}
+      - ${item.train_pool}
       - ${item.policy}
       - pickbench/learn/loop.py
       - pickbench/heads.py
@@ -172,6 +178,7 @@ stages:
       - stages/evaluate.py
       - ${item.rollout}
       - ${item.pool}
+      - pickbench/pool.py
       - ${item.policy}
       - pickbench/heads.py
       - pickbench/features.py

@@ -123,8 +123,9 @@ def trunk_recipe(name: str, precision: str, trunk_batch: int, compile: bool) -> 
     """How a trunk runs on this CPU: (images a pass, compiled). features.trunk_batch is taken as given, 0 is the
     CPU's choice for the resolved precision; the VGGs in fp32 run eager, one image a pass, whatever
     features.compile says."""
-    eager_fp32 = resolve_precision(precision) == "fp32" and name in EAGER_IN_FP32
-    batch = trunk_batch or (1 if eager_fp32 else TRUNK_BATCH[resolve_precision(precision)])
+    resolved = resolve_precision(precision)
+    eager_fp32 = resolved == "fp32" and name in EAGER_IN_FP32
+    batch = trunk_batch or (1 if eager_fp32 else TRUNK_BATCH[resolved])
     return batch, compile and not eager_fp32
 
 

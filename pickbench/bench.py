@@ -45,6 +45,7 @@ from torch import nn
 from pickbench import config, seeding, store
 from pickbench.backbones import Trunk, cpu, cpu_has_bf16, features_trunk
 from pickbench.errors import DataError
+from pickbench.pool import WorkerPool
 
 REPEATS = 3
 SIZE = 224  # the pipeline's camera size (params.yaml camera.size)
@@ -236,7 +237,7 @@ def pool_render(jobs: list, workers, one_process: float, repeats: int) -> dict:
     """The same jobs through the pool (started before: its start-up is no part of the rate)."""
     from pickbench.cobot_scenes import render_job
 
-    pooled = rate("pool_images_per_second", 2 * len(jobs), timed(lambda: workers.map(render_job, jobs), repeats))
+    pooled = rate("pool_images_per_second", 2 * len(jobs), timed(lambda: list(workers.map(render_job, jobs)), repeats))
     return {**pooled, "pool_speedup": pooled["pool_images_per_second"] / one_process, "pool_workers": POOL_WORKERS,
             "scenes": len(jobs)}
 
@@ -259,12 +260,10 @@ def _guide_render_job(_) -> None:
 
 def guide_pick_pool_render(world, one_process: float, repeats: int) -> dict:
     """The stereo pair rendered in POOL_WORKERS processes at once (two jobs of STEREO_PAIRS pairs each)."""
-    import multiprocessing as mp
-
     jobs = list(range(2 * POOL_WORKERS))
-    with mp.get_context("spawn").Pool(POOL_WORKERS, initializer=_init_guide_render_worker, initargs=(world,)) as pool:
+    with WorkerPool(POOL_WORKERS, _init_guide_render_worker, (world,), "bench", "POOL_WORKERS (bench.py)") as pool:
         pooled = rate("pool_images_per_second", 2 * STEREO_PAIRS * len(jobs),
-                      timed(lambda: pool.map(_guide_render_job, jobs, chunksize=1), repeats))
+                      timed(lambda: list(pool.map(_guide_render_job, jobs)), repeats))
     return {**pooled, "pool_speedup": pooled["pool_images_per_second"] / one_process, "pool_workers": POOL_WORKERS}
 
 
@@ -272,8 +271,6 @@ def guide_pick_evaluate_pool(world, params, repeats: int) -> dict | None:
     """Whole closed-loop trials (1 m) through the evaluate stage's own pool, workers and policy, with 1 and with
     POOL_WORKERS workers: trials/s and the speedup. Needs the pipeline's trained POOL_BACKBONE model (None
     without it). Each pool's start-up (spawn, trunk build and compile) is left out by the warm-up."""
-    import multiprocessing as mp
-
     from pickbench import rollout
     from pickbench.backbones import REGISTRY
     from pickbench.features import load_stats
@@ -284,15 +281,16 @@ def guide_pick_evaluate_pool(world, params, repeats: int) -> dict | None:
         return None
     checkpoint = store.load_torch(model)
     f = params.features
-    stats = load_stats(Path("data/features/guide_pick") / POOL_BACKBONE, REGISTRY[POOL_BACKBONE].channels[f.layer])
+    stats = load_stats(Path("data/features/guide_pick") / POOL_BACKBONE, REGISTRY[POOL_BACKBONE].channels[f.layer],
+                       checkpoint["stats_sha256"])
     spec = rollout.PolicySpec(POOL_BACKBONE, "auto", f, params.seed, stats, checkpoint)
     jobs = list(enumerate([1.0] * POOL_TRIALS))
     out = {"backbone": POOL_BACKBONE, "trials": POOL_TRIALS}
     for workers in (1, POOL_WORKERS):
-        with mp.get_context("spawn").Pool(workers, initializer=rollout._init_worker,
-                                          initargs=(world, spec, params.seed, 10.0, PICK_HEADS)) as pool:
+        with WorkerPool(workers, rollout._init_worker, (world, spec, params.seed, 10.0, PICK_HEADS), "bench",
+                        "POOL_WORKERS (bench.py)") as pool:
             key = "trials_per_second" if workers == 1 else "pool_trials_per_second"
-            out |= rate(key, len(jobs), timed(lambda: pool.map(rollout._trial_job, jobs, chunksize=1), repeats))
+            out |= rate(key, len(jobs), timed(lambda: list(pool.map(rollout._trial_job, jobs)), repeats))
     out |= {"pool_speedup": out["pool_trials_per_second"] / out["trials_per_second"], "pool_workers": POOL_WORKERS}
     return out
 
@@ -333,7 +331,8 @@ def precision_agreement(name: str, params, pairs: int = PRECISION_PAIRS, root: P
     out = {"pairs": pairs}
     for task, path in models.items():
         checkpoint = store.load_torch(path)
-        stats = load_stats(root / "data" / "features" / task / name, REGISTRY[name].channels[f.layer])
+        stats = load_stats(root / "data" / "features" / task / name, REGISTRY[name].channels[f.layer],
+                           checkpoint["stats_sha256"])
         demos = root / "data" / "demos" / task
         images = first_images(demos, pairs)
         out[f"{task}_pairs"] = len(images)
@@ -389,9 +388,9 @@ def cobot_rollout(jobs: list, workers, repeats: int) -> dict:
     from pickbench.cobot_scenes import grasp_job, render_job
 
     def run():
-        scenes = workers.map(render_job, jobs)
+        scenes = list(workers.map(render_job, jobs))
         actions = [[(float(s["centres"][0][0]), float(s["centres"][0][1]), 0.0)] for s in scenes]
-        workers.map(grasp_job, list(zip(jobs, actions)))
+        list(workers.map(grasp_job, list(zip(jobs, actions))))
 
     return {**rate("episodes_per_second", len(jobs), timed(run, repeats)), "workers": POOL_WORKERS,
             "scenes": len(jobs)}
@@ -498,7 +497,8 @@ def _table(out: dict) -> str:
         rows.append(f"rollout: guide_pick evaluate ({g['backbone']}) {g['trials_per_second']:.2f} trials/s in 1 worker, "
                     f"{g['pool_trials_per_second']:.2f} in {g['pool_workers']} ({g['pool_speedup']:.2f}x)")
     for name, a in out.get("precision_agreement", {}).items():
-        rows.append(f"precision: {name} bf16 vs fp32 on {a['pairs']} demo pairs a task: guide_pick motion "
+        rows.append(f"precision: {name} bf16 vs fp32 on {a.get('guide_pick_pairs', a['pairs'])} and "
+                    f"{a.get('cobot_grasp_pairs', a['pairs'])} demo pairs: guide_pick motion "
                     f"{a['guide_pick_motion']:.1%}, cobot_grasp grasp {a['cobot_grasp_grasp']:.1%} "
                     f"(greedy cell {a['cobot_grasp_cell']:.1%})" + (
                         f"; features {a['guide_pick_feature_difference']:.3f} and {a['cobot_grasp_feature_difference']:.3f} "
@@ -559,7 +559,7 @@ def main(argv: list[str] | None = None) -> dict:
             out["rollout"]["guide_pick_pool_note"] = f"no trained {POOL_BACKBONE} model: run dvc repro first"
         else:
             out["rollout"]["guide_pick_pool"] = evaluate_pool
-        with cobot_scenes.pool(world, POOL_WORKERS) as workers:
+        with cobot_scenes.pool(world, POOL_WORKERS, "bench", "POOL_WORKERS (bench.py)") as workers:
             out["render"]["cobot_grasp"] |= pool_render(jobs, workers,
                                                         out["render"]["cobot_grasp"]["images_per_second"], repeats)
             out["rollout"]["cobot_grasp"] = cobot_rollout(jobs, workers, repeats)
@@ -581,7 +581,7 @@ def main(argv: list[str] | None = None) -> dict:
             if agreement is not None:
                 out.setdefault("precision_agreement", {})[name] = agreement
                 print(f"{name}: bf16 and fp32 features agree on " + ", ".join(
-                    f"{k} {v:.1%}" for k, v in agreement.items() if k != "pairs" and "difference" not in k),
+                    f"{k} {v:.1%}" for k, v in agreement.items() if isinstance(v, float) and "difference" not in k),
                     flush=True)
             print(f"{name}: {entry['images_per_second']:.1f} images/s ({entry['precision']}"
                   f"{' compiled' if entry['compiled'] else ''}), {entry['speedup_vs_fp32_eager']:.1f}x fp32 eager "

@@ -18,25 +18,9 @@ from pickbench import stats, strips
 from pickbench.cobot_policy import choose
 from pickbench.cobot_scenes import grasp_job, pool, render_job
 from pickbench.features import PairEncoder
-from pickbench.sim.cobot_grasp import REASONS, CobotWorld
+from pickbench.sim.cobot_grasp import CobotWorld
 
 STAGE = "evaluate"
-
-
-def summary(outcomes: list[str], sets: list[str], names: list[str]) -> dict:
-    """Success with its Wilson interval, failures by reason, and the same by object set and by object."""
-    failures = {r: outcomes.count(r) for r in REASONS if r != "success" and r in outcomes}
-    by_set = {}
-    for name in ("seen", "unseen"):
-        at = [o == "success" for o, s in zip(outcomes, sets) if s == name]
-        if at:
-            by_set[name] = stats.rate(sum(at), len(at))
-    by_object = {}
-    for name in sorted(set(names)):
-        at = [o == "success" for o, n in zip(outcomes, names) if n == name]
-        by_object[name] = stats.rate(sum(at), len(at))
-    return {**stats.rate(outcomes.count("success"), len(outcomes)), "failures": failures, "by_object_set": by_set,
-            "by_object": by_object}
 
 
 def scene_jobs(world: CobotWorld, settings, seed: int) -> tuple[list[tuple], list[str]]:
@@ -56,8 +40,8 @@ def evaluate(world: CobotWorld, encoder: PairEncoder, heads: dict, checkpoint: d
     start = time.perf_counter()
     jobs, sets = scene_jobs(world, settings, seed)
     xs, ys = np.asarray(checkpoint["cells_x"]), np.asarray(checkpoint["cells_y"])
-    with pool(world, settings.workers) as workers:
-        scenes = list(tqdm(workers.imap(render_job, jobs), total=len(jobs), desc="evaluate cobot_grasp: render",
+    with pool(world, settings.workers, "evaluate cobot_grasp", "evaluate.cobot_grasp.workers") as workers:
+        scenes = list(tqdm(workers.map(render_job, jobs), total=len(jobs), desc="evaluate cobot_grasp: render",
                            unit="scene"))
         t0 = time.perf_counter()
         images = np.stack([s["images"] for s in scenes])
@@ -67,7 +51,7 @@ def evaluate(world: CobotWorld, encoder: PairEncoder, heads: dict, checkpoint: d
             actions = {v: choose(head(maps), xs, ys, np.asarray(checkpoint["yaws"][v])) for v, head in heads.items()}
         policy_seconds = time.perf_counter() - t0
         grasp_jobs = [(job, [actions[v][k] for v in heads]) for k, job in enumerate(jobs)]
-        results = list(tqdm(workers.imap(grasp_job, grasp_jobs), total=len(jobs), desc="evaluate cobot_grasp: grasp",
+        results = list(tqdm(workers.map(grasp_job, grasp_jobs), total=len(jobs), desc="evaluate cobot_grasp: grasp",
                             unit="scene"))
     rows, outcomes, targets = [], {v: [] for v in heads}, {v: [] for v in heads}
     for k, ((centres, result), scene) in enumerate(zip(results, scenes)):
@@ -88,7 +72,7 @@ def evaluate(world: CobotWorld, encoder: PairEncoder, heads: dict, checkpoint: d
                     f"{v}_yaw_deg": round(float(np.degrees(yaw)), 1), f"{v}_object": targets[v][-1],
                     f"{v}_outcome": reason}
         rows.append(row)
-    by_head = {v: summary(outcomes[v], sets, targets[v]) for v in heads}
+    by_head = {v: stats.summary(outcomes[v], by_object_set=sets, by_object=targets[v]) for v in heads}
     observed = {}
     for kind, k in strips.pick(outcomes[primary]).items():
         x, y, yaw = actions[primary][k]

@@ -6,7 +6,6 @@ gives the same scene in any process: the result does not depend on the number of
 """
 from __future__ import annotations
 
-import multiprocessing as mp
 import time
 
 import numpy as np
@@ -14,6 +13,7 @@ from tqdm import tqdm
 
 from pickbench import seeding, store
 from pickbench.config import MAX_OBJECTS
+from pickbench.pool import WorkerPool
 from pickbench.sim.cobot_grasp import CobotScene, CobotWorld, GraspOutcome, oracle_yaw
 
 TASK = "cobot_grasp"
@@ -26,9 +26,9 @@ def _init_worker(world: CobotWorld) -> None:
     _scene = CobotScene(world)
 
 
-def pool(world: CobotWorld, workers: int):
-    """Worker processes that each hold one scene of the world."""
-    return mp.get_context("spawn").Pool(workers, initializer=_init_worker, initargs=(world,))
+def pool(world: CobotWorld, workers: int, stage: str, workers_key: str) -> WorkerPool:
+    """Worker processes that each hold one scene of the world (stage and workers_key for the message if one dies)."""
+    return WorkerPool(workers, _init_worker, (world,), stage, workers_key)
 
 
 def scene_arrays(state: dict, object_set: tuple[str, ...], rgb: np.ndarray, depth: np.ndarray) -> dict:
@@ -95,7 +95,8 @@ def record(world: CobotWorld, demos, seed: int, out_dir) -> dict:
     oracle: dict[str, int] = {}
     counts = np.zeros(MAX_OBJECTS + 1, int)
     boxes: dict[int, int] = {}
-    with store.atomic_dir(out_dir) as tmp, pool(world, demos.workers) as workers:
+    with store.atomic_dir(out_dir) as tmp, pool(world, demos.workers, f"demos {TASK}",
+                                                  "demos.cobot_grasp.workers") as workers:
         writer = store.ShardWriter(tmp, {"task": TASK, "objects": list(world.seen), "slots": ["rgb", "depth"]})
         buffer: list[dict] = []
 
@@ -104,7 +105,7 @@ def record(world: CobotWorld, demos, seed: int, out_dir) -> dict:
                 writer.write({k: np.stack([b[k] for b in buffer]) for k in buffer[0]})
                 buffer.clear()
 
-        for arrays, reason, distractors in tqdm(workers.imap(_demo_job, jobs), total=len(jobs),
+        for arrays, reason, distractors in tqdm(workers.map(_demo_job, jobs), total=len(jobs),
                                                 desc="demos cobot_grasp", unit="scene"):
             oracle[reason] = oracle.get(reason, 0) + 1
             boxes[distractors] = boxes.get(distractors, 0) + 1

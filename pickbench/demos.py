@@ -7,13 +7,13 @@ Episodes run in worker processes, each seeded by its index: the output does not 
 from __future__ import annotations
 
 import math
-import multiprocessing as mp
 import time
 
 import numpy as np
 from tqdm import tqdm
 
 from pickbench import seeding, store
+from pickbench.pool import WorkerPool
 from pickbench.sim.guide_pick import GuidePickScene, WorldSettings
 from pickbench.sim.mobile import MOTIONS, to_world
 
@@ -114,8 +114,8 @@ def record(settings: WorldSettings, demos, seed: int, out_dir) -> dict:
     ends: dict[str, int] = {}
     label_counts = np.zeros(len(MOTIONS), int)
     samples = picks = 0
-    with store.atomic_dir(out_dir) as tmp, mp.get_context("spawn").Pool(
-            demos.workers, initializer=_init_worker, initargs=(settings,)) as pool:
+    with store.atomic_dir(out_dir) as tmp, WorkerPool(demos.workers, _init_worker, (settings,), f"demos {TASK}",
+                                                      f"demos.{TASK}.workers") as pool:
         writer = store.ShardWriter(tmp, {"task": TASK, "motions": list(MOTIONS)})
         buffer: list[dict] = []
 
@@ -124,7 +124,7 @@ def record(settings: WorldSettings, demos, seed: int, out_dir) -> dict:
                 writer.write({k: np.concatenate([b[k] for b in buffer]) for k in buffer[0] if not k.startswith("_")})
                 buffer.clear()
 
-        for episode in tqdm(pool.imap(_work, jobs), total=len(jobs), desc="demos guide_pick", unit="episode"):
+        for episode in tqdm(pool.map(_work, jobs), total=len(jobs), desc="demos guide_pick", unit="episode"):
             ends[episode["_end"]] = ends.get(episode["_end"], 0) + 1
             label_counts += np.bincount(episode["motion"], minlength=len(MOTIONS))
             samples += len(episode["motion"])

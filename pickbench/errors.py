@@ -1,4 +1,4 @@
-"""The three errors that stop a stage with a plain message instead of a traceback (stages/_main.py).
+"""The four errors that stop a stage with a plain message instead of a traceback (stages/_main.py).
 
 In one module of their own, imported by every stage, so that catching them pulls in no task's code: dvc.yaml
 lists what each stage imports (tests/test_dvc_deps.py).
@@ -15,3 +15,7 @@ class DataError(RuntimeError):
 
 class TrainingError(FloatingPointError):
     """A loss that became NaN or exploded; the message says where and what to try."""
+
+
+class WorkerError(RuntimeError):
+    """A worker process that died under a stage (pickbench/pool.py); the message says which stage and what to try."""

@@ -46,13 +46,20 @@ class PairEncoder:
         stats = torch.from_numpy(np.asarray(stats, np.float32))
         self.mean, self.scale = stats[0].view(1, -1, 1, 1), stats[1].view(1, -1, 1, 1)
 
-    def __call__(self, pairs: np.ndarray) -> torch.Tensor:
-        """float32 maps rounded through float16, the precision the features stage stores: in closed loop the
-        heads see exactly the values they were trained on (the stored features are unchanged by it)."""
+    def half(self, pairs: np.ndarray) -> torch.Tensor:
+        """The standardised maps in float16, as the features stage stores them."""
         n = len(pairs)
         maps = self.trunk(pairs.reshape(2 * n, *pairs.shape[2:]))
         maps = maps.reshape(n, 2 * maps.shape[1], *maps.shape[2:])
-        return ((maps - self.mean) * self.scale).to(torch.float16).float()
+        return maps.sub_(self.mean).mul_(self.scale).to(torch.float16)
+
+    def __call__(self, pairs: np.ndarray) -> torch.Tensor:
+        """float32 maps rounded through float16, the precision the features stage stores, so that in closed loop
+        the heads see the values they were trained on (the stored features are unchanged by it). Up to the
+        trunk's batch: the features stage runs trunk_batch images a pass, the closed loop one stereo pair, and
+        kernels for another batch can differ in the last bits, which the float16 rounding hides in most
+        values but not in all."""
+        return self.half(pairs).float()
 
 
 def encode_half(encoder: PairEncoder, pairs: np.ndarray, batch_size: int) -> torch.Tensor:
@@ -62,7 +69,7 @@ def encode_half(encoder: PairEncoder, pairs: np.ndarray, batch_size: int) -> tor
     same."""
     half = None
     for start in range(0, len(pairs), batch_size):
-        chunk = encoder(pairs[start:start + batch_size]).to(torch.float16)
+        chunk = encoder.half(pairs[start:start + batch_size])
         if half is None:
             half = torch.empty((len(pairs), *chunk.shape[1:]), dtype=torch.float16)
         half[start:start + len(chunk)] = chunk
@@ -85,15 +92,21 @@ def extract(demos_dir, out_dir, trunk: Trunk, batch_size: int, scale_images: int
                                          "demos_shards": [entry["sha256"] for entry in manifest["shards"]]})
         for entry in manifest["shards"]:
             pairs = store.read_shard(demos_dir, entry, ["images"])["images"]
-            t0 = time.perf_counter()
             if encoder is None:
+                # The statistics pass also compiles the trunk (one input shape: Trunk pads its last batch), so
+                # the rate below is the steady extraction rate, as make bench times it.
                 stats = pair_stats(trunk, pairs[: max(1, (scale_images + 1) // 2)])
                 np.save(tmp / STATS, stats)
+                # into the manifest, and so into every checkpoint trained on these features (load_stats)
+                writer.meta["stats_sha256"] = store.file_sha256(tmp / STATS)
                 encoder = PairEncoder(trunk, stats, batch_size)
+            t0 = time.perf_counter()
             half = encode_half(encoder, pairs, batch_size)
             compute += time.perf_counter() - t0
             images += 2 * len(pairs)
-            if not torch.isfinite(half).all():
+            # inf and NaN are the float16 values whose exponent bits are all set: an integer test, several
+            # times faster than torch.isfinite on float16 here
+            if ((half.view(torch.int16) & 0x7C00) == 0x7C00).any():
                 raise DataError(f"{trunk.name}: features overflow float16 after scaling; raise "
                                 f"features.scale_images (now {scale_images}) for steadier channel statistics")
             writer.write({"features": half.numpy()})
@@ -115,16 +128,20 @@ def extract(demos_dir, out_dir, trunk: Trunk, batch_size: int, scale_images: int
     }
 
 
-def load_stats(features_dir, channels: int) -> np.ndarray:
-    """The (2, 2 * channels) statistics a features stage stored for a trunk of `channels` channels."""
+def load_stats(features_dir, channels: int, sha256: str | None = None) -> np.ndarray:
+    """The (2, 2 * channels) statistics a features stage stored for a trunk of `channels` channels; with sha256
+    (a checkpoint's stats_sha256), checked to be the ones the model was trained with."""
     path = Path(features_dir) / STATS
     if not path.exists():
         raise DataError(f"{path} is missing; rerun the features stage")
     try:
         stats = np.load(path)
-    except ValueError as error:
-        raise DataError(f"{path} is corrupt ({error}); rerun the features stage") from None
+    except (ValueError, EOFError, OSError) as error:  # truncated, empty, not an .npy file
+        raise DataError(f"{path} is corrupt ({error or type(error).__name__}); rerun the features stage") from None
     if stats.shape != (2, 2 * channels) or not np.isfinite(stats).all():
         raise DataError(f"{path} holds {stats.shape} values, the trunk has 2 x {channels} channels (or they are "
                         f"not finite); rerun the features stage")
+    if sha256 is not None and store.file_sha256(path) != sha256:
+        raise DataError(f"{path} is not the statistics the model was trained with (its checksum differs from the "
+                        f"checkpoint's stats_sha256); rerun the features stage, then train")
     return stats

@@ -547,7 +547,8 @@ def comparison_section(tasks: dict[str, dict], decimals: int) -> tuple[list[str]
              "The same frozen trunks, seeds, data and training budget on every task; each task's own evaluated "
              "head. cobot_grasp_hard is cobot_grasp in harder scenes (its section below says how). Rank 1 is the "
              "best success within the task; ties share a rank. Images / s: each features stage's own rate, its "
-             "images over its compute time (the first batch's compilation and the statistics pass included), "
+             "images over the time of their trunk passes (the compilation and the statistics pass before them "
+             "left out), "
              "on whichever machine ran it (`make bench` times this machine's trunks). Paper columns: the "
              "backbones each paper compared (real robot, ImageNet weights).", "",
              "| backbone | weights | precision | "

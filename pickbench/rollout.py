@@ -9,7 +9,6 @@ reach the same stop pose), so the heads are compared on identical trials.
 from __future__ import annotations
 
 import copy
-import multiprocessing as mp
 import time
 from dataclasses import dataclass
 
@@ -22,6 +21,7 @@ from pickbench.backbones import features_trunk
 from pickbench.config import Features
 from pickbench.features import PairEncoder
 from pickbench.policy import PICK_HEADS, GuidePickPolicy
+from pickbench.pool import WorkerPool
 from pickbench.sim import xarm
 from pickbench.sim.guide_pick import GuidePickScene, WorldSettings
 from pickbench.sim.mobile import ARM_MOUNT
@@ -135,22 +135,11 @@ def distance_key(distance: float) -> str:
     return repr(float(distance))
 
 
-def _summary(rows: list[dict], head: str, distances) -> dict:
-    outcomes = [r["outcomes"][head] for r in rows]
-    failures: dict[str, int] = {}
-    for o in outcomes:
-        if o != "success":
-            failures[o] = failures.get(o, 0) + 1
-    by_distance = {}
-    for d in distances:
-        at = [r["outcomes"][head] == "success" for r in rows if r["distance"] == d]
-        by_distance[distance_key(d)] = stats.rate(sum(at), len(at))
-    by_object = {}
-    for name in sorted({r["object"] for r in rows}):
-        at = [r["outcomes"][head] == "success" for r in rows if r["object"] == name]
-        by_object[name] = stats.rate(sum(at), len(at))
-    return {**stats.rate(outcomes.count("success"), len(outcomes)), "failures": dict(sorted(failures.items())),
-            "by_distance": by_distance, "by_object": by_object}
+def _summary(rows: list[dict], head: str) -> dict:
+    """stats.summary of one head's trials, by initial distance and by object."""
+    out = stats.summary([r["outcomes"][head] for r in rows], by_distance=[r["distance"] for r in rows],
+                        by_object=[r["object"] for r in rows])
+    return out | {"by_distance": {distance_key(d): v for d, v in out["by_distance"].items()}}
 
 
 def evaluate(world: WorldSettings, spec: PolicySpec, settings, seed: int,
@@ -160,13 +149,13 @@ def evaluate(world: WorldSettings, spec: PolicySpec, settings, seed: int,
     start = time.perf_counter()
     heads = (primary,) + tuple(h for h in PICK_HEADS if h != primary)
     jobs = list(enumerate(d for d in settings.distances for _ in range(settings.trials_per_distance)))
-    with mp.get_context("spawn").Pool(settings.workers, initializer=_init_worker,
-                                      initargs=(world, spec, seed, settings.bearing_deg, heads)) as workers:
-        rows = list(tqdm(workers.imap(_trial_job, jobs), total=len(jobs), desc="evaluate guide_pick", unit="trial"))
+    with WorkerPool(settings.workers, _init_worker, (world, spec, seed, settings.bearing_deg, heads),
+                    f"evaluate {TASK}", f"evaluate.{TASK}.workers") as workers:
+        rows = list(tqdm(workers.map(_trial_job, jobs), total=len(jobs), desc="evaluate guide_pick", unit="trial"))
         # The longest success and the longest failure of the primary head again, recording what the policy saw:
         # a trial is a function of its seed, so the replay must end as the trial did.
         picked = strips.pick([r["outcomes"][primary] for r in rows], [r["steps"] for r in rows])
-        replays = workers.map(_recorded_trial_job, [jobs[i] for i in picked.values()])
+        replays = list(workers.map(_recorded_trial_job, [jobs[i] for i in picked.values()]))
     for (kind, i), replay in zip(picked.items(), replays):
         if (replay["outcomes"], replay["steps"]) != (rows[i]["outcomes"], rows[i]["steps"]):
             raise RuntimeError(f"trial {i} replayed differently ({replay['outcomes']} after {replay['steps']} steps, "
@@ -174,9 +163,9 @@ def evaluate(world: WorldSettings, spec: PolicySpec, settings, seed: int,
                                f"deterministic here")
     observed = {kind: strips.Strip(i, replay["outcomes"][primary], np.stack(replay["frames"]), replay["actions"])
                 for (kind, i), replay in zip(picked.items(), replays)}
-    metrics = {**_summary(rows, primary, settings.distances), "pick_head": primary,
+    metrics = {**_summary(rows, primary), "pick_head": primary,
                "drift_scale": settings.drift_scale,
-               "by_pick_head": {h: _summary(rows, h, settings.distances) for h in heads},
+               "by_pick_head": {h: _summary(rows, h) for h in heads},
                "steps_mean": sum(r["steps"] for r in rows) / len(rows), "seconds": time.perf_counter() - start}
     table = [{"trial": r["trial"], "distance": r["distance"], "object": r["object"],
               "bearing_deg": round(r["bearing_deg"], 3), "steps": r["steps"],

@@ -16,3 +16,14 @@ def wilson(successes: int, trials: int, z: float = 1.959964) -> list[float]:
 
 def rate(successes: int, trials: int) -> dict:
     return {"success_rate": successes / trials if trials else 0.0, "trials": trials, "ci95": wilson(successes, trials)}
+
+
+def summary(outcomes: list[str], **groupings: list) -> dict:
+    """Success with its Wilson interval, the failures by reason, and for every grouping (a name and one label
+    per trial: by_object=[...]) the success among the trials of each label, labels in sorted order."""
+    out = {**rate(outcomes.count("success"), len(outcomes)),
+           "failures": {reason: outcomes.count(reason) for reason in sorted(set(outcomes) - {"success"})}}
+    for name, labels in groupings.items():
+        out[name] = {label: rate(sum(o == "success" for o, at in zip(outcomes, labels) if at == label),
+                                 labels.count(label)) for label in sorted(set(labels))}
+    return out

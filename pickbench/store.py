@@ -92,7 +92,8 @@ def read_json(path: str | Path, what: str = "file"):
         raise DataError(f"{path} is not valid JSON ({error}); rerun the stage that writes it") from None
 
 
-def _sha256(path: Path) -> str:
+def file_sha256(path: Path) -> str:
+    """The file's SHA-256, hex: what manifests and checkpoints record to recognise a file."""
     h = hashlib.sha256()
     with open(path, "rb") as f:
         for block in iter(lambda: f.read(1 << 22), b""):
@@ -150,7 +151,7 @@ class ShardWriter:
         name = f"shard-{len(self.shards):04d}.npz"
         path = self.folder / name
         write_npz(path, arrays)
-        self.shards.append({"file": name, "samples": lengths.pop(), "sha256": _sha256(path)})
+        self.shards.append({"file": name, "samples": lengths.pop(), "sha256": file_sha256(path)})
 
     def close(self) -> dict:
         manifest = {**self.meta, "shards": self.shards, "samples": sum(s["samples"] for s in self.shards)}
@@ -171,7 +172,7 @@ def read_shard(folder: str | Path, entry: dict, keys: list[str] | None = None) -
     path = Path(folder) / entry["file"]
     if not path.exists():
         raise DataError(f"{path} is missing; rerun the stage that writes {folder}")
-    if _sha256(path) != entry["sha256"]:
+    if file_sha256(path) != entry["sha256"]:
         raise DataError(f"{path} is truncated or corrupt (checksum differs from {MANIFEST}); "
                         f"rerun the stage that writes {folder}")
     with np.load(path) as data:

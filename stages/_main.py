@@ -4,7 +4,7 @@ from __future__ import annotations
 import sys
 
 from pickbench.config import check_backbone, check_task
-from pickbench.errors import DataError, ParamsError, TrainingError
+from pickbench.errors import DataError, ParamsError, TrainingError, WorkerError
 
 
 def run(main, usage: str, with_backbone: bool) -> None:
@@ -17,5 +17,5 @@ def run(main, usage: str, with_backbone: bool) -> None:
         if with_backbone:
             check_backbone(args[1])
         main(*args)
-    except (ParamsError, DataError, TrainingError) as error:
+    except (ParamsError, DataError, TrainingError, WorkerError) as error:
         sys.exit(f"error: {error}")

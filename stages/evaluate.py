@@ -57,7 +57,7 @@ def main(task: str, backbone: str) -> None:
     params = config.load(["seed", task, "features", "evaluate", "backbones"], backbones=(backbone,))
     checkpoint = store.load_torch(f"data/models/{task}/{backbone}.pt")
     trunk = _trunk(backbone, params, checkpoint)
-    stats = load_stats(f"data/features/{task}/{backbone}", trunk.channels)
+    stats = load_stats(f"data/features/{task}/{backbone}", trunk.channels, checkpoint["stats_sha256"])
     name = f"{task}-{backbone}"
     evaluate = {"guide_pick": guide_pick, "cobot_grasp": cobot_grasp}[config.FAMILY[task]]
     metrics, rows, observed, by = evaluate(task, backbone, params, checkpoint, trunk, stats)

@@ -48,6 +48,17 @@ def _features_of_other_demos(work: Path) -> None:
     manifest.write_text(json.dumps(data))
 
 
+def _empty_stats(work: Path) -> None:
+    (work / COBOT_FEATURES / "channel_stats.npy").write_bytes(b"")
+
+
+def _other_stats(work: Path) -> None:
+    import numpy as np
+
+    path = work / COBOT_FEATURES / "channel_stats.npy"
+    np.save(path, np.load(path) * 2)  # the right shape, other values: as from another features run
+
+
 def _garbage_model(work: Path) -> None:
     (work / COBOT_MODEL).write_bytes(b"not a checkpoint")
 
@@ -103,6 +114,13 @@ CASES = {
     "model that runs code": Case(COBOT_EVALUATE,
                                  f"{COBOT_MODEL} does not load as a safe checkpoint (weights_only=True)",
                                  data=(COBOT_FEATURES, COBOT_MODEL), damage=_model_that_runs_code),
+    "empty statistics": Case(COBOT_EVALUATE, f"{COBOT_FEATURES}/channel_stats.npy is corrupt (No data left in file); "
+                             "rerun the features stage", data=(COBOT_FEATURES, COBOT_MODEL), damage=_empty_stats),
+    "statistics of other features": Case(COBOT_EVALUATE, f"{COBOT_FEATURES}/channel_stats.npy is not the statistics "
+                                         "the model was trained with", data=(COBOT_FEATURES, COBOT_MODEL),
+                                         damage=_other_stats),
+    "cameras that see no object": Case([DEMOS, "guide_pick"], "m in view of both cameras: lower "
+                                       "demos.guide_pick.bearing_deg", {"guide_pick.camera.pitch_deg": 85.0}),
     "exploding loss": Case(COBOT_TRAIN, "the loss became ", {"train.cobot_grasp.lr": 1.0},
                            (COBOT, COBOT_FEATURES)),
 }

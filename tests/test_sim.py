@@ -71,6 +71,14 @@ def test_turning_away_loses_the_object_from_view(scene):
     assert not scene.object_in_view()
 
 
+def test_a_distance_the_cameras_cannot_see_is_a_params_error_that_names_the_keys(scene):
+    from pickbench.errors import ParamsError
+
+    # 0.1 m: in front of the base, below the cameras' view of the floor whatever the bearing.
+    with pytest.raises(ParamsError, match="bearing_deg.*distances.*guide_pick.camera"):
+        scene.reset(seeding.rng(0, "test", "guide_pick", 13), 0.1, 25.0)
+
+
 def test_grasp_yaw_folds_by_symmetry():
     assert experts.fold(math.radians(100), math.pi) == pytest.approx(math.radians(-80))
     assert experts.fold(math.radians(50), math.pi / 2) == pytest.approx(math.radians(-40))

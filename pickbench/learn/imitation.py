@@ -213,10 +213,8 @@ def train(demos_dir, features_dir, settings, camera, object_names, seed: int, me
     by_head = {"paper": _pick_errors(paper_angles, truth, kinematics),
                "projection": _pick_errors(projection_angles, truth, kinematics)}
     # Yaw error up to the object's symmetry (a cube's grasp is the same turned by 90 degrees, a cylinder's by any).
-    symmetry = data.symmetry[stop_test]
-    period = np.where(symmetry > 0, symmetry, 1.0)
     raw = grasps[:, 3] - data.grasp[stop_test, 3]
-    yaw_error = np.where(symmetry > 0, np.abs((raw + period / 2) % period - period / 2), 0.0)
+    yaw_error = np.abs([experts.fold(float(r), float(s)) for r, s in zip(raw, data.symmetry[stop_test])])
     by_head["projection"]["yaw_error_deg"] = float(np.degrees(yaw_error).mean())
     kinematics.close()
     metrics = {

@@ -31,6 +31,7 @@ from pickbench.config import REWARD_RADIUS
 from pickbench.errors import DataError
 from pickbench.heads import QMapHead
 from pickbench.learn.loop import check_made_from, step
+from pickbench.pool import WorkerPool
 from pickbench.sim.cobot_grasp import CobotWorld, closing_fits
 
 TASK = "cobot_grasp"
@@ -193,20 +194,19 @@ def train(demos_dir, features_dir, world: CobotWorld, s, seed: int, meta: dict) 
     start = time.perf_counter()
     check_made_from(store.read_manifest(features_dir), store.read_manifest(demos_dir), features_dir, demos_dir)
     primary = f"{s.mapping}-{s.action}"
-    context = mp.get_context("spawn")
-    progress = context.Queue()  # episodes done, from every worker: one bar over all heads
+    progress = mp.get_context("spawn").Queue()  # episodes done, from every worker: one bar over all heads
     # s.heads in order, each to the next free worker: the primary (rotation: 4 wrist angles) is the longest.
-    with context.Pool(min(s.workers, len(s.heads)), initializer=_init_worker,
-                      initargs=(demos_dir, features_dir, world, s, seed, progress)) as workers, \
+    with WorkerPool(min(s.workers, len(s.heads)), _init_worker, (demos_dir, features_dir, world, s, seed, progress),
+                    f"train {TASK}", f"train.{TASK}.workers") as workers, \
             tqdm(total=len(s.heads) * (s.session1_episodes + s.session2_episodes), desc=f"train {TASK}",
                  unit="episode") as bar:
-        pending = workers.map_async(_train_variant, s.heads, chunksize=1)
-        while not pending.ready():
+        pending = [workers.submit(_train_variant, head) for head in s.heads]
+        while not all(p.done() for p in pending):
             try:
                 bar.update(progress.get(timeout=0.5))
             except queue.Empty:
                 pass
-        done = {r["variant"]: r for r in pending.get()}  # a worker's error is raised here
+        done = {r["variant"]: r for r in (p.result() for p in pending)}  # a worker's error is raised here
         bar.update(bar.total - bar.n)
     p = done[primary]["metrics"]
     metrics = {

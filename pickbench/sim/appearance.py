@@ -159,6 +159,8 @@ def _texture_id(client: int, texture: np.ndarray) -> int:
     folder.mkdir(exist_ok=True)
     path = folder / f"{hashlib.sha256(texture.tobytes()).hexdigest()[:16]}.png"
     if not path.exists():
+        # Not store.atomic_write_bytes: workers may write the same texture at once, and that one clears every
+        # other writer's temporary of the path; a temporary of this process's own is safe.
         tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp.png")
         cv2.imwrite(str(tmp), cv2.cvtColor(texture, cv2.COLOR_RGB2BGR))
         tmp.replace(path)

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
+from pickbench.errors import ParamsError
 from pickbench.sim import experts, objects, xarm
 from pickbench.sim.camera import StereoCamera
 from pickbench.sim.mobile import ARM_MOUNT, REACH_X, REACH_Y, MobileManipulator, to_base
@@ -69,7 +70,10 @@ class GuidePickScene:
             if self.settings.camera.in_view((xy[0], xy[1], 0.03), (0.0, 0.0, 0.0), base_yaw, margin=8):
                 break
         else:
-            raise RuntimeError(f"no bearing within {max_bearing_deg} deg puts an object at {distance} m in view")
+            raise ParamsError(f"no bearing within {max_bearing_deg} deg puts an object at {distance} m in view of "
+                              f"both cameras: lower demos.guide_pick.bearing_deg and evaluate.guide_pick.bearing_deg, "
+                              f"keep the distances (demos.guide_pick.distance_min/max, evaluate.guide_pick.distances) "
+                              f"where the cameras see the floor, or change guide_pick.camera (pitch_deg, fov_deg)")
         yaw = float(rng.uniform(-math.pi, math.pi))
         colour = rng.uniform(0.15, 1.0, size=3)
         self.object = objects.spawn(self.client, name, xy, yaw, colour)

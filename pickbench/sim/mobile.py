@@ -12,7 +12,7 @@ import pybullet as p
 
 from pickbench.sim import xarm
 from pickbench.sim.camera import StereoCamera
-from pickbench.sim.world import seconds_to_steps
+from pickbench.sim.world import eased_fractions
 
 MOTIONS = ("forward", "backward", "left", "right", "turn_left", "turn_right", "stop")
 # Unit displacement of each motion in the base frame: (forward, left, turn).
@@ -98,10 +98,7 @@ class MobileManipulator:
         dyaw = spin * turn * max(0.0, 1.0 + rng.normal(0.0, length_sd)) + rng.normal(0.0, yaw_sd)
         start_xy, start_yaw = self.xy.copy(), self.yaw
         delta_world = to_world((0, 0), start_yaw, (length * math.cos(heading), length * math.sin(heading)))[:2]
-        steps = seconds_to_steps(seconds)
-        for i in range(1, steps + 1):
-            s = i / steps
-            s = s * s * (3 - 2 * s)
+        for s in eased_fractions(seconds):
             self._pose_xy = start_xy + s * delta_world
             self._pose_yaw = start_yaw + s * dyaw
             self.arm.step()

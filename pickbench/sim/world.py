@@ -32,3 +32,11 @@ def disconnect(client: int) -> None:
 
 def seconds_to_steps(seconds: float) -> int:
     return max(1, int(round(seconds / TIME_STEP)))
+
+
+def eased_fractions(seconds: float):
+    """How far along a motion of `seconds` is after each physics step, 0 < s <= 1, eased in and out (smoothstep)."""
+    steps = seconds_to_steps(seconds)
+    for i in range(1, steps + 1):
+        s = i / steps
+        yield s * s * (3 - 2 * s)

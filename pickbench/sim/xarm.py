@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
-from pickbench.sim.world import data_path, seconds_to_steps
+from pickbench.sim.world import data_path, eased_fractions, seconds_to_steps
 
 URDF = "xarm/xarm6_with_gripper.urdf"
 ARM_JOINTS = (1, 2, 3, 4, 5, 6)
@@ -100,10 +100,7 @@ class Arm:
         start = self.arm_angles()
         start_grip = p.getJointState(self.id, DRIVES[0], physicsClientId=self.client)[0]
         angles = np.asarray(angles, dtype=float)
-        steps = seconds_to_steps(seconds)
-        for i in range(1, steps + 1):
-            s = i / steps
-            s = s * s * (3 - 2 * s)
+        for s in eased_fractions(seconds):
             self._command(start + s * (angles - start), start_grip + s * (gripper - start_grip))
             self.step()
 

@@ -1,0 +1,43 @@
+"""The one way the stages run worker processes: spawned (pybullet and torch threads do not survive a fork), and
+a worker that dies stops the stage with a message.
+
+multiprocessing.Pool replaces a worker killed from outside (the out-of-memory killer, a stray `kill`) with a
+fresh one, but the job it held never completes, so the stage waited forever. concurrent.futures marks the
+pool broken instead, and WorkerPool turns that into a WorkerError that names the stage and its workers param.
+"""
+from __future__ import annotations
+
+import multiprocessing as mp
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
+
+from pickbench.errors import WorkerError
+
+
+class WorkerPool:
+    """`with WorkerPool(...) as workers:` gives a ProcessPoolExecutor (`workers.map` yields in job order,
+    `workers.submit`). Leaving the block on an error stops the workers at once, running jobs included."""
+
+    def __init__(self, workers: int, initializer, initargs: tuple, stage: str, workers_key: str):
+        self.stage, self.workers, self.workers_key = stage, workers, workers_key
+        self.executor = ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"), initializer=initializer,
+                                            initargs=initargs)
+
+    def __enter__(self) -> ProcessPoolExecutor:
+        return self.executor
+
+    def __exit__(self, kind, error, traceback) -> bool:
+        if error is None:
+            self.executor.shutdown(wait=True)
+            return False
+        # shutdown alone would wait for the running jobs (a cobot training session runs for minutes); Python
+        # 3.14's terminate_workers() does this.
+        for process in list((self.executor._processes or {}).values()):
+            process.terminate()
+        self.executor.shutdown(wait=False, cancel_futures=True)
+        if isinstance(error, BrokenProcessPool):
+            raise WorkerError(
+                f"{self.stage}: one of its {self.workers} worker processes died (killed from outside, or by the "
+                f"out-of-memory killer: `dmesg | tail` says which); nothing was written. Rerun it; if memory ran "
+                f"out, lower {self.workers_key}") from None
+        return False

@@ -1,0 +1,41 @@
+"""The stages' worker pool: results in job order, a job's error raised as itself, and a worker that dies stopping
+the stage with a WorkerError instead of leaving it waiting forever (multiprocessing.Pool's behaviour)."""
+from __future__ import annotations
+
+import os
+import time
+
+import pytest
+
+from pickbench.errors import WorkerError
+from pickbench.pool import WorkerPool
+
+
+def _pool(workers: int = 2) -> WorkerPool:
+    return WorkerPool(workers, None, (), "demos guide_pick", "demos.guide_pick.workers")
+
+
+def test_results_come_in_job_order():
+    with _pool() as workers:
+        assert list(workers.map(abs, [-3, 1, -2, 5, -8])) == [3, 1, 2, 5, 8]
+
+
+def test_a_jobs_error_is_raised_as_itself():
+    with pytest.raises(ValueError, match="invalid literal"), _pool() as workers:
+        list(workers.map(int, ["1", "x"]))
+
+
+def test_a_worker_that_dies_stops_the_pool_with_a_message():
+    # os._exit ends the worker process at once, as the out-of-memory killer's SIGKILL would.
+    with pytest.raises(WorkerError, match=r"demos guide_pick: one of its 2 worker .* lower demos\.guide_pick\.workers"):
+        with _pool() as workers:
+            list(workers.map(os._exit, [1, 1]))
+
+
+def test_an_error_in_the_stage_does_not_wait_for_running_jobs():
+    start = time.monotonic()
+    with pytest.raises(KeyError), _pool() as workers:
+        workers.submit(time.sleep, 120)
+        time.sleep(1.0)  # the job is running
+        raise KeyError("the stage's own error")
+    assert time.monotonic() - start < 60, "leaving the pool on an error waited for the running job"
