@@ -4,6 +4,7 @@ a worker that dies stops the stage with a message.
 multiprocessing.Pool replaces a worker killed from outside (the out-of-memory killer, a stray `kill`) with a
 fresh one, but the job it held never completes, so the stage waited forever. concurrent.futures marks the
 pool broken instead, and WorkerPool turns that into a WorkerError that names the stage and its workers param.
+(A worker whose initializer raises ends the same way; Pool started replacements that failed again, forever.)
 """
 from __future__ import annotations
 
@@ -37,7 +38,7 @@ class WorkerPool:
         self.executor.shutdown(wait=False, cancel_futures=True)
         if isinstance(error, BrokenProcessPool):
             raise WorkerError(
-                f"{self.stage}: one of its {self.workers} worker processes died (killed from outside, or by the "
-                f"out-of-memory killer: `dmesg | tail` says which); nothing was written. Rerun it; if memory ran "
-                f"out, lower {self.workers_key}") from None
+                f"{self.stage}: one of its {self.workers} worker processes died: killed (the out-of-memory killer "
+                f"says so in `dmesg | tail`) or failed while starting (its traceback is above); nothing was "
+                f"written. Rerun it; if memory ran out, lower {self.workers_key}") from None
         return False

@@ -27,7 +27,8 @@ def test_a_jobs_error_is_raised_as_itself():
 
 def test_a_worker_that_dies_stops_the_pool_with_a_message():
     # os._exit ends the worker process at once, as the out-of-memory killer's SIGKILL would.
-    with pytest.raises(WorkerError, match=r"demos guide_pick: one of its 2 worker .* lower demos\.guide_pick\.workers"):
+    with pytest.raises(WorkerError, match=r"demos guide_pick: one of its 2 worker processes died: .* lower "
+                                          r"demos\.guide_pick\.workers"):
         with _pool() as workers:
             list(workers.map(os._exit, [1, 1]))
 
@@ -39,3 +40,10 @@ def test_an_error_in_the_stage_does_not_wait_for_running_jobs():
         time.sleep(1.0)  # the job is running
         raise KeyError("the stage's own error")
     assert time.monotonic() - start < 60, "leaving the pool on an error waited for the running job"
+
+
+def test_a_worker_that_fails_to_start_stops_the_pool_with_a_message():
+    # int("x") raises in every worker's initializer; multiprocessing.Pool would restart them forever.
+    with pytest.raises(WorkerError, match="failed while starting"):
+        with WorkerPool(2, int, ("x",), "evaluate guide_pick", "evaluate.guide_pick.workers") as workers:
+            list(workers.map(abs, [1, 2]))
