@@ -21,7 +21,8 @@ one entry is measured in one run on one machine, because speeds are only compare
   grasp) through the pool;
 - `precision_agreement.<backbone>`: how often the pipeline's trained heads decide the same on bf16 and on fp32
   features of the same demo images (guide_pick's motion; cobot_grasp's grasp, within 2 cm and the same wrist,
-  and its greedy cell); needs the pipeline's models;
+  and its greedy cell), and how far bf16 moves the heads' outputs against how far they move between images
+  (`<task>_output_shift`); needs the pipeline's models;
 - `pipeline`: the last `dvc repro`'s stage times (reports/metrics) against the floor those stages' work
   would take at this run's rates (see pipeline_floor); only where this checkout holds that repro's outputs
   (data/models), since the committed metrics may come from another machine.
@@ -314,8 +315,11 @@ def precision_agreement(name: str, params, pairs: int = PRECISION_PAIRS, root: P
     radius, where a grasp earns its reward) and greedy cell; and how far apart the two precisions' features are
     (mean absolute difference, in the standardised features' units of one spread); per task, the pairs used
     (`<task>_pairs`) and how many different decisions fp32 made on them (`<task>_fp32_distinct`: motions,
-    greedy cells), since agreement on a head that always decides the same says nothing. None without the
-    pipeline's models (run dvc repro first)."""
+    greedy cells), since agreement on a head that always decides the same says little; so also
+    `<task>_output_shift`, which means something whatever the decisions: the heads' outputs (motion logits,
+    Q-maps) bf16 against fp32, mean absolute difference, in units of their mean absolute deviation over the
+    pairs in fp32 (0: bf16 changes nothing; 1: bf16 moves them as far as another image does). None without
+    the pipeline's models (run dvc repro first)."""
     from pickbench.backbones import REGISTRY
     from pickbench.features import PairEncoder, load_stats
     from pickbench.heads import SharedPart
@@ -344,7 +348,9 @@ def precision_agreement(name: str, params, pairs: int = PRECISION_PAIRS, root: P
                 kinematics = xarm.Kinematics(ARM_MOUNT)
                 policy = GuidePickPolicy(checkpoint, kinematics)
                 kinematics.close()
-                motion = {p: policy.net.motion_logits(SharedPart.pool(m)).argmax(dim=1).numpy() for p, m in maps.items()}
+                logits = {p: policy.net.motion_logits(SharedPart.pool(m)) for p, m in maps.items()}
+                out["guide_pick_output_shift"] = output_shift(logits)
+                motion = {p: v.argmax(dim=1).numpy() for p, v in logits.items()}
                 out["guide_pick_motion"] = float(np.mean(motion["bf16"] == motion["fp32"]))
                 out["guide_pick_fp32_distinct"] = len(np.unique(motion["fp32"]))
             else:
@@ -353,6 +359,7 @@ def precision_agreement(name: str, params, pairs: int = PRECISION_PAIRS, root: P
                 xs, ys = np.asarray(checkpoint["cells_x"]), np.asarray(checkpoint["cells_y"])
                 yaws = np.asarray(checkpoint["yaws"][checkpoint["primary"]])
                 q = {p: head(m) for p, m in maps.items()}
+                out["cobot_grasp_output_shift"] = output_shift(q)
                 cell = {p: cobot_policy.greedy(v) for p, v in q.items()}
                 grasp = {p: cobot_policy.choose(v, xs, ys, yaws) for p, v in q.items()}
                 near = np.hypot(*(grasp["bf16"][:, :2] - grasp["fp32"][:, :2]).T) <= config.REWARD_RADIUS
@@ -360,6 +367,16 @@ def precision_agreement(name: str, params, pairs: int = PRECISION_PAIRS, root: P
                 out["cobot_grasp_cell"] = float(np.mean((cell["bf16"] == cell["fp32"]).all(axis=1)))
                 out["cobot_grasp_fp32_distinct"] = len({tuple(c) for c in np.asarray(cell["fp32"])})
     return out
+
+
+def output_shift(outputs: dict) -> float:
+    """How far bf16 moves a head's outputs ({"bf16", "fp32"}: (pairs, ...) tensors), in units of how far the
+    fp32 outputs move between pairs (mean absolute deviation from their mean over the pairs)."""
+    fp32 = outputs["fp32"].double()
+    spread = float((fp32 - fp32.mean(dim=0)).abs().mean())
+    if spread == 0:
+        return float("inf")  # a head that answers every image alike: no scale to judge the shift by
+    return float((outputs["bf16"].double() - fp32).abs().mean()) / spread
 
 
 def guide_pick_rollout(scene, name: str, settings, seed: int, repeats: int) -> dict:
@@ -502,7 +519,9 @@ def _table(out: dict) -> str:
                     f"{a['guide_pick_motion']:.1%}, cobot_grasp grasp {a['cobot_grasp_grasp']:.1%} "
                     f"(greedy cell {a['cobot_grasp_cell']:.1%})" + (
                         f"; features {a['guide_pick_feature_difference']:.3f} and {a['cobot_grasp_feature_difference']:.3f} "
-                        f"spreads apart" if "guide_pick_feature_difference" in a else ""))
+                        f"spreads apart" if "guide_pick_feature_difference" in a else "") + (
+                        f"; heads' outputs moved {a['guide_pick_output_shift']:.3f} and "
+                        f"{a['cobot_grasp_output_shift']:.3f} spreads" if "guide_pick_output_shift" in a else ""))
     p = out.get("pipeline")
     if p:
         rows.append(f"pipeline: last repro {p['paper_repro_minutes']:.1f} min, floor at these rates "
@@ -581,7 +600,9 @@ def main(argv: list[str] | None = None) -> dict:
             if agreement is not None:
                 out.setdefault("precision_agreement", {})[name] = agreement
                 print(f"{name}: bf16 and fp32 features agree on " + ", ".join(
-                    f"{k} {v:.1%}" for k, v in agreement.items() if isinstance(v, float) and "difference" not in k),
+                    f"{k} {v:.1%}" for k, v in agreement.items() if k.endswith(("_motion", "_grasp", "_cell"))) +
+                    "; outputs moved " + " and ".join(f"{agreement[f'{t}_output_shift']:.3f}"
+                                                      for t in ("guide_pick", "cobot_grasp")) + " spreads",
                     flush=True)
             print(f"{name}: {entry['images_per_second']:.1f} images/s ({entry['precision']}"
                   f"{' compiled' if entry['compiled'] else ''}), {entry['speedup_vs_fp32_eager']:.1f}x fp32 eager "
