@@ -51,7 +51,8 @@ class PairEncoder:
         n = len(pairs)
         maps = self.trunk(pairs.reshape(2 * n, *pairs.shape[2:]))
         maps = maps.reshape(n, 2 * maps.shape[1], *maps.shape[2:])
-        return maps.sub_(self.mean).mul_(self.scale).to(torch.float16)
+        with torch.inference_mode():  # the trunk's maps are inference tensors: updated in place only in here
+            return maps.sub_(self.mean).mul_(self.scale).to(torch.float16)
 
     def __call__(self, pairs: np.ndarray) -> torch.Tensor:
         """float32 maps rounded through float16, the precision the features stage stores, so that in closed loop
