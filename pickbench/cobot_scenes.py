@@ -46,9 +46,9 @@ def scene_arrays(state: dict, object_set: tuple[str, ...], rgb: np.ndarray, dept
     }
 
 
-def _reset(job) -> tuple[dict, tuple[str, ...]]:
+def _reset(job, visuals: bool = True) -> tuple[dict, tuple[str, ...]]:
     seed, stage, index, object_set = job
-    return _scene.reset(seeding.rng(seed, stage, TASK, index), object_set), object_set
+    return _scene.reset(seeding.rng(seed, stage, TASK, index), object_set, visuals), object_set
 
 
 def render_job(job) -> dict:
@@ -68,10 +68,10 @@ def grasp_job(job) -> tuple[np.ndarray, list[GraspOutcome]]:
     (tests/test_determinism.py), so each head grasps the very trial it would grasp alone.
     """
     scene_job, actions = job
-    state, _ = _reset(scene_job)
+    state, _ = _reset(scene_job, visuals=False)  # never rendered: see CobotScene.reset
     outcomes = []
     for k, (x, y, yaw) in enumerate(actions):
-        if k and not np.array_equal(_reset(scene_job)[0]["centres"], state["centres"]):
+        if k and not np.array_equal(_reset(scene_job, visuals=False)[0]["centres"], state["centres"]):
             raise RuntimeError(f"scene {scene_job[2]} was not rebuilt identically for its grasp {k + 1}: the "
                                f"simulation is not deterministic here")
         outcomes.append(_scene.grasp(float(x), float(y), float(yaw)))

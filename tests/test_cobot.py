@@ -83,6 +83,22 @@ def test_the_same_seed_rebuilds_the_same_scene_and_images(scene):
     assert depth_a.dtype == np.uint8 and 0 < depth_a.mean() < 255
 
 
+def test_a_scene_rebuilt_without_visuals_grasps_bit_for_bit_as_with_them_and_cannot_be_observed(scene):
+    """The evaluate stage grasps in scenes rebuilt with visuals=False (the arm's visual meshes are most of its
+    load): the physics must not notice."""
+    outcomes = []
+    for visuals in (True, False, True):
+        state = scene.reset(np.random.default_rng(11), ("duck", "cube", "screwdriver"), visuals=visuals)
+        x, y, _ = state["centres"][0]
+        yaw = cobot_grasp.oracle_yaw(state["narrow_yaws"][0], state["symmetries"][0])
+        outcome = scene.grasp(x, y, yaw)
+        outcomes.append((state["centres"].tobytes(), outcome.reason, outcome.rise))
+    assert outcomes[0] == outcomes[1] == outcomes[2] and outcomes[0][2] > 0
+    scene.reset(np.random.default_rng(11), ("duck",), visuals=False)
+    with pytest.raises(RuntimeError, match="without the arm's visual shapes"):
+        scene.observe()
+
+
 def test_the_unseen_scenes_do_not_move_when_the_seen_count_changes(world):
     few, few_sets = scene_jobs(world, SimpleNamespace(seen_episodes=3, unseen_episodes=4), 0)
     many, many_sets = scene_jobs(world, SimpleNamespace(seen_episodes=5, unseen_episodes=4), 0)

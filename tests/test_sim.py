@@ -145,3 +145,30 @@ def test_drift_scale_scales_the_wheel_drift_and_zero_drives_exactly(paper_params
         finally:
             scene.close()
     assert errors[0.0] < 1e-9 < errors[1.0]
+
+
+def test_the_xarm_with_precomputed_hulls_collides_as_pybullet_datas_does():
+    """xarm.urdf_path's STL hulls stand for pybullet_data's meshes: every link's bounding box is the same, and
+    every vertex of each new hull lies on a vertex of the hull pybullet builds from the original mesh."""
+    import pybullet as p
+
+    from pickbench.sim.world import data_path
+
+    client = p.connect(p.DIRECT)
+    try:
+        original, hulls = (p.loadURDF(path, [0, 0, 2.0 * k], useFixedBase=True, physicsClientId=client)
+                           for k, path in enumerate((data_path(xarm.URDF), xarm.urdf_path())))
+        assert xarm.urdf_path() != data_path(xarm.URDF)
+        for link in range(-1, p.getNumJoints(original, physicsClientId=client)):
+            box = [np.subtract(p.getAABB(body, link, physicsClientId=client), (0, 0, 2.0 * k))
+                   for k, body in enumerate((original, hulls))]
+            assert np.abs(box[0] - box[1]).max() < 1e-6, f"link {link}: {box}"
+            old, new = (np.array(p.getMeshData(body, link, physicsClientId=client)[1]).reshape(-1, 3)
+                        for body in (original, hulls))
+            assert (len(old) == 0) == (len(new) == 0), f"link {link}: {len(old)} vertices, now {len(new)}"
+            if not len(old):
+                continue  # the fixed world link: no collision shape
+            nearest = np.sqrt(((new[:, None] - old[None]) ** 2).sum(-1)).min(axis=1)
+            assert nearest.max() < 5e-5, f"link {link}: a hull vertex {nearest.max() * 1000:.3f} mm from the original's"
+    finally:
+        p.disconnect(client)

@@ -116,16 +116,19 @@ class CobotScene:
         self.distractors: list[int] = []  # the hard scene's solid distractor boxes
         self.look: appearance.Look | None = None
         self.look_rng: np.random.Generator | None = None  # draws the depth noise of this scene's picture
+        self.visuals = True
 
     def close(self) -> None:
         self.kinematics.close()
         disconnect(self.client)
 
-    def reset(self, rng: np.random.Generator, object_set: tuple[str, ...]) -> dict:
+    def reset(self, rng: np.random.Generator, object_set: tuple[str, ...], visuals: bool = True) -> dict:
         """A new scene: a table of random colour and objects_min..objects_max objects of `object_set` at random
         positions and yaws in the work area, settled, then the world's look if it has one (drawn after the
         objects, so the objects stay those of the plain scene of the same generator). Returns what was drawn
-        (the simulator's state, for rewards and for naming failures; never for the policy)."""
+        (the simulator's state, for rewards and for naming failures; never for the policy). visuals=False
+        rebuilds a scene only to grasp in it: the arm without its visual shapes, which take no part in the
+        physics but most of its load (xarm.urdf_path); such a scene cannot be observed."""
         w, c = self.world, self.client
         # Every scene from resetSimulation, so that none depends on the scenes before it in this client. Keeping
         # the arm loaded (it takes 90 ms of the 107 ms reset) settled a scene 3e-5 m apart after others; with
@@ -137,7 +140,8 @@ class CobotScene:
         p.loadURDF(data_path("plane.urdf"), physicsClientId=c)
         self.table = p.loadURDF(data_path("table/table.urdf"), TABLE_POSITION, physicsClientId=c)
         p.changeVisualShape(self.table, -1, rgbaColor=[*rng.uniform(0.1, 0.9, 3), 1.0], physicsClientId=c)
-        self.arm = xarm.Arm(c, xarm.load(c, list(ARM_BASE)))
+        self.arm = xarm.Arm(c, xarm.load(c, list(ARM_BASE), visuals=visuals))
+        self.visuals = visuals
         self.arm.reset_arm(self.home)
         count = int(rng.integers(w.objects_min, w.objects_max + 1))
         half = w.area_side / 2 - w.placement_margin
@@ -173,6 +177,9 @@ class CobotScene:
     def observe(self) -> tuple[np.ndarray, np.ndarray]:
         """What the camera sees: RGB uint8 (H, W, 3) and depth as 8 bits over [depth_near, depth_far] (H, W),
         in the look's light and with its depth noise where the scene has a look."""
+        if not self.visuals:
+            raise RuntimeError("this scene was rebuilt without the arm's visual shapes, only to grasp in it: "
+                               "reset it with visuals=True to observe it")
         w = self.world
         base, yaw = w.camera_base
         rgb, depth = w.camera.render_rgbd(self.client, base, yaw, self.look.light if self.look else None)

@@ -7,8 +7,14 @@ every physics step; the knuckle links get no collisions so that the open linkage
 """
 from __future__ import annotations
 
+import atexit
 import math
+import re
+import shutil
+import tempfile
 from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
 
 import numpy as np
 import pybullet as p
@@ -16,6 +22,7 @@ import pybullet as p
 from pickbench.sim.world import data_path, eased_fractions, seconds_to_steps
 
 URDF = "xarm/xarm6_with_gripper.urdf"
+PACKAGES = {"package://xarm_description/": "xarm/xarm_description/", "package://xarm_gripper/": "xarm/xarm_gripper/"}
 ARM_JOINTS = (1, 2, 3, 4, 5, 6)
 EE_LINK = 7
 DRIVES = (8, 11)
@@ -39,9 +46,68 @@ def top_down(yaw: float) -> tuple[float, float, float, float]:
     return p.getQuaternionFromEuler((TOP_DOWN_ROLL, 0.0, yaw))
 
 
-def load(client: int, position, orientation=(0, 0, 0, 1)) -> int:
-    """Load the arm on a fixed base, with the gripper set up as measured to grasp."""
-    arm = p.loadURDF(data_path(URDF), position, orientation, useFixedBase=True,
+def _hull_stl(client: int, mesh: str, dest: Path) -> None:
+    """The convex hull pybullet makes of a mesh as a collision shape, as a binary STL (its vertices, fanned
+    into triangles: a convex shape is the hull of its points, whatever the triangles)."""
+    body = p.createMultiBody(0.0, p.createCollisionShape(p.GEOM_MESH, fileName=mesh, physicsClientId=client),
+                             physicsClientId=client)
+    points = np.asarray(p.getMeshData(body, -1, physicsClientId=client)[1], np.float32)
+    record = [("normal", "<f4", 3), ("corners", "<f4", (3, 3)), ("attribute", "<u2")]  # binary STL's triangle
+    triangles = np.zeros(len(points) - 2, dtype=record)
+    triangles["corners"] = np.stack([np.repeat(points[:1], len(points) - 2, 0), points[1:-1], points[2:]], 1)
+    dest.write_bytes(bytes(80) + np.uint32(len(triangles)).tobytes() + triangles.tobytes())
+
+
+@cache
+def _hulls() -> tuple[Path, str]:
+    """A temporary folder (removed at exit) holding the convex hull of each of the xArm URDF's STL collision
+    meshes, and pybullet_data's URDF text with those hulls for collision shapes and every path absolute."""
+    folder = Path(tempfile.mkdtemp(prefix="pickbench-xarm-"))
+    atexit.register(shutil.rmtree, folder, True)
+    client = p.connect(p.DIRECT)
+
+    def in_data(name: str) -> str:
+        for package, path in PACKAGES.items():
+            name = name.replace(package, data_path(path))
+        return name
+
+    def collision(match) -> str:
+        block = match.group(0)
+        mesh = re.search(r'filename="([^"]+)"', block).group(1)
+        if not mesh.lower().endswith(".stl"):
+            return block
+        hull = folder / f"{Path(mesh).stem}_hull.stl"
+        if not hull.exists():
+            _hull_stl(client, in_data(mesh), hull)
+        return block.replace(mesh, str(hull))
+
+    urdf = re.sub(r"<collision>.*?</collision>", collision, Path(data_path(URDF)).read_text(), flags=re.S)
+    p.disconnect(client)
+    return folder, in_data(urdf)
+
+
+@cache
+def urdf_path(visuals: bool = True) -> str:
+    """pybullet_data's xArm URDF with each STL collision mesh replaced by its convex hull, written once per
+    process; without its visual shapes too where `visuals` is False, for a scene that is never rendered.
+
+    pybullet collides with a moving link's mesh as its convex hull, and builds that hull from the whole mesh on
+    every load: the gripper base's 24,000 triangles alone took 44 ms, about half the xArm's load, paid at every
+    scene rebuild. The hull of the hull is the same shape to within 0.02 mm (pybullet's hull rounds its
+    vertices to a grid). Of the 44 ms a load then takes, parsing the visual meshes for the renderer is 37:
+    a scene rebuilt only to be grasped skips them (no visual shape takes part in the physics)."""
+    folder, urdf = _hulls()
+    if not visuals:
+        urdf = re.sub(r"<visual>.*?</visual>", "", urdf, flags=re.S)
+    path = folder / f"xarm6_with_gripper_hulls{'' if visuals else '_no_visuals'}.urdf"
+    path.write_text(urdf)
+    return str(path)
+
+
+def load(client: int, position, orientation=(0, 0, 0, 1), visuals: bool = True) -> int:
+    """Load the arm on a fixed base, with the gripper set up as measured to grasp (without its visual shapes
+    where `visuals` is False: see urdf_path)."""
+    arm = p.loadURDF(urdf_path(visuals), position, orientation, useFixedBase=True,
                      flags=p.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT, physicsClientId=client)
     for link in KNUCKLES:
         p.setCollisionFilterGroupMask(arm, link, 0, 0, physicsClientId=client)
@@ -129,7 +195,7 @@ class Kinematics:
 
     def __init__(self, base_position, base_orientation=(0, 0, 0, 1)):
         self.client = p.connect(p.DIRECT)
-        self.id = p.loadURDF(data_path(URDF), base_position, base_orientation, useFixedBase=True,
+        self.id = p.loadURDF(urdf_path(visuals=False), base_position, base_orientation, useFixedBase=True,
                              physicsClientId=self.client)
         self.joints = movable_joints(self.client, self.id)
         self.lower = np.array([p.getJointInfo(self.id, j, physicsClientId=self.client)[8] for j in ARM_JOINTS])
