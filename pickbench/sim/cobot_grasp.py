@@ -131,8 +131,9 @@ class CobotScene:
         physics but most of its load (xarm.urdf_path); such a scene cannot be observed."""
         w, c = self.world, self.client
         # Every scene from resetSimulation, so that none depends on the scenes before it in this client. Keeping
-        # the arm loaded (it takes 90 ms of the 107 ms reset) settled a scene 3e-5 m apart after others; with
-        # the broadphase's pairs sorted to fix that, the oracle dropped 13 of 800 objects instead of 4.
+        # the arm loaded (90 ms of a 107 ms reset, before xarm.urdf_path's hulls) settled a scene 3e-5 m apart
+        # after others; with the broadphase's pairs sorted to fix that, the oracle dropped 13 of 800 objects
+        # instead of 4.
         p.resetSimulation(physicsClientId=c)
         p.setGravity(0, 0, -9.81, physicsClientId=c)
         p.setTimeStep(TIME_STEP, physicsClientId=c)
