@@ -149,7 +149,8 @@ def test_drift_scale_scales_the_wheel_drift_and_zero_drives_exactly(paper_params
 
 def test_the_xarm_with_precomputed_hulls_collides_as_pybullet_datas_does():
     """xarm.urdf_path's STL hulls stand for pybullet_data's meshes: every link's bounding box is the same, and
-    every vertex of each new hull lies on a vertex of the hull pybullet builds from the original mesh."""
+    every vertex of each new hull lies within 0.05 mm of a vertex of the hull pybullet builds from the original
+    mesh."""
     import pybullet as p
 
     from pickbench.sim.world import data_path
