@@ -125,3 +125,11 @@ def test_features_trunk_builds_the_recipe(torch_home):
     eager = backbones.features_trunk("mobilenet_v2", "random", SimpleNamespace(**{**vars(features), "compile": False}),
                                      seed=0)
     assert eager.compiled is False
+
+
+@pytest.mark.parametrize("flags,auto", [({"avx2", "amx_bf16", "avx512_bf16"}, "bf16"), ({"avx2", "avx512_bf16"}, "bf16"),
+                                        ({"avx2", "avx512f"}, "fp32"), (set(), "fp32")])
+def test_precision_auto_follows_the_cpu_flags_and_a_given_precision_is_kept(monkeypatch, flags, auto):
+    monkeypatch.setattr(backbones, "cpu", lambda: ("a cpu", flags))
+    assert backbones.resolve_precision("auto") == auto
+    assert backbones.resolve_precision("fp32") == "fp32" and backbones.resolve_precision("bf16") == "bf16"

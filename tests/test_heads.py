@@ -35,8 +35,11 @@ def test_guiding_head_learns_a_separable_toy_set():
     assert (GuidePickNet(channels, (7, 7)).motion_logits(x[test]).argmax(1) == labels[test]).float().mean() < 0.5
 
 
-def test_projection_head_finds_an_object_seen_by_both_cameras(world):
-    """Maps with a blob where a random floor cell projects into each camera: the head must point to that cell."""
+@pytest.mark.parametrize("precision", ["fp32", "bf16"])
+def test_projection_head_finds_an_object_seen_by_both_cameras(world, precision):
+    """Maps with a blob where a random floor cell projects into each camera: the head must point to that cell,
+    trained in float32 or under bf16 autocast, as learn/imitation.py trains it where the CPU has native bf16
+    (its decisions taken in float32)."""
     cell = 0.03
     xs, ys, grid_left, grid_right = floor_grid(world.camera, cell)
     g = torch.Generator().manual_seed(0)
@@ -53,8 +56,9 @@ def test_projection_head_finds_an_object_seen_by_both_cameras(world):
     target = i * len(ys) + j
 
     def loss(idx):
-        logits, _ = head(maps[idx])
-        return F.cross_entropy(logits.reshape(len(idx), -1), target[idx])
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bf16"):
+            logits, _ = head(maps[idx])
+        return F.cross_entropy(logits.float().reshape(len(idx), -1), target[idx])
 
     train, test = torch.arange(200), torch.arange(200, 240)
     _fit(head, head.parameters(), lambda b: loss(train[b]), lambda: loss(test), len(train), epochs=40)

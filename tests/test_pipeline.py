@@ -13,6 +13,8 @@ import yaml
 from conftest import run
 
 from pickbench import config, strips, sweeps
+from pickbench.backbones import resolve_precision
+from pickbench.learn.imitation import PROJECTION_PRECISION
 from pickbench.config import BACKBONES, CONTROLS, TASKS  # every backbone runs on every task
 from pickbench.sim import cobot_grasp
 
@@ -41,6 +43,7 @@ def test_features_train_and_evaluate_metrics(reproduced, backbone):
     for key in ("guide_accuracy", "pick_joint_mae_deg", "pick_mse", "epoch_seconds"):
         assert isinstance(t[key], float)
     assert 0.0 <= t["guide_accuracy"] <= 1.0
+    assert t["projection_precision"] == resolve_precision(PROJECTION_PRECISION)
     e = _metrics(reproduced, "evaluate", f"guide_pick-{backbone}")
     assert e["trials"] == 3 and set(e["by_distance"]) == {"0.5", "1.0", "1.5"}
     successes = round(e["success_rate"] * e["trials"])

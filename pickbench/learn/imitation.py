@@ -17,6 +17,7 @@ import torch
 import torch.nn.functional as F
 
 from pickbench import seeding, store
+from pickbench.backbones import resolve_precision
 from pickbench.errors import DataError
 from pickbench.heads import GuidePickNet, ProjectionPickHead, SharedPart
 from pickbench.learn.loop import check_made_from, fit
@@ -28,6 +29,11 @@ from pickbench.sim.objects import CATALOGUE
 
 STAGE, TASK = "train", "guide_pick"
 POOL_CHUNK = 64  # samples pooled at a time
+# The projection picking head's convolutions are most of the stage's time: it trains under bf16 autocast where
+# the CPU has native bf16 (`auto`, as features.precision decides the trunks'; 1.9x on AMX, train@guide_pick-resnet50
+# 301 s -> 160 s), with float32 weights, optimiser and loss; its decisions (the test metrics, the evaluation) are
+# taken in float32. A recipe, not yet a param: a new key in config.py would rerun every stage of the matrix.
+PROJECTION_PRECISION = "auto"
 
 
 @dataclass
@@ -185,8 +191,12 @@ def train(demos_dir, features_dir, settings, camera, object_names, seed: int, me
         height_target = torch.from_numpy((data.grasp[:, 2] - xarm.FINGERTIP_DEPTH) * HEIGHT_SCALE).float()
         ci, cj = torch.from_numpy(cell_i), torch.from_numpy(cell_j)
 
+        precision = resolve_precision(PROJECTION_PRECISION)
+
         def projection_loss(idx):
-            logits, attributes = head(data.stop_maps[idx].float())
+            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bf16"):
+                logits, attributes = head(data.stop_maps[idx].float())
+            logits, attributes = logits.float(), attributes.float()
             position = -(soft[idx] * torch.log_softmax(logits.reshape(len(idx), -1), 1).reshape_as(logits)).sum((1, 2))
             at = attributes[torch.arange(len(idx)), :, ci[idx], cj[idx]]
             yaw = -(yaw_target[idx] * torch.log_softmax(at[:, : settings.yaw_bins], 1)).sum(1)
@@ -223,6 +233,7 @@ def train(demos_dir, features_dir, settings, camera, object_names, seed: int, me
         "pick_mse": pick_mse,
         "epoch_seconds": guide_run["epoch_seconds"],
         "pick_head": settings.pick_head,
+        "projection_precision": precision,
         "by_pick_head": by_head,
         "guide_confusion": {"labels": list(MOTIONS), "matrix": confusion.tolist()},
         "samples": {"train": len(train_idx), "validation": len(val_idx), "test": len(test_idx),
