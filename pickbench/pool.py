@@ -15,17 +15,42 @@ from concurrent.futures.process import BrokenProcessPool
 from pickbench.errors import WorkerError
 
 
+class Workers:
+    """What `with WorkerPool(...)` gives: `submit`, and `map`, which yields the results in job order.
+
+    Unlike Executor.map, this map cancels no job when a result raises. When WorkerPool then stops the workers,
+    Python 3.11's pool management thread fails every job still pending, and calling set_exception on a job
+    already cancelled raised InvalidStateError in that thread, a traceback after the stage's own message
+    (CPython gh-107219; newer Pythons ignore it there)."""
+
+    def __init__(self, executor: ProcessPoolExecutor):
+        self.executor = executor
+
+    def submit(self, fn, /, *args):
+        return self.executor.submit(fn, *args)
+
+    def map(self, fn, jobs):
+        futures = [self.executor.submit(fn, job) for job in jobs]
+        futures.reverse()
+
+        def results():
+            while futures:
+                yield futures.pop().result()  # popped, so that a result is freed once it has been used
+
+        return results()
+
+
 class WorkerPool:
-    """`with WorkerPool(...) as workers:` gives a ProcessPoolExecutor (`workers.map` yields in job order,
-    `workers.submit`). Leaving the block on an error stops the workers at once, running jobs included."""
+    """`with WorkerPool(...) as workers:` gives Workers (`workers.map` yields in job order, `workers.submit`).
+    Leaving the block on an error stops the workers at once, running jobs included."""
 
     def __init__(self, workers: int, initializer, initargs: tuple, stage: str, workers_key: str):
         self.stage, self.workers, self.workers_key = stage, workers, workers_key
         self.executor = ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"), initializer=initializer,
                                             initargs=initargs)
 
-    def __enter__(self) -> ProcessPoolExecutor:
-        return self.executor
+    def __enter__(self) -> Workers:
+        return Workers(self.executor)
 
     def __exit__(self, kind, error, traceback) -> bool:
         if error is None:
@@ -35,7 +60,7 @@ class WorkerPool:
         # 3.14's terminate_workers() does this.
         for process in list((self.executor._processes or {}).values()):
             process.terminate()
-        self.executor.shutdown(wait=False, cancel_futures=True)
+        self.executor.shutdown(wait=False)  # no cancel_futures: see Workers
         if isinstance(error, BrokenProcessPool):
             raise WorkerError(
                 f"{self.stage}: one of its {self.workers} worker processes died: killed (the out-of-memory killer "

@@ -3,6 +3,8 @@ the stage with a WorkerError instead of leaving it waiting forever (multiprocess
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 import time
 
 import pytest
@@ -47,3 +49,19 @@ def test_a_worker_that_fails_to_start_stops_the_pool_with_a_message():
     with pytest.raises(WorkerError, match="failed while starting"):
         with WorkerPool(2, int, ("x",), "evaluate guide_pick", "evaluate.guide_pick.workers") as workers:
             list(workers.map(abs, [1, 2]))
+
+
+def test_an_error_leaves_no_traceback_of_the_pools_own_threads():
+    # A job raising with many jobs still pending, five times over: under Executor.map's cancel-on-error, Python
+    # 3.11's management thread raised InvalidStateError in most of these (a traceback after the stage's message).
+    script = (
+        "from pickbench.pool import WorkerPool\n"
+        "if __name__ == '__main__':\n"
+        "    for _ in range(5):\n"
+        "        try:\n"
+        "            with WorkerPool(2, None, (), 'demos guide_pick', 'demos.guide_pick.workers') as workers:\n"
+        "                list(workers.map(int, ['x'] + ['1'] * 200))\n"
+        "        except ValueError:\n"
+        "            pass\n")
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0 and done.stderr == "", done.stderr

@@ -173,3 +173,38 @@ def test_the_xarm_with_precomputed_hulls_collides_as_pybullet_datas_does():
             assert nearest.max() < 5e-5, f"link {link}: a hull vertex {nearest.max() * 1000:.3f} mm from the original's"
     finally:
         p.disconnect(client)
+
+
+# Evaluation trial 100 of guide_pick-densenet121 on the paper profile (2026-12-18): the motions the policy chose
+# and the grasps its two picking heads predicted at the stop pose.
+TRIAL_100_MOTIONS = ["turn_left", "forward", "turn_left"] + ["forward"] * 9
+TRIAL_100_PAPER = [-0.030749573847739242, 0.9739108157593712, -1.0018524573226344, 0.003229537313976988,
+                   0.0452827934446042, -0.06706400534651635]
+TRIAL_100_PROJECTION = [-0.034944950532211, 0.9522559500501703, -1.0009137689045884, 0.023886485667469363,
+                        0.04863373638483099, 0.8567545631302658]
+
+
+def test_a_pick_ends_as_it_would_in_a_fresh_process_whatever_was_picked_before(world):
+    """The paper head's pick of that trial, alone in a new scene and after the projection head's pick of the same
+    trial: the same outcome to the last bit. While a scene kept its physics client from episode to episode, the
+    first ended "dropped" and the second "success"."""
+    from pickbench.sim.guide_pick import GuidePickScene
+
+    def pick(scene, grasp):
+        rng = seeding.rng(1000, "evaluate", "guide_pick", 100)
+        scene.reset(rng, 1.5, 25.0)
+        for motion in TRIAL_100_MOTIONS:
+            scene.drive(motion, rng)
+        outcome = scene.pick(np.array(grasp))
+        return outcome.reason, outcome.rise, scene.pose()
+
+    fresh, used = GuidePickScene(world), GuidePickScene(world)
+    try:
+        alone = pick(fresh, TRIAL_100_PAPER)
+        pick(used, TRIAL_100_PROJECTION)
+        after = pick(used, TRIAL_100_PAPER)
+    finally:
+        fresh.close()
+        used.close()
+    assert alone[:2] == after[:2]
+    assert all(np.array_equal(a, b) for a, b in zip(alone[2], after[2]))

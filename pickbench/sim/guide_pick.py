@@ -10,7 +10,7 @@ import pybullet as p
 from pickbench.errors import ParamsError
 from pickbench.sim import experts, objects, xarm
 from pickbench.sim.camera import StereoCamera
-from pickbench.sim.mobile import ARM_MOUNT, REACH_X, REACH_Y, MobileManipulator, to_base
+from pickbench.sim.mobile import ARM_MOUNT, REACH_X, REACH_Y, MobileManipulator, to_base, tuck_angles
 from pickbench.sim.world import connect, data_path, disconnect
 
 LIFT_HEIGHT = 0.15  # how far the gripper rises after closing
@@ -40,27 +40,40 @@ class PickOutcome:
 
 
 class GuidePickScene:
-    """One physics client holding the world; reset for every episode."""
+    """The world of one episode at a time: every reset builds it in a new physics client.
+
+    A world kept from episode to episode (the object removed, the robot placed again) carried the solver's
+    state from one pick into the next: the same pick from the same stop pose, bit-identical in every pose,
+    ended "success" or "dropped" depending on the picks before it in the process (densenet121's evaluation
+    trial 100, 2026-12-18), so a result could depend on the trials a worker ran before it. A new client is
+    built by the same loads in the same order, so an episode is a function of its generator alone."""
 
     def __init__(self, settings: WorldSettings):
         self.settings = settings
-        self.client = connect()
         self.kinematics = xarm.Kinematics(ARM_MOUNT)
-        p.loadURDF(data_path("plane.urdf"), physicsClientId=self.client)
-        self.robot = MobileManipulator(self.client, settings.camera, self.kinematics)
+        self.tuck = tuck_angles(self.kinematics)
+        self.client = None
+        self.robot = None
         self.object = None
         self.object_name = None
 
     def close(self) -> None:
         self.kinematics.close()
-        disconnect(self.client)
+        if self.client is not None:
+            disconnect(self.client)
+
+    def _new_world(self) -> None:
+        if self.client is not None:
+            disconnect(self.client)
+        self.client = connect()
+        p.loadURDF(data_path("plane.urdf"), physicsClientId=self.client)
+        self.robot = MobileManipulator(self.client, self.settings.camera, self.tuck)
 
     # episode set-up ------------------------------------------------------------------------------------------
     def reset(self, rng: np.random.Generator, distance: float, max_bearing_deg: float) -> dict:
         """A new episode: the robot at a random heading, one object at `distance` (m) from the base centre, at a
         bearing within max_bearing_deg and in view of both cameras. Returns what was drawn."""
-        if self.object is not None:
-            p.removeBody(self.object, physicsClientId=self.client)
+        self._new_world()
         name = self.settings.objects[int(rng.integers(len(self.settings.objects)))]
         base_yaw = float(rng.uniform(-math.pi, math.pi))
         self.robot.place((0.0, 0.0), base_yaw)
@@ -157,7 +170,7 @@ class GuidePickScene:
 
     def grasp_angles(self, grasp: experts.Grasp) -> xarm.IKResult:
         """IK for a top-down grasp in the robot frame."""
-        return self.kinematics.inverse(grasp.position, xarm.top_down(grasp.yaw), seed=self.robot.tuck)
+        return self.kinematics.inverse(grasp.position, xarm.top_down(grasp.yaw), seed=self.tuck)
 
 
 def world_settings(world, drift_scale: float = 1.0) -> WorldSettings:

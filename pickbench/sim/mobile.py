@@ -52,10 +52,10 @@ def to_base(base_xy, base_yaw: float, point) -> np.ndarray:
 
 
 class MobileManipulator:
-    def __init__(self, client: int, camera: StereoCamera, kinematics: xarm.Kinematics):
+    def __init__(self, client: int, camera: StereoCamera, tuck: np.ndarray):
+        """tuck: the arm's driving pose (tuck_angles, solved once by whoever builds robots again and again)."""
         self.client = client
         self.camera = camera
-        self.kinematics = kinematics
         shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=BASE_HALF_EXTENTS, physicsClientId=client)
         visual = p.createVisualShape(p.GEOM_BOX, halfExtents=BASE_HALF_EXTENTS,
                                      rgbaColor=(0.25, 0.25, 0.3, 1), physicsClientId=client)
@@ -68,7 +68,7 @@ class MobileManipulator:
         self.touched: set[int] = set()  # bodies the base touched while driving (checked every physics step)
         self.watch: tuple[int, ...] = ()
         self.arm = xarm.Arm(client, xarm.load(client, list(ARM_MOUNT)), on_step=self._place_bodies)
-        self.tuck = tuck_angles(kinematics)
+        self.tuck = tuck
 
     def _place_bodies(self) -> None:
         yaw = self._pose_yaw
