@@ -116,13 +116,14 @@ def run_trial(scene: GuidePickScene, policy: GuidePickPolicy, encoder: PairEncod
 
 def rebuild(scene: GuidePickScene, rng, distance: float, bearing_deg: float, motions: list[str], stop_pose) -> None:
     """The trial again up to its stop pose, for the next picking head: the same draws and the same motions,
-    in physics but without rendering (the motions are those the policy chose the first time).
+    in physics but without rendering (the motions are those the policy chose the first time), so the arm is
+    loaded without its visual shapes (no bit of the physics changes: tests/test_sim.py).
 
     Rebuilt, not restored: pybullet's restoreState does not bring back all the solver carries from step to
     step, so a pick after a restore ends differently from the same pick in the driven scene, and differently
     again after another head's pick. Driving the same motions from the same draws ends bit-identically.
     """
-    scene.reset(rng, distance, bearing_deg)
+    scene.reset(rng, distance, bearing_deg, visuals=False)
     for motion in motions:
         scene.drive(motion, rng)
     if not all(np.array_equal(a, b) for a, b in zip(scene.pose(), stop_pose)):

@@ -184,27 +184,40 @@ TRIAL_100_PROJECTION = [-0.034944950532211, 0.9522559500501703, -1.0009137689045
                         0.04863373638483099, 0.8567545631302658]
 
 
+def _trial_100_pick(scene, grasp, visuals: bool = True):
+    rng = seeding.rng(1000, "evaluate", "guide_pick", 100)
+    scene.reset(rng, 1.5, 25.0, visuals=visuals)
+    for motion in TRIAL_100_MOTIONS:
+        scene.drive(motion, rng)
+    outcome = scene.pick(np.array(grasp))
+    return outcome.reason, outcome.rise, scene.pose()
+
+
+def _same(a, b) -> bool:
+    return a[:2] == b[:2] and all(np.array_equal(x, y) for x, y in zip(a[2], b[2]))
+
+
 def test_a_pick_ends_as_it_would_in_a_fresh_process_whatever_was_picked_before(world):
     """The paper head's pick of that trial, alone in a new scene and after the projection head's pick of the same
     trial: the same outcome to the last bit. While a scene kept its physics client from episode to episode, the
     first ended "dropped" and the second "success"."""
     from pickbench.sim.guide_pick import GuidePickScene
 
-    def pick(scene, grasp):
-        rng = seeding.rng(1000, "evaluate", "guide_pick", 100)
-        scene.reset(rng, 1.5, 25.0)
-        for motion in TRIAL_100_MOTIONS:
-            scene.drive(motion, rng)
-        outcome = scene.pick(np.array(grasp))
-        return outcome.reason, outcome.rise, scene.pose()
-
     fresh, used = GuidePickScene(world), GuidePickScene(world)
     try:
-        alone = pick(fresh, TRIAL_100_PAPER)
-        pick(used, TRIAL_100_PROJECTION)
-        after = pick(used, TRIAL_100_PAPER)
+        alone = _trial_100_pick(fresh, TRIAL_100_PAPER)
+        _trial_100_pick(used, TRIAL_100_PROJECTION)
+        after = _trial_100_pick(used, TRIAL_100_PAPER)
     finally:
         fresh.close()
         used.close()
-    assert alone[:2] == after[:2]
-    assert all(np.array_equal(a, b) for a, b in zip(alone[2], after[2]))
+    assert _same(alone, after)
+
+
+def test_a_trial_rebuilt_without_visuals_picks_bit_for_bit_as_with_them_and_cannot_be_observed(scene):
+    """rollout.rebuild drives and picks in scenes without the arm's visual shapes: the physics must not notice."""
+    for grasp in (TRIAL_100_PAPER, TRIAL_100_PROJECTION):
+        with_visuals = _trial_100_pick(scene, grasp)
+        assert _same(_trial_100_pick(scene, grasp, visuals=False), with_visuals)
+    with pytest.raises(RuntimeError, match="without the arm's visual shapes"):
+        scene.observe()

@@ -62,18 +62,20 @@ class GuidePickScene:
         if self.client is not None:
             disconnect(self.client)
 
-    def _new_world(self) -> None:
+    def _new_world(self, visuals: bool) -> None:
         if self.client is not None:
             disconnect(self.client)
         self.client = connect()
         p.loadURDF(data_path("plane.urdf"), physicsClientId=self.client)
-        self.robot = MobileManipulator(self.client, self.settings.camera, self.tuck)
+        self.robot = MobileManipulator(self.client, self.settings.camera, self.tuck, visuals)
 
     # episode set-up ------------------------------------------------------------------------------------------
-    def reset(self, rng: np.random.Generator, distance: float, max_bearing_deg: float) -> dict:
+    def reset(self, rng: np.random.Generator, distance: float, max_bearing_deg: float, visuals: bool = True) -> dict:
         """A new episode: the robot at a random heading, one object at `distance` (m) from the base centre, at a
-        bearing within max_bearing_deg and in view of both cameras. Returns what was drawn."""
-        self._new_world()
+        bearing within max_bearing_deg and in view of both cameras. Returns what was drawn. visuals=False
+        rebuilds an episode only to drive and pick in it (rollout.rebuild): the arm without its visual shapes,
+        which take no part in the physics but most of its load (xarm.urdf_path); it cannot be observed."""
+        self._new_world(visuals)
         name = self.settings.objects[int(rng.integers(len(self.settings.objects)))]
         base_yaw = float(rng.uniform(-math.pi, math.pi))
         self.robot.place((0.0, 0.0), base_yaw)

@@ -52,8 +52,9 @@ def to_base(base_xy, base_yaw: float, point) -> np.ndarray:
 
 
 class MobileManipulator:
-    def __init__(self, client: int, camera: StereoCamera, tuck: np.ndarray):
-        """tuck: the arm's driving pose (tuck_angles, solved once by whoever builds robots again and again)."""
+    def __init__(self, client: int, camera: StereoCamera, tuck: np.ndarray, visuals: bool = True):
+        """tuck: the arm's driving pose (tuck_angles, solved once by whoever builds robots again and again).
+        visuals=False: the arm without its visual shapes (xarm.load), a robot that cannot observe."""
         self.client = client
         self.camera = camera
         shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=BASE_HALF_EXTENTS, physicsClientId=client)
@@ -67,7 +68,8 @@ class MobileManipulator:
         self._pose_yaw = 0.0
         self.touched: set[int] = set()  # bodies the base touched while driving (checked every physics step)
         self.watch: tuple[int, ...] = ()
-        self.arm = xarm.Arm(client, xarm.load(client, list(ARM_MOUNT)), on_step=self._place_bodies)
+        self.arm = xarm.Arm(client, xarm.load(client, list(ARM_MOUNT), visuals=visuals), on_step=self._place_bodies)
+        self.visuals = visuals
         self.tuck = tuck
 
     def _place_bodies(self) -> None:
@@ -108,6 +110,9 @@ class MobileManipulator:
 
     def observe(self) -> np.ndarray:
         """The stereo pair the policy sees, uint8 (2, H, W, 3)."""
+        if not self.visuals:
+            raise RuntimeError("this robot was built without the arm's visual shapes, only to drive and pick: "
+                               "reset the scene with visuals=True to observe")
         return self.camera.render(self.client, (*self.xy, 0.0), self.yaw)
 
     def _touching(self, body: int) -> bool:
