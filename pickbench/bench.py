@@ -9,10 +9,13 @@ one entry is measured in one run on one machine, because speeds are only compare
   (GFLOP/s, 2 FLOPs per multiply-add), at the start of the run;
 - `features.<backbone>`: images/s of the pipeline's own extraction path (backbones.Trunk with params.yaml's
   `features`), its FLOPs per image (FlopCounterMode on the eager fp32 trunk: convolutions and matmuls only),
-  the GFLOP/s and the share of the matmul peak that makes, and the same trunk under plain recipes (anchors).
-  The peak that share is taken of is measured again right after the trunk (`features.<backbone>.peak`): some
-  machines' speed swings by a fifth within a minute, and a peak from minutes earlier put trunks at 130-144 %
-  of it;
+  the GFLOP/s and the share of the matmul peak that makes, and the same trunk under plain recipes (anchors);
+  `compile_seconds`, what the pipeline's first call costs above a steady one: every process that runs a
+  compiled trunk pays it, since inductor keeps no graph with frozen, prepacked weights on disk. The
+  pipeline, the anchors and the matmul peaks are timed in interleaved rounds (see rounds), and the ratios
+  (`efficiency`, `speedup_vs_fp32_eager`, `ratio_vs_best_anchor`) are the medians of each round's own: some
+  machines' speed swings by a fifth to a half within minutes, and figures timed one after the other put
+  the same module at 0.7-1.3x itself and trunks at 130-144 % of a peak taken before them;
 - `render`: images/s of the guide_pick stereo camera and of the cobot_grasp scene (reset + RGB-D render) in
   one process, and through a pool of POOL_WORKERS workers;
 - `rollout`: closed-loop guide_pick steps/s (render, pipeline trunk at batch 2, drive; no learned head) per
@@ -28,7 +31,7 @@ one entry is measured in one run on one machine, because speeds are only compare
   (data/models), since the committed metrics may come from another machine.
 
 Every rate is the median of `--repeats` timed runs after untimed warm-up runs (which also compile; see
-warm_up), with the spread [slowest, fastest] under `<key>_spread`.
+warm_up), with the spread [slowest, fastest] under `<key>_spread`; the features' ratios likewise.
 
     python -m pickbench.bench [backbone ...] [--repeats N]
 """
@@ -68,19 +71,20 @@ MODELS = "data/models"  # present where this checkout ran the pipeline (so on th
 
 # ---- timing ------------------------------------------------------------------------------------------------
 
-def warm_up(fn, most: int = 5) -> int:
+def warm_up(fn, most: int = 5) -> list[float]:
     """Untimed calls of fn until one is no longer clearly faster than the one before (at least 2, at most
-    `most`); returns how many. One is not enough: eager channels_last trunks run their second call at batch 1
-    still 10x slow (oneDNN builds its kernels over two calls), and compilation makes the first call slow."""
-    previous = float("inf")
+    `most`); returns their seconds. One is not enough: eager channels_last trunks run their second call at
+    batch 1 still 10x slow (oneDNN builds its kernels over two calls), and compilation makes the first call
+    slow."""
+    previous, took = float("inf"), []
     for calls in range(1, most + 1):
         start = time.perf_counter()
         fn()
-        took = time.perf_counter() - start
-        if calls >= 2 and took >= 0.8 * previous:
+        took.append(time.perf_counter() - start)
+        if calls >= 2 and took[-1] >= 0.8 * previous:
             break
-        previous = took
-    return calls
+        previous = took[-1]
+    return took
 
 
 def timed(fn, repeats: int) -> list[float]:
@@ -94,9 +98,28 @@ def timed(fn, repeats: int) -> list[float]:
     return times
 
 
+def rounds(recipes: dict, repeats: int) -> tuple[dict, dict]:
+    """{key: fn} -> ({key: seconds of its calls in `repeats` rounds}, {key: its warm-up calls' seconds}). Each
+    fn is warmed up first, in order; then every round calls each fn once, in order, so that a swing of the
+    machine's speed falls on all of a round's figures alike and their ratios within a round hold."""
+    warm = {key: warm_up(fn) for key, fn in recipes.items()}
+    times = {key: [] for key in recipes}
+    for _ in range(repeats):
+        for key, fn in recipes.items():
+            start = time.perf_counter()
+            fn()
+            times[key].append(time.perf_counter() - start)
+    return times, warm
+
+
 def rate(key: str, count: float, times: list[float]) -> dict:
     """{key: count / median time, key_spread: [slowest, fastest]}."""
     return {key: count / statistics.median(times), f"{key}_spread": [count / max(times), count / min(times)]}
+
+
+def median_spread(key: str, values: list[float]) -> dict:
+    """{key: median, key_spread: [lowest, highest]}."""
+    return {key: statistics.median(values), f"{key}_spread": [min(values), max(values)]}
 
 
 # ---- the machine ---------------------------------------------------------------------------------------------
@@ -116,11 +139,26 @@ def machine() -> dict:
             "amx": "amx_bf16" in flags, "avx512_bf16": "avx512_bf16" in flags, "torch": torch.__version__}
 
 
-def matmul_peak(dtype: torch.dtype, repeats: int, n: int = 2048) -> dict:
+PRODUCTS = 4  # matrix products per timed call: 0.05 s in bf16 on the AMX machine, so a call is not one blip
+
+
+def matmul(dtype: torch.dtype, n: int = 2048) -> tuple[float, object]:
+    """(GFLOP of one call, the call): PRODUCTS products of two seeded n x n matrices in `dtype` (2 FLOPs per
+    multiply-add)."""
     generator = torch.Generator().manual_seed(0)
     a = torch.randn(n, n, generator=generator).to(dtype)
     b = torch.randn(n, n, generator=generator).to(dtype)
-    return rate("gflops", 2 * n ** 3 / 1e9, timed(lambda: torch.mm(a, b), repeats))
+
+    def call():
+        for _ in range(PRODUCTS):
+            torch.mm(a, b)
+
+    return PRODUCTS * 2 * n ** 3 / 1e9, call
+
+
+def matmul_peak(dtype: torch.dtype, repeats: int) -> dict:
+    gflop, call = matmul(dtype)
+    return rate("gflops", gflop, timed(call, repeats))
 
 
 def peaks(repeats: int) -> dict:
@@ -153,19 +191,36 @@ def gflops_per_image(module: nn.Module, size: int = SIZE) -> float:
     return counter.get_total_flops() / 1e9
 
 
+PEAK_KEYS = {"fp32": "fp32_gflops", "bf16": "bf16_gflops"}
+
+
+def derived(entry: dict, counts: dict, times: dict) -> dict:
+    """The figures of one trunk from its interleaved rounds (counts: {key: images, or GFLOP for the peaks, per
+    call}; times: {key: seconds per round}, keys as in features()): each rate's median and spread, the
+    pipeline's GFLOP/s, and the medians over rounds of each round's own ratios: its share of the matmul peak
+    of the precision used, its speed against fp32 eager batch 1 and against the fastest anchor of the round."""
+    per_round = {key: [counts[key] / t for t in seconds] for key, seconds in times.items()}
+    anchor_keys = [key for key in per_round if key not in ("images_per_second", *PEAK_KEYS.values())]
+    out = rate("images_per_second", counts["images_per_second"], times["images_per_second"])
+    out["anchors"] = {k: v for key in anchor_keys for k, v in rate(key, counts[key], times[key]).items()}
+    out["peak"] = {"bf16_gflops": None}
+    for key in PEAK_KEYS.values():
+        if key in times:
+            out["peak"] |= rate(key, counts[key], times[key])
+    pipeline = per_round["images_per_second"]
+    peak = per_round[PEAK_KEYS[entry["precision"]]]
+    best = [max(per_round[key][r] for key in anchor_keys) for r in range(len(pipeline))]
+    out["gflops"] = entry["gflops_per_image"] * out["images_per_second"]
+    out |= median_spread("efficiency", [entry["gflops_per_image"] * p / g for p, g in zip(pipeline, peak)])
+    out |= median_spread("speedup_vs_fp32_eager",
+                         [p / a for p, a in zip(pipeline, per_round["fp32_eager_images_per_second"])])
+    out |= median_spread("ratio_vs_best_anchor", [p / b for p, b in zip(pipeline, best)])
+    return out
+
+
 def roofline(peak: dict, precision: str) -> float:
     """The matmul GFLOP/s a trunk run in `precision` is held against."""
-    return peak["bf16_gflops"] if precision == "bf16" else peak["fp32_gflops"]
-
-
-def derived(entry: dict, peak: dict) -> dict:
-    """The figures computed from the measured ones: GFLOP/s, its share of the matmul peak of the precision
-    used, and the pipeline's speed against the fp32 eager batch-1 anchor and against the fastest anchor."""
-    gflops = entry["gflops_per_image"] * entry["images_per_second"]
-    anchors = [v for k, v in entry["anchors"].items() if k.endswith("_images_per_second") and v is not None]
-    return {"gflops": gflops, "efficiency": gflops / roofline(peak, entry["precision"]),
-            "speedup_vs_fp32_eager": entry["images_per_second"] / entry["anchors"]["fp32_eager_images_per_second"],
-            "ratio_vs_best_anchor": entry["images_per_second"] / max(anchors)}
+    return peak[PEAK_KEYS[precision]]
 
 
 def _plain(trunk: Trunk, module, images: np.ndarray, bf16: bool) -> torch.Tensor:
@@ -175,41 +230,46 @@ def _plain(trunk: Trunk, module, images: np.ndarray, bf16: bool) -> torch.Tensor
         return module(trunk.preprocess(images)).float()
 
 
-def anchors(plain: Trunk, images: np.ndarray, batch_size: int, repeats: int) -> dict:
-    """The same trunk under plain recipes. bf16 ones only where the CPU has native bf16 (elsewhere bf16 is
-    emulated and says nothing); otherwise the compiled recipe is fp32."""
-    batch = images[:batch_size]
-    out = {**rate("fp32_eager_images_per_second", FEW, timed(lambda: plain(images[:FEW], 1), repeats)),
-           **rate("fp32_eager_batched_images_per_second", batch_size,
-                  timed(lambda: plain(batch, batch_size), repeats))}
-    bf16 = cpu_has_bf16()
-    if bf16:
-        out |= rate("bf16_eager_batched_images_per_second", batch_size,
-                    timed(lambda: _plain(plain, plain.module, batch, True), repeats))
-    else:
-        out["bf16_eager_batched_images_per_second"] = None
-    # Compiled once, for one batch size; frozen weights as Trunk compiles them.
+def anchors(plain: Trunk, images: np.ndarray, batch_size: int) -> dict:
+    """The same trunk under plain recipes, {key: (images a call, the call)}. bf16 ones only where the CPU has
+    native bf16 (elsewhere bf16 is emulated and says nothing); otherwise the compiled recipe is fp32."""
     import torch._inductor.config as inductor
 
+    batch = images[:batch_size]
+    bf16 = cpu_has_bf16()
+    out = {"fp32_eager_images_per_second": (FEW, lambda: plain(images[:FEW], 1)),
+           "fp32_eager_batched_images_per_second": (batch_size, lambda: plain(batch, batch_size))}
+    if bf16:
+        out["bf16_eager_batched_images_per_second"] = (batch_size, lambda: _plain(plain, plain.module, batch, True))
+    # Compiled (at its first call, in the warm-up) for one batch size; frozen weights as Trunk compiles them.
     inductor.freezing = True
     compiled = torch.compile(plain.module)
     key = "bf16_compiled_frozen_images_per_second" if bf16 else "fp32_compiled_frozen_images_per_second"
-    out |= rate(key, batch_size, timed(lambda: _plain(plain, compiled, batch, bf16), repeats))
-    if not bf16:
-        out["bf16_compiled_frozen_images_per_second"] = None
+    out[key] = (batch_size, lambda: _plain(plain, compiled, batch, bf16))
     return out
 
 
 def features(name: str, settings, seed: int, images: np.ndarray, repeats: int) -> dict:
-    """The pipeline path's figures for one backbone: its trunk at the features stage's trunk batch."""
+    """The pipeline path's figures for one backbone (its trunk at the features stage's trunk batch), timed in
+    rounds with its anchors and the matmul peaks (see rounds and derived)."""
     # Random weights: speed does not depend on them, and nothing needs the ImageNet files.
     pipeline = features_trunk(name, "random", settings, seed)
-    entry = {**rate("images_per_second", len(images), timed(lambda: pipeline(images), repeats)),
-             "precision": pipeline.precision, "compiled": pipeline.compiled, "batch_size": pipeline.batch,
+    entry = {"precision": pipeline.precision, "compiled": pipeline.compiled, "batch_size": pipeline.batch,
              "layer": settings.layer}
     plain = Trunk(name, "random", settings.layer, "fp32", seed, False)
     entry["gflops_per_image"] = gflops_per_image(plain.module)
-    entry["anchors"] = anchors(plain, images, settings.batch_size, repeats)
+    recipes = {"images_per_second": (len(images), lambda: pipeline(images)),
+               **anchors(plain, images, settings.batch_size),
+               "fp32_gflops": matmul(torch.float32)}
+    if cpu_has_bf16():
+        recipes["bf16_gflops"] = matmul(torch.bfloat16)
+    times, warm = rounds({key: call for key, (_, call) in recipes.items()}, repeats)
+    entry |= derived(entry, {key: count for key, (count, _) in recipes.items()}, times)
+    for key in ("bf16_eager_batched_images_per_second", "bf16_compiled_frozen_images_per_second"):
+        entry["anchors"].setdefault(key, None)  # no native bf16: not run
+    # The pipeline's first call ran first of all, as in a stage's process (with inductor's on-disk cache of C++
+    # kernels warm, as every stage after a machine's first finds it).
+    entry["compile_seconds"] = warm["images_per_second"][0] - statistics.median(times["images_per_second"])
     return entry
 
 
@@ -491,7 +551,7 @@ def _table(out: dict) -> str:
 
     rows = [_peak_line(out),
             f"{'backbone':<16}{'img/s':>8}{'prec':>6}{'bat':>4}{'GF/img':>8}{'GF/s':>8}{'eff':>6}{'peak':>6}{'fp32b1':>8}{'fp32bat':>8}"
-            f"{'bf16bat':>8}{'compfrz':>8}{'vs b1':>7}{'vs best':>8}{'steps/s':>8}"]
+            f"{'bf16bat':>8}{'compfrz':>8}{'vs b1':>7}{'vs best':>8}{'steps/s':>8}{'comp s':>7}"]
     for name, f in out["features"].items():
         a = f["anchors"]
         frozen = a.get("bf16_compiled_frozen_images_per_second") or a.get("fp32_compiled_frozen_images_per_second")
@@ -502,7 +562,8 @@ def _table(out: dict) -> str:
                     f"{num(a['fp32_eager_batched_images_per_second']):>8}"
                     f"{num(a['bf16_eager_batched_images_per_second']):>8}{num(frozen):>8}"
                     f"{f['speedup_vs_fp32_eager']:>6.1f}x{f['ratio_vs_best_anchor']:>7.2f}x"
-                    f"{out['rollout']['guide_pick'][name]['steps_per_second']:>8.2f}")
+                    f"{out['rollout']['guide_pick'][name]['steps_per_second']:>8.2f}"
+                    f"{num(f.get('compile_seconds')) if f.get('compiled') else '-':>7}")
     r = out["render"]
     rows.append(f"render: guide_pick {r['guide_pick']['images_per_second']:.1f} images/s, pool of {POOL_WORKERS} "
                 f"{r['guide_pick']['pool_images_per_second']:.1f} ({r['guide_pick']['pool_speedup']:.2f}x); cobot_grasp "
@@ -592,8 +653,6 @@ def main(argv: list[str] | None = None) -> dict:
             # before this reset, every backbone after the third was timed eager under "compiled".
             torch._dynamo.reset()
             entry = features(name, params.features, seed, images, repeats)
-            entry["peak"] = peaks(repeats)  # the roofline of this minute (see the module's docstring)
-            entry |= derived(entry, entry["peak"])
             out["features"][name] = entry
             out["rollout"]["guide_pick"][name] = guide_pick_rollout(scene, name, params.features, seed, repeats)
             agreement = precision_agreement(name, params)
@@ -608,6 +667,7 @@ def main(argv: list[str] | None = None) -> dict:
                   f"{' compiled' if entry['compiled'] else ''}), {entry['speedup_vs_fp32_eager']:.1f}x fp32 eager "
                   f"batch 1, {entry['ratio_vs_best_anchor']:.2f}x the best anchor, {entry['efficiency']:.0%} of "
                   f"the {roofline(entry['peak'], entry['precision']):.0f} GFLOP/s peak; "
+                  + (f"{entry['compile_seconds']:.1f} s to compile; " if entry["compiled"] else "") +
                   f"guide_pick loop {out['rollout']['guide_pick'][name]['steps_per_second']:.2f} steps/s", flush=True)
     finally:
         scene.close()
@@ -643,10 +703,13 @@ def record(path, run: dict) -> dict:
 
 LEGEND = """img/s: the pipeline's extraction (params.yaml's `features`: on this class, the precision in `prec`,
 channels_last, compiled with frozen weights, at the trunk batch in `bat`); GF/img: FLOPs per image; eff: GFLOP/s over the matmul
-peak of that precision, measured again right after the trunk (peak, GFLOP/s; "-" in runs before
-2026-12-17's last, whose eff is against the run's opening peak on the first line); then the plain recipes (fp32 eager batch 1, fp32 batched, bf16 autocast batched
+peak of that precision (peak, GFLOP/s); then the plain recipes (fp32 eager batch 1, fp32 batched, bf16 autocast batched
 where the CPU has native bf16, the best of them compiled and frozen), the speedup over fp32 eager batch 1 and
-the ratio to the best plain recipe; steps/s: guide_pick's closed loop without the learned head."""
+the ratio to the best plain recipe; steps/s: guide_pick's closed loop without the learned head; comp s: the
+seconds the pipeline's first call spends compiling its trunk, which every process that runs it pays (inductor
+keeps no graph with frozen weights on disk). Runs with a comp s figure time the pipeline, its plain recipes and the peaks in interleaved rounds, and eff, vs b1 and
+vs best are medians of each round's own ratios; runs without it timed them one after the other, with the
+peak right after the trunk ("-": against the run's opening peak on the first line)."""
 
 
 def tables(runs: dict) -> str:

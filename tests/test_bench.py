@@ -88,24 +88,44 @@ def test_rate_median_and_spread():
     assert r == {"images_per_second": 5.0, "images_per_second_spread": [2.5, 10.0]}
 
 
-def _entry(precision):
-    return {"images_per_second": 100.0, "gflops_per_image": 2.0, "precision": precision,
-            "anchors": {"fp32_eager_images_per_second": 10.0, "fp32_eager_images_per_second_spread": [9.0, 11.0],
-                        "fp32_eager_batched_images_per_second": 20.0,
-                        "bf16_eager_batched_images_per_second": None,
-                        "bf16_compiled_frozen_images_per_second": 125.0,
-                        "bf16_compiled_frozen_images_per_second_spread": [1.0, 1000.0]}}
+def _rounds(slow_round: float):
+    """Three rounds of a trunk and its anchors, the machine `slow_round` times slower in the second: counts per
+    call (images; GFLOP for the peaks) and seconds per round."""
+    counts = {"images_per_second": 100, "fp32_eager_images_per_second": 10, "fp32_eager_batched_images_per_second": 20,
+              "bf16_compiled_frozen_images_per_second": 125, "fp32_gflops": 400.0, "bf16_gflops": 1000.0}
+    # Per round, in seconds a call: the pipeline 1 s, fp32 eager 1 s, batched 1 s, compiled 1 s except in round
+    # 3 (2 s: the anchor's own blip), the peaks 1 s.
+    times = {key: [1.0, slow_round, 1.0] for key in counts}
+    times["bf16_compiled_frozen_images_per_second"] = [1.0, slow_round, 2.0]
+    return counts, times
 
 
-def test_derived_figures():
-    peak = {"fp32_gflops": 400.0, "bf16_gflops": 1000.0}
-    bf16 = bench.derived(_entry("bf16"), peak)
+def test_derived_figures_are_medians_of_each_rounds_own_ratios():
+    counts, times = _rounds(slow_round=3.0)
+    bf16 = bench.derived({"precision": "bf16", "gflops_per_image": 2.0}, counts, times)
+    assert bf16["images_per_second"] == 100.0  # the median round
     assert bf16["gflops"] == 200.0
-    assert bf16["efficiency"] == pytest.approx(0.2)  # against the bf16 peak
-    assert bf16["speedup_vs_fp32_eager"] == 10.0
-    assert bf16["ratio_vs_best_anchor"] == 0.8  # 100 / 125: spreads and nulls are not anchors
-    assert bench.derived(_entry("fp32"), peak)["efficiency"] == pytest.approx(0.5)
-    assert bench.roofline(peak, "bf16") == 1000.0 and bench.roofline(peak, "fp32") == 400.0
+    # Every round's own ratio is 0.2, however slow the round: 200 GFLOP/s of 1000, 66.7 of 333.3, 200 of 1000.
+    assert bf16["efficiency"] == pytest.approx(0.2) and bf16["efficiency_spread"] == pytest.approx([0.2, 0.2])
+    assert bf16["speedup_vs_fp32_eager"] == pytest.approx(10.0)
+    # Rounds: 100/125, 33.3/41.7, and 100/62.5 in the compiled anchor's slow round: median 0.8.
+    assert bf16["ratio_vs_best_anchor"] == pytest.approx(0.8)
+    assert bf16["ratio_vs_best_anchor_spread"] == pytest.approx([0.8, 1.6])
+    assert bf16["anchors"]["bf16_compiled_frozen_images_per_second"] == pytest.approx(125 / 2)  # median 2 s
+    assert bf16["peak"]["bf16_gflops"] == pytest.approx(1000.0) and bf16["peak"]["fp32_gflops"] == pytest.approx(400.0)
+    assert bench.derived({"precision": "fp32", "gflops_per_image": 2.0}, counts, times)["efficiency"] == pytest.approx(0.5)
+    assert bench.roofline(bf16["peak"], "bf16") == pytest.approx(1000.0)
+
+
+def test_rounds_interleave_the_recipes():
+    # One call of each recipe a round, in turn: a slow minute falls on a whole round, never on one recipe's
+    # every call (as when each was timed to the end before the next).
+    calls = []
+    recipes = {key: (lambda key=key: calls.append(key)) for key in ("a", "b", "c")}
+    times, warm = bench.rounds(recipes, repeats=2)
+    timed_calls = calls[sum(len(w) for w in warm.values()):]
+    assert timed_calls == ["a", "b", "c", "a", "b", "c"]
+    assert all(len(t) == 2 for t in times.values()) and all(len(w) >= 2 for w in warm.values())
 
 
 def _write(path, data):
@@ -158,4 +178,5 @@ def test_warm_up_runs_until_calls_stop_getting_faster():
     import time
 
     durations = iter([0.2, 0.02, 0.02, 0.02, 0.02])
-    assert bench.warm_up(lambda: time.sleep(next(durations))) == 3
+    took = bench.warm_up(lambda: time.sleep(next(durations)))
+    assert len(took) == 3 and took[0] >= 0.2 > took[1]
