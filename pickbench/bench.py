@@ -51,7 +51,7 @@ from pickbench.backbones import Trunk, cpu, cpu_has_bf16, features_trunk
 from pickbench.errors import DataError
 from pickbench.pool import WorkerPool
 
-REPEATS = 3
+REPEATS = 5  # timed runs (rounds) a figure: with 3, ratios swung 0.77-1.11x round to round here
 SIZE = 224  # the pipeline's camera size (params.yaml camera.size)
 FEW = 4  # images per timed run of the fp32 eager batch-1 anchor: the slowest recipe
 STEREO_PAIRS = 8  # guide_pick observe() calls per timed run
