@@ -87,17 +87,6 @@ def warm_up(fn, most: int = 5) -> list[float]:
     return took
 
 
-def timed(fn, repeats: int) -> list[float]:
-    """Seconds of `repeats` calls of fn, after the untimed warm-up (caches, allocator, compilation)."""
-    warm_up(fn)
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return times
-
-
 def rounds(recipes: dict, repeats: int) -> tuple[dict, dict]:
     """{key: fn} -> ({key: seconds of its calls in `repeats` rounds}, {key: its warm-up calls' seconds}). Each
     fn is warmed up first, in order; then every round calls each fn once, in order, so that a swing of the
@@ -110,6 +99,11 @@ def rounds(recipes: dict, repeats: int) -> tuple[dict, dict]:
             fn()
             times[key].append(time.perf_counter() - start)
     return times, warm
+
+
+def timed(fn, repeats: int) -> list[float]:
+    """Seconds of `repeats` calls of fn, after the untimed warm-up (caches, allocator, compilation)."""
+    return rounds({"fn": fn}, repeats)[0]["fn"]
 
 
 def rate(key: str, count: float, times: list[float]) -> dict:
