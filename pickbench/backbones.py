@@ -200,8 +200,9 @@ class Trunk:
             import torch._inductor.config as inductor
 
             inductor.freezing = True
-            # Batches are padded to one size so that it compiles once; inductor's on-disk cache pays the
-            # compilation once per shape.
+            # Batches are padded to one size so that it compiles once per process. Every process compiles it
+            # again: inductor's on-disk cache keeps only the C++ kernels of a graph with frozen weights (README,
+            # "Where the time goes").
             self.module = torch.compile(self.module)
         self.channels = REGISTRY[name].channels[layer]
         self._mean = torch.tensor(IMAGENET_MEAN).view(1, 3, 1, 1)
@@ -215,8 +216,10 @@ class Trunk:
     @torch.inference_mode()
     def __call__(self, images: np.ndarray, batch_size: int | None = None) -> torch.Tensor:
         """(n, H, W, 3) uint8 -> (n, C, h, w) float32, batch_size (default: the trunk's batch) images a pass."""
+        if len(images) == 0:
+            raise ValueError("Trunk: no images to encode")
         batch_size = batch_size or self.batch
-        out = []
+        out = None
         for start in range(0, len(images), batch_size):
             x = self.preprocess(images[start:start + batch_size])
             n = len(x)
@@ -224,5 +227,10 @@ class Trunk:
                 x = torch.cat([x, x[-1:].expand(batch_size - n, *x.shape[1:])]).contiguous(
                     memory_format=torch.channels_last)
             with torch.autocast("cpu", dtype=torch.bfloat16, enabled=self.precision == "bf16"):
-                out.append(self.module(x)[:n].float().contiguous())
-        return torch.cat(out)
+                maps = self.module(x)[:n]
+            if out is None:
+                out = torch.empty((len(images), *maps.shape[1:]), dtype=torch.float32)
+            # One copy, to float32 and the contiguous layout at once, into the output: converting, then making
+            # contiguous, then concatenating the passes cost the 1,024-channel trunks about 5 % (same values).
+            out[start:start + n] = maps
+        return out

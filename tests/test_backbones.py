@@ -88,6 +88,19 @@ def test_imagenet_without_the_file_or_network_says_where_to_put_it(torch_home):
         backbones.build("mobilenet_v2", "imagenet", seed=0)
 
 
+@pytest.mark.parametrize("precision", ["fp32", "bf16"])
+def test_a_trunk_writes_each_pass_in_order_into_one_contiguous_float32_output(torch_home, precision):
+    images = np.random.default_rng(4).integers(0, 256, (11, 64, 64, 3), dtype=np.uint8)
+    trunk = Trunk("mobilenet_v2", "random", "stride16", precision, seed=0, batch=4)
+    out = trunk(images)  # passes of 4, 4 and 3 images
+    assert out.dtype == torch.float32 and out.is_contiguous() and tuple(out.shape) == (11, 96, 4, 4)
+    with torch.inference_mode(), torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bf16"):
+        passes = [trunk.module(trunk.preprocess(images[s:s + 4])).float() for s in (0, 4, 8)]
+    assert torch.equal(out, torch.cat(passes))
+    with pytest.raises(ValueError, match="no images"):
+        trunk(images[:0])
+
+
 def test_features_encoded_a_batch_of_pairs_at_a_time_equal_the_whole_shard_at_once(torch_home):
     from pickbench.features import PairEncoder, encode_half, pair_stats
 
