@@ -16,12 +16,15 @@ one entry is measured in one run on one machine, because speeds are only compare
   (`efficiency`, `speedup_vs_fp32_eager`, `ratio_vs_best_anchor`) are the medians of each round's own: some
   machines' speed swings by a fifth to a half within minutes, and figures timed one after the other put
   the same module at 0.7-1.3x itself and trunks at 130-144 % of a peak taken before them;
+- `swing`: the slowest and fastest matmul peak of all the trunks' rounds, per precision the trunks ran in: how
+  far the machine's speed moved during the run (the table warns past SWING_NOTE);
 - `render`: images/s of the guide_pick stereo camera and of the cobot_grasp scene (reset + RGB-D render) in
-  one process, and through a pool of POOL_WORKERS workers;
+  one process, and through a pool of POOL_WORKERS workers, the two timed in interleaved rounds and
+  `pool_speedup` the median of each round's own ratio (see pool_speedup);
 - `rollout`: closed-loop guide_pick steps/s (render, pipeline trunk at batch 2, drive; no learned head) per
   backbone; whole guide_pick trials/s of the evaluate stage's own pool (rollout's workers, the pipeline's
-  trained POOL_BACKBONE model) with 1 and with POOL_WORKERS workers; cobot_grasp episodes/s (render + one
-  grasp) through the pool;
+  trained POOL_BACKBONE model) with 1 and with POOL_WORKERS workers, in interleaved rounds as the renders;
+  cobot_grasp episodes/s (render + one grasp) through the pool;
 - `precision_agreement.<backbone>`: how often the pipeline's trained heads decide the same on bf16 and on fp32
   features of the same demo images (guide_pick's motion; cobot_grasp's grasp, within 2 cm and the same wrist,
   and its greedy cell), and how far bf16 moves the heads' outputs against how far they move between images
@@ -59,7 +62,7 @@ POOL_WORKERS = 2
 POOL_BACKBONE = "mobilenet_v2"  # whose trained guide_pick model the evaluate pool's trials run
 POOL_TRIALS = 8  # guide_pick trials per timed run of the evaluate pool
 PRECISION_PAIRS = 64  # demo pairs per task whose decisions bf16 and fp32 features must share
-SCENES = 4  # cobot scenes per timed run: two per pool worker
+SCENES = 8  # cobot scenes per timed run: four per pool worker (with two each, a run was 0.2 s: one blip)
 ROLLOUT_STEPS = 6  # guide_pick closed-loop steps per timed run
 # A motion cycle that brings the robot back where it started, so every timed run sees the same kind of view.
 CYCLE = ("forward", "turn_left", "backward", "turn_right")
@@ -114,6 +117,30 @@ def rate(key: str, count: float, times: list[float]) -> dict:
 def median_spread(key: str, values: list[float]) -> dict:
     """{key: median, key_spread: [lowest, highest]}."""
     return {key: statistics.median(values), f"{key}_spread": [min(values), max(values)]}
+
+
+def pool_speedup(one: tuple[str, float, object], pooled: tuple[str, float, object], repeats: int) -> dict:
+    """(key, count per call, call) of one process and of its pool, timed in interleaved rounds: both rates, and
+    `pool_speedup`, the median of each round's own ratio (timed one after the other, a swing of this machine
+    between the two put cobot_grasp's render pool anywhere from 1.4x to 2.3x one process)."""
+    times, _ = rounds({one[0]: one[2], pooled[0]: pooled[2]}, repeats)
+    out = rate(one[0], one[1], times[one[0]]) | rate(pooled[0], pooled[1], times[pooled[0]])
+    return out | median_spread("pool_speedup", [(pooled[1] / tp) / (one[1] / to)
+                                                for to, tp in zip(times[one[0]], times[pooled[0]])])
+
+
+def machine_swing(features: dict) -> dict:
+    """{peak key: [slowest, fastest] GFLOP/s} of the matmul peaks timed in every trunk's rounds, over the run,
+    for each precision a trunk ran in: how far this machine's speed moved while the trunks were timed."""
+    out: dict[str, list[float]] = {}
+    for entry in features.values():
+        key = PEAK_KEYS[entry["precision"]]
+        low, high = entry["peak"][f"{key}_spread"]
+        out[key] = [min(low, out.get(key, [low])[0]), max(high, out.get(key, [high, high])[1])]
+    return out
+
+
+SWING_NOTE = 1.2  # a peak that moved more than this (fastest / slowest) within a run gets a warning in the table
 
 
 # ---- the machine ---------------------------------------------------------------------------------------------
@@ -269,32 +296,21 @@ def features(name: str, settings, seed: int, images: np.ndarray, repeats: int) -
 
 # ---- rendering and rollouts --------------------------------------------------------------------------------
 
-def guide_pick_render(scene, repeats: int) -> dict:
-    """One process: observe() renders the stereo pair, 2 images."""
-    return rate("images_per_second", 2 * STEREO_PAIRS,
-                timed(lambda: [scene.observe() for _ in range(STEREO_PAIRS)], repeats))
-
-
-def cobot_render(world, jobs: list, repeats: int) -> dict:
-    """cobot_scenes.render_job (reset the scene, settle it, render RGB + depth: 2 images) in this process."""
+def cobot_render(world, jobs: list, workers, repeats: int) -> dict:
+    """cobot_scenes.render_job (reset the scene, settle it, render RGB + depth: 2 images) of every job in this
+    process and through the pool `workers`, in interleaved rounds (see pool_speedup)."""
     from pickbench import cobot_scenes
 
     cobot_scenes._init_worker(world)  # this process as one pool worker would be
     try:
-        return rate("images_per_second", 2 * len(jobs),
-                    timed(lambda: [cobot_scenes.render_job(job) for job in jobs], repeats))
+        return {**pool_speedup(("images_per_second", 2 * len(jobs),
+                                lambda: [cobot_scenes.render_job(job) for job in jobs]),
+                               ("pool_images_per_second", 2 * len(jobs),
+                                lambda: list(workers.map(cobot_scenes.render_job, jobs))), repeats),
+                "pool_workers": POOL_WORKERS, "scenes": len(jobs)}
     finally:
         cobot_scenes._scene.close()
         cobot_scenes._scene = None
-
-
-def pool_render(jobs: list, workers, one_process: float, repeats: int) -> dict:
-    """The same jobs through the pool (started before: its start-up is no part of the rate)."""
-    from pickbench.cobot_scenes import render_job
-
-    pooled = rate("pool_images_per_second", 2 * len(jobs), timed(lambda: list(workers.map(render_job, jobs)), repeats))
-    return {**pooled, "pool_speedup": pooled["pool_images_per_second"] / one_process, "pool_workers": POOL_WORKERS,
-            "scenes": len(jobs)}
 
 
 _guide_scene = None
@@ -313,13 +329,17 @@ def _guide_render_job(_) -> None:
         _guide_scene.observe()
 
 
-def guide_pick_pool_render(world, one_process: float, repeats: int) -> dict:
-    """The stereo pair rendered in POOL_WORKERS processes at once (two jobs of STEREO_PAIRS pairs each)."""
+def guide_pick_render(scene, repeats: int) -> dict:
+    """The stereo pair (observe(): 2 images) in this process, STEREO_PAIRS a call, and in POOL_WORKERS
+    processes at once (two jobs of STEREO_PAIRS pairs each), in interleaved rounds (see pool_speedup)."""
     jobs = list(range(2 * POOL_WORKERS))
-    with WorkerPool(POOL_WORKERS, _init_guide_render_worker, (world,), "bench", "POOL_WORKERS (bench.py)") as pool:
-        pooled = rate("pool_images_per_second", 2 * STEREO_PAIRS * len(jobs),
-                      timed(lambda: list(pool.map(_guide_render_job, jobs)), repeats))
-    return {**pooled, "pool_speedup": pooled["pool_images_per_second"] / one_process, "pool_workers": POOL_WORKERS}
+    with WorkerPool(POOL_WORKERS, _init_guide_render_worker, (scene.settings,), "bench",
+                    "POOL_WORKERS (bench.py)") as pool:
+        return {**pool_speedup(("images_per_second", 2 * STEREO_PAIRS,
+                                lambda: [scene.observe() for _ in range(STEREO_PAIRS)]),
+                               ("pool_images_per_second", 2 * STEREO_PAIRS * len(jobs),
+                                lambda: list(pool.map(_guide_render_job, jobs))), repeats),
+                "pool_workers": POOL_WORKERS}
 
 
 def guide_pick_evaluate_pool(world, params, repeats: int) -> dict | None:
@@ -340,14 +360,14 @@ def guide_pick_evaluate_pool(world, params, repeats: int) -> dict | None:
                        checkpoint["stats_sha256"])
     spec = rollout.PolicySpec(POOL_BACKBONE, "auto", f, params.seed, stats, checkpoint)
     jobs = list(enumerate([1.0] * POOL_TRIALS))
-    out = {"backbone": POOL_BACKBONE, "trials": POOL_TRIALS}
-    for workers in (1, POOL_WORKERS):
-        with WorkerPool(workers, rollout._init_worker, (world, spec, params.seed, 10.0, PICK_HEADS), "bench",
-                        "POOL_WORKERS (bench.py)") as pool:
-            key = "trials_per_second" if workers == 1 else "pool_trials_per_second"
-            out |= rate(key, len(jobs), timed(lambda: list(pool.map(rollout._trial_job, jobs)), repeats))
-    out |= {"pool_speedup": out["pool_trials_per_second"] / out["trials_per_second"], "pool_workers": POOL_WORKERS}
-    return out
+    args = (world, spec, params.seed, 10.0, PICK_HEADS)
+    # Both pools at once (the idle one waits on its queue), so that their rounds interleave.
+    with WorkerPool(1, rollout._init_worker, args, "bench", "POOL_WORKERS (bench.py)") as one, \
+            WorkerPool(POOL_WORKERS, rollout._init_worker, args, "bench", "POOL_WORKERS (bench.py)") as pool:
+        out = pool_speedup(("trials_per_second", len(jobs), lambda: list(one.map(rollout._trial_job, jobs))),
+                           ("pool_trials_per_second", len(jobs), lambda: list(pool.map(rollout._trial_job, jobs))),
+                           repeats)
+    return {"backbone": POOL_BACKBONE, "trials": POOL_TRIALS, **out, "pool_workers": POOL_WORKERS}
 
 
 def first_images(demos: Path, count: int) -> np.ndarray:
@@ -539,11 +559,32 @@ def pipeline_floor(metrics_dir, image_rates: dict, guide_pick_images_per_second:
 
 # ---- the run -----------------------------------------------------------------------------------------------
 
+def _speedup(entry: dict) -> str:
+    """A pool's speedup, with the spread of its rounds where they were interleaved (runs before 2026-12-18's
+    last have none)."""
+    spread = entry.get("pool_speedup_spread")
+    return f"{entry['pool_speedup']:.2f}x" + (f", rounds {spread[0]:.2f}-{spread[1]:.2f}x" if spread else "")
+
+
+def _swing_lines(out: dict) -> list[str]:
+    """How far the matmul peak moved over the trunks' rounds, with a warning past SWING_NOTE (runs before
+    2026-12-18's last did not record it)."""
+    lines = []
+    for key, (low, high) in out.get("swing", {}).items():
+        line = (f"swing: the {key.split('_')[0]} matmul peak ran {low:.0f}-{high:.0f} GFLOP/s over the trunks' "
+                f"rounds ({high / low:.2f}x)")
+        if high / low > SWING_NOTE:
+            line += (f": more than {SWING_NOTE}x, so a figure near its goal (eff, vs best, a pool's speedup) "
+                     f"cannot be called from this run")
+        lines.append(line)
+    return lines
+
+
 def _table(out: dict) -> str:
     def num(value):
         return "-" if value is None else f"{value:.1f}"
 
-    rows = [_peak_line(out),
+    rows = [_peak_line(out), *_swing_lines(out),
             f"{'backbone':<16}{'img/s':>8}{'prec':>6}{'bat':>4}{'GF/img':>8}{'GF/s':>8}{'eff':>6}{'peak':>6}{'fp32b1':>8}{'fp32bat':>8}"
             f"{'bf16bat':>8}{'compfrz':>8}{'vs b1':>7}{'vs best':>8}{'steps/s':>8}{'comp s':>7}"]
     for name, f in out["features"].items():
@@ -560,14 +601,14 @@ def _table(out: dict) -> str:
                     f"{num(f.get('compile_seconds')) if f.get('compiled') else '-':>7}")
     r = out["render"]
     rows.append(f"render: guide_pick {r['guide_pick']['images_per_second']:.1f} images/s, pool of {POOL_WORKERS} "
-                f"{r['guide_pick']['pool_images_per_second']:.1f} ({r['guide_pick']['pool_speedup']:.2f}x); cobot_grasp "
+                f"{r['guide_pick']['pool_images_per_second']:.1f} ({_speedup(r['guide_pick'])}); cobot_grasp "
                 f"{r['cobot_grasp']['images_per_second']:.1f} images/s, pool of {POOL_WORKERS} "
-                f"{r['cobot_grasp']['pool_images_per_second']:.1f} ({r['cobot_grasp']['pool_speedup']:.2f}x)")
+                f"{r['cobot_grasp']['pool_images_per_second']:.1f} ({_speedup(r['cobot_grasp'])})")
     rows.append(f"rollout: cobot_grasp {out['rollout']['cobot_grasp']['episodes_per_second']:.2f} episodes/s")
     g = out["rollout"].get("guide_pick_pool")
     if g:
         rows.append(f"rollout: guide_pick evaluate ({g['backbone']}) {g['trials_per_second']:.2f} trials/s in 1 worker, "
-                    f"{g['pool_trials_per_second']:.2f} in {g['pool_workers']} ({g['pool_speedup']:.2f}x)")
+                    f"{g['pool_trials_per_second']:.2f} in {g['pool_workers']} ({_speedup(g)})")
     for name, a in out.get("precision_agreement", {}).items():
         rows.append(f"precision: {name} bf16 vs fp32 on {a.get('guide_pick_pairs', a['pairs'])} and "
                     f"{a.get('cobot_grasp_pairs', a['pairs'])} demo pairs: guide_pick motion "
@@ -623,19 +664,14 @@ def main(argv: list[str] | None = None) -> dict:
     scene = GuidePickScene(world_settings(params.guide_pick))
     try:
         scene.reset(seeding.rng(seed, "bench", "guide_pick"), 1.0, 10.0)
-        # One-process figures first, so that the pool's workers are not yet starting beside them.
-        out["render"] = {"guide_pick": guide_pick_render(scene, repeats),
-                         "cobot_grasp": cobot_render(world, jobs, repeats)}
-        out["render"]["guide_pick"] |= guide_pick_pool_render(scene.settings,
-                                                              out["render"]["guide_pick"]["images_per_second"], repeats)
+        out["render"] = {"guide_pick": guide_pick_render(scene, repeats)}
         evaluate_pool = guide_pick_evaluate_pool(scene.settings, params, repeats)
         if evaluate_pool is None:
             out["rollout"]["guide_pick_pool_note"] = f"no trained {POOL_BACKBONE} model: run dvc repro first"
         else:
             out["rollout"]["guide_pick_pool"] = evaluate_pool
         with cobot_scenes.pool(world, POOL_WORKERS, "bench", "POOL_WORKERS (bench.py)") as workers:
-            out["render"]["cobot_grasp"] |= pool_render(jobs, workers,
-                                                        out["render"]["cobot_grasp"]["images_per_second"], repeats)
+            out["render"]["cobot_grasp"] = cobot_render(world, jobs, workers, repeats)
             out["rollout"]["cobot_grasp"] = cobot_rollout(jobs, workers, repeats)
         print(f"render: guide_pick {out['render']['guide_pick']['images_per_second']:.1f} images/s, cobot_grasp "
               f"{out['render']['cobot_grasp']['images_per_second']:.1f} (pool "
@@ -665,6 +701,7 @@ def main(argv: list[str] | None = None) -> dict:
                   f"guide_pick loop {out['rollout']['guide_pick'][name]['steps_per_second']:.2f} steps/s", flush=True)
     finally:
         scene.close()
+    out["swing"] = machine_swing(out["features"])
 
     pipeline = pipeline_floor(METRICS, {n: f["images_per_second"] for n, f in out["features"].items()},
                               out["render"]["guide_pick"]["pool_images_per_second"],
@@ -703,7 +740,9 @@ the ratio to the best plain recipe; steps/s: guide_pick's closed loop without th
 seconds the pipeline's first call spends compiling its trunk, which every process that runs it pays (inductor
 keeps no graph with frozen weights on disk). Runs with a comp s figure time the pipeline, its plain recipes and the peaks in interleaved rounds, and eff, vs b1 and
 vs best are medians of each round's own ratios; runs without it timed them one after the other, with the
-peak right after the trunk ("-": against the run's opening peak on the first line)."""
+peak right after the trunk ("-": against the run's opening peak on the first line). swing: the slowest and
+fastest matmul peak over the trunks' rounds. A pool's speedup with "rounds" is the median of interleaved
+rounds' own ratios (one process, then the pool, each round); without, the two were timed one after the other."""
 
 
 def tables(runs: dict) -> str:

@@ -128,6 +128,37 @@ def test_rounds_interleave_the_recipes():
     assert all(len(t) == 2 for t in times.values()) and all(len(w) >= 2 for w in warm.values())
 
 
+def test_pool_speedup_is_the_median_of_each_rounds_own_ratio(monkeypatch):
+    # Three rounds of one process (2 images a call) and the pool (4 images a call); the machine 3x slower in
+    # round 2, which falls on both: every round's own ratio is 1.8, 1.8 and 1.5 (the pool's own blip).
+    times = {"one": [1.0, 3.0, 1.0], "pool": [2 / 1.8, 6 / 1.8, 2 / 1.5]}
+    monkeypatch.setattr(bench, "rounds", lambda recipes, repeats: ({k: times[k] for k in recipes}, {}))
+    out = bench.pool_speedup(("one", 2, None), ("pool", 4, None), repeats=3)
+    assert out["one"] == pytest.approx(2.0) and out["one_spread"] == pytest.approx([2 / 3, 2.0])
+    assert out["pool"] == pytest.approx(3.0)  # 4 images in the median 1.33 s
+    assert out["pool_speedup"] == pytest.approx(1.8)
+    assert out["pool_speedup_spread"] == pytest.approx([1.5, 1.8])
+    # Timed one after the other, the slow round's pool against a fast one-process figure gives anything.
+    assert out["pool_speedup"] != pytest.approx(out["pool"] / (2 / 3.0))
+
+
+def test_machine_swing_spans_every_trunks_rounds():
+    features = {"resnet50": {"precision": "bf16", "peak": {"bf16_gflops_spread": [1200.0, 1500.0]}},
+                "vgg16": {"precision": "bf16", "peak": {"bf16_gflops_spread": [1000.0, 1400.0]}},
+                "mobilenet_v2": {"precision": "fp32", "peak": {"fp32_gflops_spread": [150.0, 160.0]}}}
+    swing = bench.machine_swing(features)
+    assert swing == {"bf16_gflops": [1000.0, 1500.0], "fp32_gflops": [150.0, 160.0]}
+    run = _run("amx", 3.0) | {"swing": swing}
+    run["render"]["cobot_grasp"] = run["render"]["cobot_grasp"] | {"pool_speedup": 1.4, "pool_speedup_spread": [1.3, 1.9]}
+    table = bench._table(run)
+    bf16_line = next(line for line in table.splitlines() if "bf16 matmul peak" in line)
+    assert "1000-1500 GFLOP/s" in bf16_line and "(1.50x)" in bf16_line and "cannot be called" in bf16_line
+    fp32_line = next(line for line in table.splitlines() if "fp32 matmul peak" in line)
+    assert "(1.07x)" in fp32_line and "cannot be called" not in fp32_line  # within SWING_NOTE
+    assert "(1.40x, rounds 1.30-1.90x)" in table and "(2.00x)" in table  # guide_pick's: a run without rounds
+    assert "swing" not in bench._table(_run("avx2", 3.0))  # runs before the swing was recorded
+
+
 def _write(path, data):
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(data))
