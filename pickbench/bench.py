@@ -66,6 +66,7 @@ SCENES = 8  # cobot scenes per timed run: four per pool worker (with two each, a
 ROLLOUT_STEPS = 6  # guide_pick closed-loop steps per timed run
 # A motion cycle that brings the robot back where it started, so every timed run sees the same kind of view.
 CYCLE = ("forward", "turn_left", "backward", "turn_right")
+SWING_NOTE = 1.2  # a run whose matmul peak moved more than this (fastest / slowest) gets a warning in its table
 OUT = "reports/bench.json"
 TABLES = "reports/bench.md"
 METRICS = "reports/metrics"
@@ -132,15 +133,13 @@ def pool_speedup(one: tuple[str, float, object], pooled: tuple[str, float, objec
 def machine_swing(features: dict) -> dict:
     """{peak key: [slowest, fastest] GFLOP/s} of the matmul peaks timed in every trunk's rounds, over the run,
     for each precision a trunk ran in: how far this machine's speed moved while the trunks were timed."""
-    out: dict[str, list[float]] = {}
+    spans: dict[str, list[float]] = {}
     for entry in features.values():
         key = PEAK_KEYS[entry["precision"]]
         low, high = entry["peak"][f"{key}_spread"]
-        out[key] = [min(low, out.get(key, [low])[0]), max(high, out.get(key, [high, high])[1])]
-    return out
-
-
-SWING_NOTE = 1.2  # a peak that moved more than this (fastest / slowest) within a run gets a warning in the table
+        span = spans.setdefault(key, [low, high])
+        span[0], span[1] = min(span[0], low), max(span[1], high)
+    return spans
 
 
 # ---- the machine ---------------------------------------------------------------------------------------------
