@@ -138,8 +138,9 @@ def test_pool_speedup_is_the_median_of_each_rounds_own_ratio(monkeypatch):
     assert out["pool"] == pytest.approx(3.0)  # 4 images in the median 1.33 s
     assert out["pool_speedup"] == pytest.approx(1.8)
     assert out["pool_speedup_spread"] == pytest.approx([1.5, 1.8])
-    # Timed one after the other, the slow round's pool against a fast one-process figure gives anything.
-    assert out["pool_speedup"] != pytest.approx(out["pool"] / (2 / 3.0))
+    # Not a ratio of rates timed apart: the pool's median rate against the one-process rate of the slow
+    # round (as when the two were timed minutes apart) would say 4.5x.
+    assert out["pool"] / (2 / 3.0) == pytest.approx(4.5) and out["pool_speedup"] != pytest.approx(4.5)
 
 
 def test_machine_swing_spans_every_trunks_rounds():
