@@ -29,9 +29,10 @@ one entry is measured in one run on one machine, because speeds are only compare
   features of the same demo images (guide_pick's motion; cobot_grasp's grasp, within 2 cm and the same wrist,
   and its greedy cell), and how far bf16 moves the heads' outputs against how far they move between images
   (`<task>_output_shift`); needs the pipeline's models;
-- `pipeline`: the last `dvc repro`'s stage times (reports/metrics) against the floor those stages' work
-  would take at this run's rates (see pipeline_floor); only where this checkout holds that repro's outputs
-  (data/models), since the committed metrics may come from another machine.
+- `pipeline`: the floor the last `dvc repro`'s work (the image counts in reports/metrics) would take at this
+  run's rates, and that repro's stage times against it (see pipeline_floor). The stage times only where this
+  checkout holds every output dvc.lock records (lock_outputs_missing), since the committed metrics may come
+  from another machine; elsewhere only the floor, which needs nothing but the counts.
 
 Every rate is the median of `--repeats` timed runs after untimed warm-up runs (which also compile; see
 warm_up), with the spread [slowest, fastest] under `<key>_spread`; the features' ratios likewise.
@@ -47,6 +48,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+import yaml
 from torch import nn
 
 from pickbench import config, seeding, store
@@ -70,7 +72,10 @@ SWING_NOTE = 1.2  # a run whose matmul peak moved more than this (fastest / slow
 OUT = "reports/bench.json"
 TABLES = "reports/bench.md"
 METRICS = "reports/metrics"
-MODELS = "data/models"  # present where this checkout ran the pipeline (so on this machine, as a rule)
+MODELS = "data/models"
+LOCK = "dvc.lock"
+# The pipeline figures that come from the last repro's own stage times, not from this run's rates.
+REPRO_KEYS = ("paper_repro_minutes", "stage_minutes", "head_change_minutes", "missing")
 
 
 # ---- timing ------------------------------------------------------------------------------------------------
@@ -556,6 +561,21 @@ def pipeline_floor(metrics_dir, image_rates: dict, guide_pick_images_per_second:
             "missing": missing, "unmeasured": unmeasured, "source": "reports/metrics (the last dvc repro)"}
 
 
+def lock_outputs_missing(lock) -> list[str]:
+    """The outputs `lock` (dvc.lock) records that are not in this checkout, in its order. None missing means
+    this checkout ran the repro whose stage times reports/metrics holds (or pulled its outputs: the one case
+    this cannot tell apart); a fresh clone, or a partial rerun of a few stages, misses some."""
+    if not Path(lock).exists():
+        raise DataError(f"{lock} is missing; restore it from git (git checkout {lock})")
+    try:
+        data = yaml.safe_load(Path(lock).read_text())
+    except yaml.YAMLError as error:
+        raise DataError(f"{lock} is not valid YAML ({error}); restore it from git") from None
+    stages = data.get("stages", {}) if isinstance(data, dict) else {}
+    return [out["path"] for stage in stages.values() for out in stage.get("outs", [])
+            if not Path(out["path"]).exists()]
+
+
 # ---- the run -----------------------------------------------------------------------------------------------
 
 def _speedup(entry: dict) -> str:
@@ -619,15 +639,19 @@ def _table(out: dict) -> str:
                         f"{a['cobot_grasp_output_shift']:.3f} spreads" if "guide_pick_output_shift" in a else ""))
     p = out.get("pipeline")
     if p:
-        rows.append(f"pipeline: last repro {p['paper_repro_minutes']:.1f} min, floor at these rates "
-                    f"{p['floor_minutes']:.1f} min (missing seconds: {', '.join(p['missing']) or 'none'}; "
+        repro = f"last repro {p['paper_repro_minutes']:.1f} min, " if "paper_repro_minutes" in p else ""
+        split = (f"features {p['floor_features_minutes']:.1f} + renders {p['floor_render_minutes']:.1f}; "
+                 if "floor_features_minutes" in p else "")
+        seconds = f"missing seconds: {', '.join(p['missing']) or 'none'}; " if "missing" in p else ""
+        rows.append(f"pipeline: {repro}floor at these rates {p['floor_minutes']:.1f} min ({split}{seconds}"
                     f"not benchmarked: {', '.join(p['unmeasured']) or 'none'})")
         if "stage_minutes" in p:
             rows.append("pipeline minutes by stage: " + "; ".join(
                 f"{stage} {sum(tasks.values()):.1f} (" + ", ".join(f"{t} {m:.1f}" for t, m in tasks.items()) + ")"
                 for stage, tasks in p["stage_minutes"].items()))
-        rows.append("head-only change reruns: " + ", ".join(f"train.{k} {v:.1f} min"
-                                                          for k, v in p["head_change_minutes"].items()))
+        if "head_change_minutes" in p:
+            rows.append("head-only change reruns: " + ", ".join(f"train.{k} {v:.1f} min"
+                                                              for k, v in p["head_change_minutes"].items()))
     return "\n".join(rows)
 
 
@@ -707,10 +731,14 @@ def main(argv: list[str] | None = None) -> dict:
                               out["render"]["cobot_grasp"]["pool_images_per_second"])
     if pipeline is None:
         out["pipeline_note"] = f"no {METRICS}: run dvc repro first for the pipeline's figures"
-    elif not Path(MODELS).is_dir():
-        out["pipeline_note"] = (f"no {MODELS} in this checkout: the stage times in {METRICS} come from whichever "
-                                f"machine ran the last repro, so they are not set against this machine's rates")
     else:
+        missing = lock_outputs_missing(LOCK)
+        if missing:
+            pipeline = {k: v for k, v in pipeline.items() if k not in REPRO_KEYS}
+            out["pipeline_note"] = (
+                f"{len(missing)} of the outputs in {LOCK} are not in this checkout ({missing[0]} among them): the "
+                f"stage times in {METRICS} come from whichever machine ran the last repro, so only the floor is "
+                f"given, that repro's image counts at this run's rates")
         out["pipeline"] = pipeline
     runs = record(OUT, out)
     store.atomic_write_bytes(TABLES, tables(runs).encode())

@@ -38,7 +38,7 @@ def _run(machine_class, rate):
             "date": "2026-12-16", "peak": {"fp32_gflops": 2.0, "bf16_gflops": 1.0 if machine_class == "amx" else None}, "features": {"vgg16": feature},
             "render": {"guide_pick": render, "cobot_grasp": render},
             "rollout": {"guide_pick": {"vgg16": {"steps_per_second": 1.0}}, "cobot_grasp": {"episodes_per_second": 1.0}},
-            "pipeline_note": "no data/models in this checkout"}
+            "pipeline_note": "3 of the outputs in dvc.lock are not in this checkout"}
 
 
 def test_bench_file_keeps_each_machine_class(tmp_path):
@@ -52,7 +52,7 @@ def test_bench_file_keeps_each_machine_class(tmp_path):
     assert runs["amx"]["features"]["vgg16"]["images_per_second"] == 10.0
     text = bench.tables(runs)
     assert text.index("## amx: cpu amx") < text.index("## avx2: cpu avx2")
-    assert "vgg16" in text and "pipeline: no data/models in this checkout." in text and "Note: timed eager" in text
+    assert "vgg16" in text and "pipeline: 3 of the outputs in dvc.lock are not in this checkout." in text and "Note: timed eager" in text
     assert "bf16 1 GFLOP/s" in text and "no native bf16" in text  # avx2 has no bf16 peak
 
 
@@ -204,6 +204,42 @@ def test_pipeline_floor(tmp_path):
 
 def test_pipeline_floor_without_metrics(tmp_path):
     assert bench.pipeline_floor(tmp_path / "none", {}, 1.0, 1.0) is None
+
+
+def test_lock_outputs_missing_lists_what_this_checkout_lacks(tmp_path, monkeypatch):
+    import yaml
+
+    from pickbench.errors import DataError
+
+    monkeypatch.chdir(tmp_path)  # dvc.lock's paths are relative to the checkout
+    lock = tmp_path / "dvc.lock"
+    lock.write_text(yaml.safe_dump({"schema": "2.0", "stages": {
+        "demos@guide_pick": {"outs": [{"path": "data/demos/guide_pick"}, {"path": "reports/demos.json"}]},
+        "report": {"cmd": "python -m stages.report"}}}))  # a stage without outs
+    (tmp_path / "reports").mkdir()
+    (tmp_path / "reports/demos.json").write_text("{}")
+    assert bench.lock_outputs_missing(lock) == ["data/demos/guide_pick"]  # a fresh clone: metrics, no data
+    (tmp_path / "data/demos/guide_pick").mkdir(parents=True)
+    assert bench.lock_outputs_missing(lock) == []
+    lock.write_text("stages: [")
+    with pytest.raises(DataError, match="dvc.lock is not valid YAML"):
+        bench.lock_outputs_missing(lock)
+    lock.unlink()
+    with pytest.raises(DataError, match="dvc.lock is missing"):
+        bench.lock_outputs_missing(lock)
+
+
+def test_table_prints_the_floor_alone_where_the_stage_times_are_another_machines():
+    floor = {"floor_minutes": 12.5, "floor_features_minutes": 10.0, "floor_render_minutes": 2.5, "unmeasured": []}
+    repro = {"paper_repro_minutes": 40.0, "missing": [], "head_change_minutes": {"guide_pick": 3.0},
+             "stage_minutes": {"demos": {"guide_pick": 1.0}}}
+    alone = bench._table(_run("avx2", 3.0) | {"pipeline": floor})
+    assert "pipeline: floor at these rates 12.5 min (features 10.0 + renders 2.5; not benchmarked: none)" in alone
+    assert "last repro" not in alone and "head-only" not in alone and "by stage" not in alone
+    both = bench._table(_run("amx", 3.0) | {"pipeline": floor | repro})
+    assert "pipeline: last repro 40.0 min, floor at these rates 12.5 min (features 10.0 + renders 2.5; missing " \
+           "seconds: none; not benchmarked: none)" in both
+    assert "head-only change reruns: train.guide_pick 3.0 min" in both and "demos 1.0 (guide_pick 1.0)" in both
 
 
 def test_warm_up_runs_until_calls_stop_getting_faster():
