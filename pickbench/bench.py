@@ -62,7 +62,10 @@ FEW = 4  # images per timed run of the fp32 eager batch-1 anchor: the slowest re
 STEREO_PAIRS = 8  # guide_pick observe() calls per timed run
 POOL_WORKERS = 2
 POOL_BACKBONE = "mobilenet_v2"  # whose trained guide_pick model the evaluate pool's trials run
-POOL_TRIALS = 8  # guide_pick trials per timed run of the evaluate pool
+# guide_pick trials per timed run of the evaluate pool. Trials differ in length (1.1-1.5 s on one AVX2 worker),
+# and the last one leaves a worker idle: with 8, that tail alone held 2 workers to at most 1.90x one; with 16,
+# 1.96x (the stage itself runs 150 trials, where the tail is about 1 %).
+POOL_TRIALS = 16
 PRECISION_PAIRS = 64  # demo pairs per task whose decisions bf16 and fp32 features must share
 SCENES = 8  # cobot scenes per timed run: four per pool worker (with two each, a run was 0.2 s: one blip)
 ROLLOUT_STEPS = 6  # guide_pick closed-loop steps per timed run
