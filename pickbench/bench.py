@@ -579,6 +579,19 @@ def lock_outputs_missing(lock) -> list[str]:
             if not Path(out["path"]).exists()]
 
 
+def pipeline_entry(pipeline: dict, lock) -> tuple[dict, str | None]:
+    """`pipeline` (pipeline_floor's) as this run can stand by it, and a note where it cannot: whole where this
+    checkout holds every output `lock` records, else the floor alone, as the stage times may be another
+    machine's."""
+    missing = lock_outputs_missing(lock)
+    if not missing:
+        return pipeline, None
+    return ({k: v for k, v in pipeline.items() if k not in REPRO_KEYS},
+            f"{len(missing)} of the outputs in {lock} are not in this checkout ({missing[0]} among them): the "
+            f"stage times in {METRICS} come from whichever machine ran the last repro, so only the floor is "
+            f"given, that repro's image counts at this run's rates")
+
+
 # ---- the run -----------------------------------------------------------------------------------------------
 
 def _speedup(entry: dict) -> str:
@@ -735,14 +748,9 @@ def main(argv: list[str] | None = None) -> dict:
     if pipeline is None:
         out["pipeline_note"] = f"no {METRICS}: run dvc repro first for the pipeline's figures"
     else:
-        missing = lock_outputs_missing(LOCK)
-        if missing:
-            pipeline = {k: v for k, v in pipeline.items() if k not in REPRO_KEYS}
-            out["pipeline_note"] = (
-                f"{len(missing)} of the outputs in {LOCK} are not in this checkout ({missing[0]} among them): the "
-                f"stage times in {METRICS} come from whichever machine ran the last repro, so only the floor is "
-                f"given, that repro's image counts at this run's rates")
-        out["pipeline"] = pipeline
+        out["pipeline"], note = pipeline_entry(pipeline, LOCK)
+        if note:
+            out["pipeline_note"] = note
     runs = record(OUT, out)
     store.atomic_write_bytes(TABLES, tables(runs).encode())
     print(_table(out))

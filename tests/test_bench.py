@@ -206,7 +206,7 @@ def test_pipeline_floor_without_metrics(tmp_path):
     assert bench.pipeline_floor(tmp_path / "none", {}, 1.0, 1.0) is None
 
 
-def test_lock_outputs_missing_lists_what_this_checkout_lacks(tmp_path, monkeypatch):
+def test_stage_times_stand_only_where_every_dvc_lock_output_is_here(tmp_path, monkeypatch):
     import yaml
 
     from pickbench.errors import DataError
@@ -219,8 +219,14 @@ def test_lock_outputs_missing_lists_what_this_checkout_lacks(tmp_path, monkeypat
     (tmp_path / "reports").mkdir()
     (tmp_path / "reports/demos.json").write_text("{}")
     assert bench.lock_outputs_missing(lock) == ["data/demos/guide_pick"]  # a fresh clone: metrics, no data
+    whole = {"floor_minutes": 2.0, "unmeasured": [], "paper_repro_minutes": 9.0, "missing": [],
+             "stage_minutes": {}, "head_change_minutes": {}}
+    floor, note = bench.pipeline_entry(whole, lock)
+    assert floor == {"floor_minutes": 2.0, "unmeasured": []}
+    assert note.startswith("1 of the outputs in ") and "(data/demos/guide_pick among them)" in note
     (tmp_path / "data/demos/guide_pick").mkdir(parents=True)
     assert bench.lock_outputs_missing(lock) == []
+    assert bench.pipeline_entry(whole, lock) == (whole, None)  # the repro ran here: its stage times stand
     lock.write_text("stages: [")
     with pytest.raises(DataError, match="dvc.lock is not valid YAML"):
         bench.lock_outputs_missing(lock)
