@@ -622,7 +622,7 @@ def _table(out: dict) -> str:
     rows = [_peak_line(out), *_swing_lines(out),
             f"{'backbone':<16}{'img/s':>8}{'prec':>6}{'bat':>4}{'GF/img':>8}{'GF/s':>8}{'eff':>6}{'peak':>6}{'fp32b1':>8}{'fp32bat':>8}"
             f"{'bf16bat':>8}{'compfrz':>8}{'vs b1':>7}{'vs best':>8}{'steps/s':>8}{'comp s':>7}"]
-    for name, f in out["features"].items():
+    for name, f in sorted(out["features"].items()):  # by name: reports/bench.json keeps its keys sorted
         a = f["anchors"]
         frozen = a.get("bf16_compiled_frozen_images_per_second") or a.get("fp32_compiled_frozen_images_per_second")
         # Runs before the per-trunk peak held eff against the opening peak on the table's first line.
