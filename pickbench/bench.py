@@ -25,6 +25,12 @@ one entry is measured in one run on one machine, because speeds are only compare
   backbone; whole guide_pick trials/s of the evaluate stage's own pool (rollout's workers, the pipeline's
   trained POOL_BACKBONE model) with 1 and with POOL_WORKERS workers, in interleaved rounds as the renders;
   cobot_grasp episodes/s (render + one grasp) through the pool;
+- `profile`: where a stage's time goes, as shares of its wall time (cProfile; see profile_parts): physics
+  steps, loading worlds, rendering, kinematics, pybullet's other calls, the trunk and the rest. `features`:
+  the features stage's own code over one shard of random pairs through PROFILE_BACKBONE's trunk;
+  `cobot_grasp`: the bench's scenes as the evaluate stage's pool workers run them (a render, then one grasp per
+  head in the scene rebuilt; the stage's trunk runs batched in its main process, `policy_seconds_per_scene` in
+  its metrics); `guide_pick`: the evaluate pool's trials in its workers (needs its model);
 - `precision_agreement.<backbone>`: how often the pipeline's trained heads decide the same on bf16 and on fp32
   features of the same demo images (guide_pick's motion; cobot_grasp's grasp, within 2 cm and the same wrist,
   and its greedy cell), and how far bf16 moves the heads' outputs against how far they move between images
@@ -42,6 +48,7 @@ warm_up), with the spread [slowest, fastest] under `<key>_spread`; the features'
 from __future__ import annotations
 
 import argparse
+import cProfile
 import statistics
 import time
 from pathlib import Path
@@ -71,6 +78,18 @@ SCENES = 8  # cobot scenes per timed run: four per pool worker (with two each, a
 ROLLOUT_STEPS = 6  # guide_pick closed-loop steps per timed run
 # A motion cycle that brings the robot back where it started, so every timed run sees the same kind of view.
 CYCLE = ("forward", "turn_left", "backward", "turn_right")
+# What pybullet's calls do, for the evaluation profiles (profile_parts); every other pybullet call (joint states,
+# motor commands, contact and link queries) is `pybullet_other`.
+PYBULLET_PARTS = {
+    "physics": ("stepSimulation",),
+    "rendering": ("getCameraImage",),
+    "loading": ("connect", "disconnect", "resetSimulation", "loadURDF", "createCollisionShape", "createVisualShape",
+                "createMultiBody", "changeVisualShape", "loadTexture"),
+    "kinematics": ("calculateInverseKinematics", "getClosestPoints"),
+}
+PROFILE_BACKBONE = "resnet50"  # whose features stage is profiled
+PROFILE_PAIRS = 128  # random image pairs in the profiled features stage's demo shard: 4 chunks of 32
+PROFILE_YAWS = (0.0, 45.0, 90.0)  # degrees: a profiled cobot scene's three grasps, as the evaluation's three heads
 SWING_NOTE = 1.2  # a run whose matmul peak moved more than this (fastest / slowest) gets a warning in its table
 OUT = "reports/bench.json"
 TABLES = "reports/bench.md"
@@ -349,10 +368,11 @@ def guide_pick_render(scene, repeats: int) -> dict:
                 "pool_workers": POOL_WORKERS}
 
 
-def guide_pick_evaluate_pool(world, params, repeats: int) -> dict | None:
+def guide_pick_evaluate_pool(world, params, repeats: int) -> tuple[dict, dict] | None:
     """Whole closed-loop trials (1 m) through the evaluate stage's own pool, workers and policy, with 1 and with
-    POOL_WORKERS workers: trials/s and the speedup. Needs the pipeline's trained POOL_BACKBONE model (None
-    without it). Each pool's start-up (spawn, trunk build and compile) is left out by the warm-up."""
+    POOL_WORKERS workers: trials/s and the speedup; then where a trial's time goes (the same trials profiled in
+    the pool, see profile_parts). Needs the pipeline's trained POOL_BACKBONE model (None without it). Each
+    pool's start-up (spawn, trunk build and compile) is left out by the warm-up."""
     from pickbench import rollout
     from pickbench.backbones import REGISTRY
     from pickbench.features import load_stats
@@ -374,7 +394,9 @@ def guide_pick_evaluate_pool(world, params, repeats: int) -> dict | None:
         out = pool_speedup(("trials_per_second", len(jobs), lambda: list(one.map(rollout._trial_job, jobs))),
                            ("pool_trials_per_second", len(jobs), lambda: list(pool.map(rollout._trial_job, jobs))),
                            repeats)
-    return {"backbone": POOL_BACKBONE, "trials": POOL_TRIALS, **out, "pool_workers": POOL_WORKERS}
+        profile = profile_summary(list(pool.map(_profile_guide_trial, jobs)),
+                                  f"a trial from 1 m ({POOL_BACKBONE}, every picking head)", "trials")
+    return {"backbone": POOL_BACKBONE, "trials": POOL_TRIALS, **out, "pool_workers": POOL_WORKERS}, profile
 
 
 def first_images(demos: Path, count: int) -> np.ndarray:
@@ -492,6 +514,85 @@ def cobot_rollout(jobs: list, workers, repeats: int) -> dict:
 
     return {**rate("episodes_per_second", len(jobs), timed(run, repeats)), "workers": POOL_WORKERS,
             "scenes": len(jobs)}
+
+
+# ---- where the time goes -----------------------------------------------------------------------------------
+
+def profile_parts(fn, *args) -> dict:
+    """fn(*args) under cProfile: its wall seconds (`seconds`) and their parts: pybullet's calls by PYBULLET_PARTS
+    and `pybullet_other`, each call's own time; `trunk`, the whole of backbones.Trunk's calls (the CNN); and
+    `rest`, what is left (Python, numpy, the heads). cProfile's own cost falls in `rest`."""
+    profiler = cProfile.Profile()
+    start = time.perf_counter()
+    profiler.enable()
+    try:
+        fn(*args)
+    finally:
+        profiler.disable()
+    seconds = time.perf_counter() - start
+    profiler.create_stats()
+    return {"seconds": seconds, **time_parts(profiler.stats, seconds)}
+
+
+def time_parts(stats: dict, seconds: float) -> dict:
+    """Seconds by part (see profile_parts) from cProfile's stats, {(file, line, function): (primitive calls,
+    calls, own time, cumulative time, callers)}."""
+    parts = dict.fromkeys([*PYBULLET_PARTS, "pybullet_other", "trunk"], 0.0)
+    for (file, _, function), (_, _, own, cumulative, _) in stats.items():
+        if function.startswith("<built-in method pybullet."):
+            call = function[len("<built-in method pybullet."):-1]
+            parts[next((k for k, calls in PYBULLET_PARTS.items() if call in calls), "pybullet_other")] += own
+        elif function == "__call__" and Path(file).parts[-2:] == ("pickbench", "backbones.py"):
+            parts["trunk"] += cumulative  # Trunk.__call__, the one __call__ there; it makes no pybullet call
+    return {**parts, "rest": seconds - sum(parts.values())}
+
+
+def profile_summary(runs: list[dict], what: str, unit: str) -> dict:
+    """profile_parts of several runs (scenes, trials): seconds per run and each part's share of the total."""
+    total = sum(r["seconds"] for r in runs)
+    return {"what": what, unit: len(runs), "seconds_per_run": total / len(runs),
+            "shares": {k: sum(r[k] for r in runs) / total for k in runs[0] if k != "seconds"}}
+
+
+def features_stage_profile(name: str, settings, seed: int, pairs: int = PROFILE_PAIRS) -> dict:
+    """Where a features stage's time goes: features.extract, the stage's own code, over one demo shard of `pairs`
+    random image pairs in a temporary folder, its trunk compiled beforehand (make bench's `comp s` is that
+    cost): the trunk (its statistics pass included) against reading, standardising, checking and writing."""
+    import tempfile
+
+    from pickbench.features import extract
+
+    trunk = features_trunk(name, "random", settings, seed)
+    images = np.random.default_rng(0).integers(0, 256, (pairs, 2, SIZE, SIZE, 3), np.uint8)
+    trunk(images[0])  # compiles
+    with tempfile.TemporaryDirectory() as tmp:
+        demos = Path(tmp) / "demos"
+        with store.atomic_dir(demos) as folder:
+            writer = store.ShardWriter(folder, {"task": "bench"})
+            writer.write({"images": images})
+            writer.close()
+        parts = profile_parts(extract, demos, Path(tmp) / "features", trunk, settings.batch_size,
+                              settings.scale_images, {})
+    return profile_summary([parts], f"{name}, {pairs} random image pairs in one shard", "stages")
+
+
+def _profile_cobot_scene(job) -> dict:
+    """A cobot_grasp evaluation scene as its workers run it (in a cobot_scenes pool worker): render_job, then
+    grasp_job with len(PROFILE_YAWS) grasps at the first object's centre, one wrist angle each."""
+    from pickbench.cobot_scenes import grasp_job, render_job
+
+    def scene():
+        x, y, _ = render_job(job)["centres"][0]
+        grasp_job((job, [(float(x), float(y), np.radians(yaw)) for yaw in PROFILE_YAWS]))
+
+    return profile_parts(scene)
+
+
+def _profile_guide_trial(job) -> dict:
+    """A guide_pick evaluation trial as its workers run it (in a rollout pool worker)."""
+    from pickbench import rollout
+
+    return profile_parts(rollout._trial_job, job)
 
 
 # ---- the pipeline ------------------------------------------------------------------------------------------
@@ -615,6 +716,18 @@ def _swing_lines(out: dict) -> list[str]:
     return lines
 
 
+def _profile_lines(out: dict) -> list[str]:
+    """Where a stage's time goes (out["profile"]: features, then each task's evaluation by name, as
+    reports/bench.json keeps them): the parts of at least half a percent, largest first."""
+    lines = []
+    for key, p in sorted(out.get("profile", {}).items(), key=lambda kv: (kv[0] != "features", kv[0])):
+        parts = sorted(((share, part) for part, share in p["shares"].items() if share >= 0.005), reverse=True)
+        where = "features stage" if key == "features" else f"{key} evaluate, in a pool worker"
+        lines.append(f"time: {where}, {p['what']}: {p['seconds_per_run']:.2f} s ("
+                     + ", ".join(f"{part} {share:.0%}" for share, part in parts) + ")")
+    return lines
+
+
 def _table(out: dict) -> str:
     def num(value):
         return "-" if value is None else f"{value:.1f}"
@@ -644,6 +757,7 @@ def _table(out: dict) -> str:
     if g:
         rows.append(f"rollout: guide_pick evaluate ({g['backbone']}) {g['trials_per_second']:.2f} trials/s in 1 worker, "
                     f"{g['pool_trials_per_second']:.2f} in {g['pool_workers']} ({_speedup(g)})")
+    rows += _profile_lines(out)
     for name, a in out.get("precision_agreement", {}).items():
         rows.append(f"precision: {name} bf16 vs fp32 on {a.get('guide_pick_pairs', a['pairs'])} and "
                     f"{a.get('cobot_grasp_pairs', a['pairs'])} demo pairs: guide_pick motion "
@@ -694,7 +808,7 @@ def main(argv: list[str] | None = None) -> dict:
     repeats, seed = args.repeats, params.seed
     images = np.random.default_rng(0).integers(0, 256, (2 * params.features.batch_size, SIZE, SIZE, 3), np.uint8)
     out = {"machine": machine(), "date": time.strftime("%Y-%m-%d"), "repeats": repeats, "features": {},
-           "rollout": {"guide_pick": {}}}
+           "rollout": {"guide_pick": {}}, "profile": {}}
     out["peak"] = peaks(repeats)
     print(_peak_line(out), flush=True)
 
@@ -708,10 +822,15 @@ def main(argv: list[str] | None = None) -> dict:
         if evaluate_pool is None:
             out["rollout"]["guide_pick_pool_note"] = f"no trained {POOL_BACKBONE} model: run dvc repro first"
         else:
-            out["rollout"]["guide_pick_pool"] = evaluate_pool
+            out["rollout"]["guide_pick_pool"], out["profile"]["guide_pick"] = evaluate_pool
         with cobot_scenes.pool(world, POOL_WORKERS, "bench", "POOL_WORKERS (bench.py)") as workers:
             out["render"]["cobot_grasp"] = cobot_render(world, jobs, workers, repeats)
             out["rollout"]["cobot_grasp"] = cobot_rollout(jobs, workers, repeats)
+            out["profile"]["cobot_grasp"] = profile_summary(
+                list(workers.map(_profile_cobot_scene, jobs)),
+                f"a scene rendered, then rebuilt for each of {len(PROFILE_YAWS)} grasps", "scenes")
+        for line in _profile_lines(out):
+            print(line, flush=True)
         print(f"render: guide_pick {out['render']['guide_pick']['images_per_second']:.1f} images/s, cobot_grasp "
               f"{out['render']['cobot_grasp']['images_per_second']:.1f} (pool "
               f"{out['render']['cobot_grasp']['pool_images_per_second']:.1f}); cobot_grasp "
@@ -738,6 +857,9 @@ def main(argv: list[str] | None = None) -> dict:
                   f"the {roofline(entry['peak'], entry['precision']):.0f} GFLOP/s peak; "
                   + (f"{entry['compile_seconds']:.1f} s to compile; " if entry["compiled"] else "") +
                   f"guide_pick loop {out['rollout']['guide_pick'][name]['steps_per_second']:.2f} steps/s", flush=True)
+            if name == PROFILE_BACKBONE:
+                out["profile"]["features"] = features_stage_profile(name, params.features, seed)
+                print(_profile_lines({"profile": {"features": out["profile"]["features"]}})[0], flush=True)
     finally:
         scene.close()
     out["swing"] = machine_swing(out["features"])

@@ -262,3 +262,73 @@ def test_warm_up_runs_until_calls_stop_getting_faster():
     durations = iter([0.2, 0.02, 0.02, 0.02, 0.02])
     took = bench.warm_up(lambda: time.sleep(next(durations)))
     assert len(took) == 3 and took[0] >= 0.2 > took[1]
+
+
+def test_profile_parts_sort_pybullet_calls_the_trunk_and_the_rest():
+    """A real workload under cProfile: physics steps and a render in a pybullet client, a trunk's pass, Python."""
+    import numpy as np
+    import pybullet as p
+
+    from pickbench.backbones import Trunk
+
+    trunk = Trunk("pixels", "auto", "stride16", "fp32", seed=0)
+    images = np.zeros((2, 224, 224, 3), np.uint8)
+    client = p.connect(p.DIRECT)
+    try:
+        def work():
+            for _ in range(100):
+                p.stepSimulation(physicsClientId=client)
+            p.getCameraImage(32, 32, physicsClientId=client)
+            p.getNumBodies(physicsClientId=client)
+            trunk(images)
+            sum(i * i for i in range(200_000))  # Python's own time
+
+        parts = bench.profile_parts(work)
+    finally:
+        p.disconnect(client)
+    for part in ("physics", "rendering", "pybullet_other", "trunk", "rest"):
+        assert parts[part] > 0, part
+    assert parts["loading"] == parts["kinematics"] == 0.0
+    assert sum(v for k, v in parts.items() if k != "seconds") == pytest.approx(parts["seconds"])
+
+
+def test_a_profiled_cobot_scene_is_rendered_and_grasped_in_physics(paper_params):
+    from pickbench import cobot_scenes, config
+    from pickbench.sim import cobot_grasp
+
+    world = cobot_grasp.world_settings(config.load(["cobot_grasp"], paper_params).cobot_grasp)
+    cobot_scenes._init_worker(world)
+    try:
+        runs = [bench._profile_cobot_scene((0, "bench", i, world.seen)) for i in range(2)]
+    finally:
+        cobot_scenes._scene.close()
+        cobot_scenes._scene = None
+    summary = bench.profile_summary(runs, "a scene", "scenes")
+    assert summary["scenes"] == 2 and summary["seconds_per_run"] == pytest.approx(sum(r["seconds"] for r in runs) / 2)
+    shares = summary["shares"]
+    assert shares["physics"] > 0 and shares["loading"] > 0 and shares["rendering"] > 0 and shares["trunk"] == 0.0
+    assert sum(shares.values()) == pytest.approx(1.0)
+    line = bench._table(_run("avx2", 3.0) | {"profile": {"cobot_grasp": summary}})
+    shown = next(row for row in line.splitlines() if row.startswith("time: cobot_grasp evaluate, in a pool worker, a scene: "))
+    named = [part.rsplit(" ", 1)[0] for part in shown.split("(", 1)[1].rstrip(")").split(", ")]
+    assert named == sorted(named, key=lambda part: -shares[part]) and "trunk" not in named
+
+
+def test_a_profiled_features_stage_runs_the_stages_own_extraction(paper_params):
+    import dataclasses
+
+    from pickbench import config
+
+    settings = dataclasses.replace(config.load(["features"], paper_params).features, compile=False)
+    summary = bench.features_stage_profile("mobilenet_v2", settings, 0, pairs=8)
+    shares = summary["shares"]
+    assert summary["stages"] == 1 and summary["what"] == "mobilenet_v2, 8 random image pairs in one shard"
+    assert shares["trunk"] > 0 and shares["rest"] > 0 and shares["physics"] == shares["rendering"] == 0.0
+    assert sum(shares.values()) == pytest.approx(1.0)
+    # In a run's own order (guide_pick's pool, cobot's, then the trunks) and in reports/bench.json's (by name),
+    # the same lines: the features stage first, then the evaluations by task.
+    for profile in ({"guide_pick": summary, "cobot_grasp": summary, "features": summary},
+                    {"cobot_grasp": summary, "features": summary, "guide_pick": summary}):
+        lines = bench._profile_lines({"profile": profile})
+        assert [line.split(", ")[0] for line in lines] == \
+               ["time: features stage", "time: cobot_grasp evaluate", "time: guide_pick evaluate"]
