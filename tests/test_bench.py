@@ -308,8 +308,8 @@ def test_a_profiled_cobot_scene_is_rendered_and_grasped_in_physics(paper_params)
     shares = summary["shares"]
     assert shares["physics"] > 0 and shares["loading"] > 0 and shares["rendering"] > 0 and shares["trunk"] == 0.0
     assert sum(shares.values()) == pytest.approx(1.0)
-    line = bench._table(_run("avx2", 3.0) | {"profile": {"cobot_grasp": summary}})
-    shown = next(row for row in line.splitlines() if row.startswith("time: cobot_grasp evaluate, in a pool worker, a scene: "))
+    table = bench._table(_run("avx2", 3.0) | {"profile": {"cobot_grasp": summary}})
+    shown = next(row for row in table.splitlines() if row.startswith("time: cobot_grasp evaluate, in a pool worker, a scene: "))
     named = [part.rsplit(" ", 1)[0] for part in shown.split("(", 1)[1].rstrip(")").split(", ")]
     assert named == sorted(named, key=lambda part: -shares[part]) and "trunk" not in named
 
