@@ -296,11 +296,11 @@ def anchors(plain: Trunk, images: np.ndarray, batch_size: int) -> dict:
     return out
 
 
-def features(name: str, settings, seed: int, images: np.ndarray, repeats: int) -> dict:
-    """The pipeline path's figures for one backbone (its trunk at the features stage's trunk batch), timed in
-    rounds with its anchors and the matmul peaks (see rounds and derived)."""
-    # Random weights: speed does not depend on them, and nothing needs the ImageNet files.
-    pipeline = features_trunk(name, "random", settings, seed)
+def features(pipeline: Trunk, settings, seed: int, images: np.ndarray, repeats: int) -> dict:
+    """The pipeline path's figures for one backbone (`pipeline`, its trunk at the features stage's trunk batch,
+    not yet called: its first call here is the compile), timed in rounds with its anchors and the matmul peaks
+    (see rounds and derived)."""
+    name = pipeline.name
     entry = {"precision": pipeline.precision, "compiled": pipeline.compiled, "batch_size": pipeline.batch,
              "layer": settings.layer}
     plain = Trunk(name, "random", settings.layer, "fp32", seed, False)
@@ -554,17 +554,17 @@ def profile_summary(runs: list[dict], what: str, unit: str) -> dict:
             "shares": {k: sum(r[k] for r in runs) / total for k in runs[0] if k != "seconds"}}
 
 
-def features_stage_profile(name: str, settings, seed: int, pairs: int = PROFILE_PAIRS) -> dict:
+def features_stage_profile(trunk: Trunk, settings, pairs: int = PROFILE_PAIRS) -> dict:
     """Where a features stage's time goes: features.extract, the stage's own code, over one demo shard of `pairs`
-    random image pairs in a temporary folder, its trunk compiled beforehand (make bench's `comp s` is that
-    cost): the trunk (its statistics pass included) against reading, standardising, checking and writing."""
+    random image pairs in a temporary folder, through `trunk`, already called (compiled; make bench's `comp s`
+    is that cost): the trunk (its statistics pass included) against reading, standardising, checking and
+    writing."""
     import tempfile
 
     from pickbench.features import extract
 
-    trunk = features_trunk(name, "random", settings, seed)
+    name = trunk.name
     images = np.random.default_rng(0).integers(0, 256, (pairs, 2, SIZE, SIZE, 3), np.uint8)
-    trunk(images[0])  # compiles
     with tempfile.TemporaryDirectory() as tmp:
         demos = Path(tmp) / "demos"
         with store.atomic_dir(demos) as folder:
@@ -840,7 +840,9 @@ def main(argv: list[str] | None = None) -> dict:
             # (nn.Sequential.forward), and past dynamo's recompile limit (8) further trunks silently run eager:
             # before this reset, every backbone after the third was timed eager under "compiled".
             torch._dynamo.reset()
-            entry = features(name, params.features, seed, images, repeats)
+            # Random weights: speed does not depend on them, and nothing needs the ImageNet files.
+            pipeline = features_trunk(name, "random", params.features, seed)
+            entry = features(pipeline, params.features, seed, images, repeats)
             out["features"][name] = entry
             out["rollout"]["guide_pick"][name] = guide_pick_rollout(scene, name, params.features, seed, repeats)
             agreement = precision_agreement(name, params)
@@ -858,7 +860,7 @@ def main(argv: list[str] | None = None) -> dict:
                   + (f"{entry['compile_seconds']:.1f} s to compile; " if entry["compiled"] else "") +
                   f"guide_pick loop {out['rollout']['guide_pick'][name]['steps_per_second']:.2f} steps/s", flush=True)
             if name == PROFILE_BACKBONE:
-                out["profile"]["features"] = features_stage_profile(name, params.features, seed)
+                out["profile"]["features"] = features_stage_profile(pipeline, params.features)
                 print(_profile_lines({"profile": {"features": out["profile"]["features"]}})[0], flush=True)
     finally:
         scene.close()

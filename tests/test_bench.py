@@ -320,7 +320,9 @@ def test_a_profiled_features_stage_runs_the_stages_own_extraction(paper_params):
     from pickbench import config
 
     settings = dataclasses.replace(config.load(["features"], paper_params).features, compile=False)
-    summary = bench.features_stage_profile("mobilenet_v2", settings, 0, pairs=8)
+    from pickbench.backbones import features_trunk
+
+    summary = bench.features_stage_profile(features_trunk("mobilenet_v2", "random", settings, 0), settings, pairs=8)
     shares = summary["shares"]
     assert summary["stages"] == 1 and summary["what"] == "mobilenet_v2, 8 random image pairs in one shard"
     assert shares["trunk"] > 0 and shares["rest"] > 0 and shares["physics"] == shares["rendering"] == 0.0
