@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import json
 import re
+import subprocess
 import sys
 
 import numpy as np
@@ -154,6 +155,26 @@ def test_the_hard_variant_ran_the_plain_variant_s_trials_and_the_report_compares
     assert sum(boxes.values()) == _metrics(reproduced, "demos", "cobot_grasp_hard")["episodes"]
     assert "Distractor boxes per scene: " in text and "distractors_per_scene" not in _metrics(
         reproduced, "demos", "cobot_grasp")
+
+
+def test_dvc_plots_show_the_comparison_and_every_stage_s_plots_with_the_fields_they_name(reproduced, env):
+    """`dvc plots show` only warns where a plot names a column its file lacks (a renamed CSV column would leave
+    an empty plot): no such warning, and each task's comparison plot holds every backbone's success rate."""
+    done = subprocess.run(["dvc", "plots", "show", "--json"], cwd=reproduced, env=env, capture_output=True,
+                          text=True)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "could not find provided field" not in done.stderr, done.stderr[-3000:]
+    shown = json.loads(done.stdout)
+    assert not shown.get("errors"), shown["errors"]
+    plotted = set(shown["data"])
+    for task in TASKS:
+        values = shown["data"][f"{task} success by backbone"][0]["content"]["data"]["values"]
+        assert {v["backbone"] for v in values} == set(BACKBONES)
+        assert all(0.0 <= float(v[f"{task}_success_rate"]) <= 1.0 for v in values)
+        for backbone in BACKBONES:
+            trials = shown["data"][f"reports/plots/evaluate/{task}-{backbone}.csv"][0]["content"]
+            assert trials["spec"]["transform"][0]["aggregate"][0]["op"] == "count"  # outcomes counted, not a line
+            assert any(p.startswith(f"reports/plots/train/{task}-{backbone}/") for p in plotted)
 
 
 def test_repro_is_then_up_to_date_and_a_head_change_reruns_only_its_branch(reproduced, env):
