@@ -163,7 +163,7 @@ def test_dvc_plots_show_the_comparison_and_every_stage_s_plots_with_the_fields_t
     done = subprocess.run(["dvc", "plots", "show", "--json"], cwd=reproduced, env=env, capture_output=True,
                           text=True)
     assert done.returncode == 0, done.stderr[-3000:]
-    assert "could not find provided field" not in done.stderr, done.stderr[-3000:]
+    assert "could not find provided field" not in done.stderr.lower(), done.stderr[-3000:]
     shown = json.loads(done.stdout)
     assert not shown.get("errors"), shown["errors"]
     plotted = set(shown["data"])
