@@ -16,6 +16,9 @@ one entry is measured in one run on one machine, because speeds are only compare
   (`efficiency`, `speedup_vs_fp32_eager`, `ratio_vs_best_anchor`) are the medians of each round's own: some
   machines' speed swings by a fifth to a half within minutes, and figures timed one after the other put
   the same module at 0.7-1.3x itself and trunks at 130-144 % of a peak taken before them;
+  and for a compiled trunk `library`: the same trunk kept on disk as a shared library (trunk_cache, which the
+  stages do not use yet) against torch.compile, as the features stage and guide_pick's evaluate workers run
+  it (see trunk_library);
 - `swing`: the slowest and fastest matmul peak of all the trunks' rounds, per precision the trunks ran in: how
   far the machine's speed moved during the run (the table warns past SWING_NOTE);
 - `render`: images/s of the guide_pick stereo camera and of the cobot_grasp scene (reset + RGB-D render) in
@@ -318,6 +321,65 @@ def features(pipeline: Trunk, settings, seed: int, images: np.ndarray, repeats: 
     # kernels warm, as every stage after a machine's first finds it).
     entry["compile_seconds"] = warm["images_per_second"][0] - statistics.median(times["images_per_second"])
     return entry
+
+
+LIBRARY_IMAGES = 8  # images a timed call at the evaluate workers' setting: 4 passes of 2
+
+
+def trunk_library(name: str, settings, seed: int, images: np.ndarray, repeats: int) -> dict:
+    """A compiled trunk kept on disk (trunk_cache's library) against torch.compile, both through Trunk's own
+    call: as the features stage runs it (its trunk batch, this process's threads) and as guide_pick's evaluate
+    workers do (batch 2, one thread). Per setting: the library's `build_seconds` (into an empty folder) and
+    `load_seconds` (median of 3 loads), torch.compile's `compile_seconds` (first call above a steady one), both
+    rates in interleaved rounds with `ratio_vs_compiled` the median of each round's own ratio, and whether their
+    maps are `identical` bit for bit. Resets dynamo: run it after the backbone's other figures."""
+    import copy
+    import shutil
+    import tempfile
+
+    from pickbench import trunk_cache
+
+    out, threads = {}, torch.get_num_threads()
+    for setting, (batch, run_threads, count) in {"features": (0, threads, len(images)),
+                                                 "evaluate": (2, 1, LIBRARY_IMAGES)}.items():
+        torch._dynamo.reset()
+        torch.set_num_threads(run_threads)
+        try:
+            compiled = features_trunk(name, "random", settings, seed, batch=batch or None)
+            some = images[:count]
+            count = len(some)
+            describe = {"name": name, "layer": compiled.layer, "precision": compiled.precision,
+                        "fingerprint": compiled.fingerprint}
+            example = compiled.preprocess(images[:compiled.batch])
+            with tempfile.TemporaryDirectory(prefix="pickbench-bench-library-") as folder:
+                start = time.perf_counter()
+                library, _ = trunk_cache.load_or_build(compiled.module._orig_mod, describe, example, Path(folder))
+                build = time.perf_counter() - start
+                loads = []
+                for copy_number in range(3):
+                    # A copy under another name, as a later process finds the file (the loader would hand this
+                    # process's already loaded library back for the same path).
+                    path = library.path.with_name(f"load-{copy_number}.so")
+                    shutil.copyfile(library.path, path)
+                    start = time.perf_counter()
+                    trunk_cache.Library(path, example)
+                    loads.append(time.perf_counter() - start)
+                packaged = copy.copy(compiled)
+                packaged.module = library
+                times, warm = rounds({"compiled": lambda: compiled(some), "library": lambda: packaged(some)},
+                                     repeats)
+                identical = bool(torch.equal(compiled(some), packaged(some)))
+        finally:
+            torch.set_num_threads(threads)
+        out[setting] = {"batch_size": compiled.batch, "threads": run_threads, "build_seconds": build,
+                        "load_seconds": statistics.median(loads),
+                        "compile_seconds": warm["compiled"][0] - statistics.median(times["compiled"]),
+                        **rate("compiled_images_per_second", count, times["compiled"]),
+                        **rate("library_images_per_second", count, times["library"]),
+                        **median_spread("ratio_vs_compiled", [c / l for c, l in zip(times["compiled"],
+                                                                                   times["library"])]),
+                        "identical": identical}
+    return out
 
 
 # ---- rendering and rollouts --------------------------------------------------------------------------------
@@ -728,6 +790,19 @@ def _profile_lines(out: dict) -> list[str]:
     return lines
 
 
+def _library_lines(out: dict) -> list[str]:
+    """Each compiled trunk's library kept on disk against torch.compile (runs before 2026-12-21's have none)."""
+    lines = []
+    for name, f in sorted(out["features"].items()):
+        if "library" in f:
+            lines.append(f"library: {name} " + "; ".join(
+                f"{setting} (batch {s['batch_size']}, {s['threads']} thread{'s' * (s['threads'] > 1)}) built in "
+                f"{s['build_seconds']:.0f} s, loads in {s['load_seconds'] * 1000:.0f} ms (torch.compile "
+                f"{s['compile_seconds']:.0f} s in every process), {s['ratio_vs_compiled']:.2f}x its speed"
+                + ("" if s["identical"] else ", MAPS DIFFER") for setting, s in f["library"].items()))
+    return lines
+
+
 def _table(out: dict) -> str:
     def num(value):
         return "-" if value is None else f"{value:.1f}"
@@ -747,6 +822,7 @@ def _table(out: dict) -> str:
                     f"{f['speedup_vs_fp32_eager']:>6.1f}x{f['ratio_vs_best_anchor']:>7.2f}x"
                     f"{out['rollout']['guide_pick'][name]['steps_per_second']:>8.2f}"
                     f"{num(f.get('compile_seconds')) if f.get('compiled') else '-':>7}")
+    rows += _library_lines(out)
     r = out["render"]
     rows.append(f"render: guide_pick {r['guide_pick']['images_per_second']:.1f} images/s, pool of {POOL_WORKERS} "
                 f"{r['guide_pick']['pool_images_per_second']:.1f} ({_speedup(r['guide_pick'])}); cobot_grasp "
@@ -862,6 +938,9 @@ def main(argv: list[str] | None = None) -> dict:
             if name == PROFILE_BACKBONE:
                 out["profile"]["features"] = features_stage_profile(pipeline, params.features)
                 print(_profile_lines({"profile": {"features": out["profile"]["features"]}})[0], flush=True)
+            if pipeline.compiled:
+                entry["library"] = trunk_library(name, params.features, seed, images, repeats)
+                print(*_library_lines({"features": {name: entry}}), sep="\n", flush=True)
     finally:
         scene.close()
     out["swing"] = machine_swing(out["features"])
@@ -903,8 +982,11 @@ seconds the pipeline's first call spends compiling its trunk, which every proces
 keeps no graph with frozen weights on disk). Runs with a comp s figure time the pipeline, its plain recipes and the peaks in interleaved rounds, and eff, vs b1 and
 vs best are medians of each round's own ratios; runs without it timed them one after the other, with the
 peak right after the trunk ("-": against the run's opening peak on the first line). swing: the slowest and
-fastest matmul peak over the trunks' rounds. A pool's speedup with "rounds" is the median of interleaved
-rounds' own ratios (one process, then the pool, each round); without, the two were timed one after the other."""
+fastest matmul peak over the trunks' rounds. library: a compiled trunk kept on disk (pickbench/trunk_cache.py,
+not yet used by the stages) as the features stage and guide_pick's evaluate workers would run it: its build
+and load, torch.compile's compile in every process, and its speed against torch.compile in interleaved rounds.
+A pool's speedup with "rounds" is the median of interleaved rounds' own ratios (one process, then the pool, each
+round); without, the two were timed one after the other."""
 
 
 def tables(runs: dict) -> str:

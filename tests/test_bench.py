@@ -334,3 +334,28 @@ def test_a_profiled_features_stage_runs_the_stages_own_extraction(paper_params):
         lines = bench._profile_lines({"profile": profile})
         assert [line.split(", ")[0] for line in lines] == \
                ["time: features stage", "time: cobot_grasp evaluate", "time: guide_pick evaluate"]
+
+
+def test_a_trunk_library_is_timed_against_torch_compile_as_the_features_stage_and_evaluate_run_it():
+    import numpy as np
+    from types import SimpleNamespace
+
+    settings = SimpleNamespace(layer="stride16", precision="fp32", compile=True, trunk_batch=0)
+    images = np.random.default_rng(0).integers(0, 256, (4, 64, 64, 3), np.uint8)
+    threads = torch.get_num_threads()
+    out = bench.trunk_library("mnasnet1_0", settings, 0, images, repeats=1)
+    assert torch.get_num_threads() == threads  # the evaluate setting's one thread is undone
+    assert list(out) == ["features", "evaluate"]
+    assert (out["features"]["threads"], out["evaluate"]["threads"]) == (threads, 1)
+    assert out["features"]["batch_size"] == out["evaluate"]["batch_size"] == 2  # fp32's trunk batch; evaluate's
+    for setting in out.values():
+        assert setting["identical"] is True
+        assert 0 < setting["load_seconds"] < setting["build_seconds"]
+        assert setting["compiled_images_per_second"] > 0 and setting["library_images_per_second"] > 0
+        assert setting["ratio_vs_compiled"] == pytest.approx(
+            setting["library_images_per_second"] / setting["compiled_images_per_second"])  # one round
+    [line] = bench._library_lines({"features": {"mnasnet1_0": {"library": out}, "vgg16": {}}})
+    assert line.startswith("library: mnasnet1_0 features (batch 2, ") and "; evaluate (batch 2, 1 thread) built in" in line
+    assert "MAPS DIFFER" not in line
+    out["evaluate"]["identical"] = False
+    assert bench._library_lines({"features": {"mnasnet1_0": {"library": out}}})[0].endswith("MAPS DIFFER")

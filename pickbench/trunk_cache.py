@@ -1,0 +1,106 @@
+"""Compiled trunks kept on disk: an AOTInductor shared library of a trunk's frozen module, built once for one
+input shape, precision and thread count and loaded by every later process in milliseconds. torch.compile with
+frozen weights compiles again in every process, since inductor's own cache cannot keep a frozen graph (README,
+"Where the time goes").
+
+Not yet used by the stages (their outputs in dvc.lock come from torch.compile on the AMX machine, and a stage
+that used this would have to be rerun there to record them); make bench times it against torch.compile.
+
+Two things made a loaded library slower than torch.compile, and are undone here (README, "Where the time goes"):
+- It is built in a process running the thread count it will run with: oneDNN prepacks each convolution's
+  weights in a blocking that depends on it, and a library built on 2 threads reordered vgg16's weights on every
+  call on one (0.64x torch.compile on the AVX2 EPYC; built on one: 1.01x).
+- Its weights are copied to 64-byte aligned memory after loading: torch 2.14's runtime copies them into one
+  malloc'd blob, aligned to 16 bytes, where torch.compile's are aligned to 64 (on the AMX machine, loads whose
+  blob fell misaligned ran the VGGs at about half speed; whether this copy brings them back there is for the
+  next make bench on that machine: the AVX2 EPYC ran as fast misaligned).
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+import zipfile
+from pathlib import Path
+
+import torch
+from torch import nn
+
+CACHE_ENV = "PICKBENCH_TRUNK_CACHE"
+
+
+def cache_dir() -> Path:
+    """Where the libraries are kept: $PICKBENCH_TRUNK_CACHE, else ~/.cache/pickbench/trunks."""
+    return Path(os.environ.get(CACHE_ENV) or Path.home() / ".cache" / "pickbench" / "trunks")
+
+
+def library_key(describe: dict, shape: tuple[int, ...], stride: tuple[int, ...], threads: int) -> str:
+    """What a library is valid for: the trunk (its description, weights' fingerprint included), the input's shape
+    and strides, the thread count, torch's version and the CPU (a library holds kernels for this CPU's
+    instruction set)."""
+    from pickbench.backbones import cpu
+
+    model, flags = cpu()
+    text = json.dumps({"trunk": describe, "shape": list(shape), "stride": list(stride), "threads": threads,
+                       "torch": torch.__version__, "cpu": model, "flags": sorted(flags)}, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:24]
+
+
+def build(module: nn.Module, example: torch.Tensor, bf16: bool, path: Path) -> None:
+    """Export `module` for `example`'s shape (under bf16 autocast where asked, as Trunk runs it), compile it with
+    its weights frozen, and write the shared library to `path` (atomically: a temporary file renamed)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix=".build-", dir=path.parent) as tmp:
+        with torch.inference_mode(False), torch.no_grad(), torch.autocast("cpu", torch.bfloat16, enabled=bf16):
+            # A plain copy: the trunk's input is an inference tensor, which export cannot trace.
+            exported = torch.export.export(module, (example.clone(),))
+            package = torch._inductor.aoti_compile_and_package(
+                exported, package_path=str(Path(tmp) / "trunk.pt2"), inductor_configs={"freezing": True})
+        with zipfile.ZipFile(package) as archive:
+            libraries = [name for name in archive.namelist() if name.endswith(".so")]
+            if len(libraries) != 1:
+                raise RuntimeError(f"AOTInductor package {package} holds {len(libraries)} libraries, expected 1")
+            library = Path(tmp) / "trunk.so"
+            library.write_bytes(archive.read(libraries[0]))
+        # Two processes may build the same library at once (evaluate's workers): each renames its own whole
+        # file into place, so a reader only ever sees a complete one.
+        os.replace(library, path)
+
+
+class Library:
+    """A loaded library: called like the module it was built from, on inputs of the shape and memory layout it
+    was built for (`example`'s; its code assumes them, so any other input is refused)."""
+
+    def __init__(self, path: Path, example: torch.Tensor):
+        self.path, self.shape, self.stride = path, tuple(example.shape), example.stride()
+        self.runner = torch._C._aoti.AOTIModelContainerRunnerCpu(str(path), 1)
+        loaded = self.runner.extract_constants_map(False)
+        fqns = self.runner.get_constant_names_to_original_fqns()
+        # Copies in torch's allocator (64-byte aligned); the runner keeps pointers to them, so they live here.
+        self.constants = {name: loaded[fqn].clone() for name, fqn in fqns.items()}
+        self.runner.update_constant_buffer(self.constants, False, True, True)
+
+    def __call__(self, x: torch.Tensor) -> torch.Tensor:
+        if tuple(x.shape) != self.shape or x.stride() != self.stride:
+            raise ValueError(f"trunk library {self.path.name} was built for inputs of shape {self.shape} and strides "
+                             f"{self.stride}, got {tuple(x.shape)} and {x.stride()}")
+        return self.runner.run([x])[0]
+
+
+def load_or_build(module: nn.Module, describe: dict, example: torch.Tensor, folder: Path | None = None
+                  ) -> tuple[Library, bool]:
+    """The library of `module` (a trunk described by `describe`: name, layer, precision, weights' fingerprint) for
+    `example`'s shape at this process's thread count: loaded from `folder` (default cache_dir()) if it is there,
+    else built and kept there. Returns it and whether it was built. A library that does not load (a damaged
+    file) is built again."""
+    key = library_key(describe, tuple(example.shape), example.stride(), torch.get_num_threads())
+    path = (folder or cache_dir()) / f"{key}.so"
+    if path.exists():
+        try:
+            return Library(path, example), False
+        except RuntimeError as error:
+            print(f"trunk cache: {path} does not load ({str(error).splitlines()[0]}); building it again",
+                  flush=True)
+    build(module, example, describe["precision"] == "bf16", path)
+    return Library(path, example), True
