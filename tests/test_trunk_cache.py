@@ -104,6 +104,26 @@ def test_a_damaged_library_is_rebuilt_a_kept_one_loaded_by_a_later_process_and_o
         library(example.contiguous())
 
 
+def test_two_processes_building_the_same_library_at_once_both_run_it_whole(tmp_path):
+    # As guide_pick's two evaluate workers would, each at its first call: both build, each renames its own
+    # whole file into place, and both run it.
+    compiled = _trunk("fp32")(_images())
+    folder = tmp_path / "trunks"
+    script = tmp_path / "later.py"
+    script.write_text(LATER_PROCESS.format(name=NAME))
+    threads = {**os.environ, "OMP_NUM_THREADS": str(torch.get_num_threads())}  # as the maps compared
+    runs = [subprocess.Popen([sys.executable, str(script), str(folder), str(tmp_path / f"maps-{i}.npy")],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=threads)
+            for i in range(2)]
+    for run in runs:
+        out, err = run.communicate(timeout=600)
+        assert run.returncode == 0, err
+        assert out.split() in (["built"], ["loaded"])
+    for i in range(2):
+        assert np.array_equal(np.load(tmp_path / f"maps-{i}.npy"), compiled.numpy())
+    assert [p.suffix for p in folder.iterdir()] == [".so"]  # one library, no temporary left
+
+
 def test_a_library_is_kept_per_trunk_input_threads_torch_and_cpu(monkeypatch):
     describe = {"name": NAME, "layer": "stride16", "precision": "fp32", "fingerprint": "abc"}
     x = torch.zeros(2, 3, 64, 64).contiguous(memory_format=torch.channels_last)
