@@ -348,12 +348,11 @@ def trunk_library(name: str, settings, seed: int, images: np.ndarray, repeats: i
             compiled = features_trunk(name, "random", settings, seed, batch=batch or None)
             some = images[:count]
             count = len(some)
-            describe = {"name": name, "layer": compiled.layer, "precision": compiled.precision,
-                        "fingerprint": compiled.fingerprint}
             example = compiled.preprocess(images[:compiled.batch])
             with tempfile.TemporaryDirectory(prefix="pickbench-bench-library-") as folder:
                 start = time.perf_counter()
-                library, _ = trunk_cache.load_or_build(compiled.module._orig_mod, describe, example, Path(folder))
+                library, _ = trunk_cache.load_or_build(compiled.module._orig_mod, trunk_cache.describe(compiled),
+                                                       example, Path(folder))
                 build = time.perf_counter() - start
                 loads = []
                 for copy_number in range(3):

@@ -35,6 +35,11 @@ def cache_dir() -> Path:
     return Path(os.environ.get(CACHE_ENV) or Path.home() / ".cache" / "pickbench" / "trunks")
 
 
+def describe(trunk) -> dict:
+    """What identifies a Trunk's module for load_or_build: its backbone, layer, precision and weights' fingerprint."""
+    return {"name": trunk.name, "layer": trunk.layer, "precision": trunk.precision, "fingerprint": trunk.fingerprint}
+
+
 def library_key(describe: dict, shape: tuple[int, ...], stride: tuple[int, ...], threads: int) -> str:
     """What a library is valid for: the trunk (its description, weights' fingerprint included), the input's shape
     and strides, the thread count, torch's version and the CPU (a library holds kernels for this CPU's
@@ -90,7 +95,7 @@ class Library:
 
 def load_or_build(module: nn.Module, describe: dict, example: torch.Tensor, folder: Path | None = None
                   ) -> tuple[Library, bool]:
-    """The library of `module` (a trunk described by `describe`: name, layer, precision, weights' fingerprint) for
+    """The library of `module` (a trunk's, as `describe(trunk)` describes it: name, layer, precision, weights) for
     `example`'s shape at this process's thread count: loaded from `folder` (default cache_dir()) if it is there,
     else built and kept there. Returns it and whether it was built. A library that does not load (a damaged
     file) is built again."""

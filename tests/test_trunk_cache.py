@@ -21,10 +21,6 @@ def _trunk(precision: str) -> Trunk:
     return Trunk(NAME, "random", "stride16", precision, 0, compile=True, batch=2)
 
 
-def _describe(trunk: Trunk) -> dict:
-    return {"name": trunk.name, "layer": trunk.layer, "precision": trunk.precision, "fingerprint": trunk.fingerprint}
-
-
 def _images(count: int = 3) -> np.ndarray:
     return np.random.default_rng(0).integers(0, 256, (count, 64, 64, 3), np.uint8)
 
@@ -44,13 +40,13 @@ def _pointer(tensor: torch.Tensor) -> int:
 def test_a_trunk_library_gives_torch_compile_s_maps_bit_for_bit(tmp_path, precision):
     trunk, images = _trunk(precision), _images()
     compiled = trunk(images)  # 3 images: a full pass and a padded one
-    library, built = trunk_cache.load_or_build(trunk.module._orig_mod, _describe(trunk), trunk.preprocess(images[:2]),
-                                               tmp_path)
+    example = trunk.preprocess(images[:2])
+    library, built = trunk_cache.load_or_build(trunk.module._orig_mod, trunk_cache.describe(trunk), example, tmp_path)
     assert built and library.path.parent == tmp_path
     maps = _with_library(trunk, library)(images)
     assert maps.dtype == torch.float32 and maps.shape == compiled.shape
     assert torch.equal(maps, compiled)
-    # The weights it runs on sit 64-byte aligned, as torch.compile's do (the runtime's own copy is 16-byte aligned).
+    # The weights it runs on sit 64-byte aligned, as torch.compile's do (the runtime's own copy: 16 bytes only).
     constants = library.runner.extract_constants_map(False).values()
     assert constants and all(_pointer(c) % 64 == 0 for c in constants)
 
@@ -64,9 +60,8 @@ from pickbench.backbones import Trunk
 folder, out = sys.argv[1:3]
 trunk = Trunk("{name}", "random", "stride16", "fp32", 0, compile=False, batch=2)
 images = np.random.default_rng(0).integers(0, 256, (3, 64, 64, 3), np.uint8)
-describe = {{"name": trunk.name, "layer": trunk.layer, "precision": trunk.precision,
-             "fingerprint": trunk.fingerprint}}
-trunk.module, built = trunk_cache.load_or_build(trunk.module, describe, trunk.preprocess(images[:2]), Path(folder))
+example = trunk.preprocess(images[:2])
+trunk.module, built = trunk_cache.load_or_build(trunk.module, trunk_cache.describe(trunk), example, Path(folder))
 trunk.compiled = True  # pads the last pass to the library's batch, as a compiled trunk does
 np.save(out, trunk(images).numpy())
 print("built" if built else "loaded")
@@ -80,19 +75,20 @@ def test_a_damaged_library_is_rebuilt_a_kept_one_loaded_by_a_later_process_and_o
     folder = tmp_path / "trunks"
     folder.mkdir()
     # A damaged file where the library belongs (a build never writes there in place: it renames a whole file).
-    key = trunk_cache.library_key(_describe(trunk), tuple(example.shape), example.stride(), torch.get_num_threads())
+    threads = torch.get_num_threads()
+    key = trunk_cache.library_key(trunk_cache.describe(trunk), tuple(example.shape), example.stride(), threads)
     damaged = folder / f"{key}.so"
     damaged.write_bytes(b"not a shared library")
-    library, built = trunk_cache.load_or_build(module, _describe(trunk), example, folder)
+    library, built = trunk_cache.load_or_build(module, trunk_cache.describe(trunk), example, folder)
     assert built and library.path == damaged and torch.equal(_with_library(trunk, library)(images), compiled)
     assert [p.name for p in folder.iterdir()] == [damaged.name]  # no temporary left
 
     # Another process with the same trunk loads it instead of building, and gets the same maps.
     script = tmp_path / "later.py"
     script.write_text(LATER_PROCESS.format(name=NAME))
-    threads = {**os.environ, "OMP_NUM_THREADS": str(torch.get_num_threads())}  # the library's thread count
+    env = {**os.environ, "OMP_NUM_THREADS": str(threads)}  # the library's thread count
     done = subprocess.run([sys.executable, str(script), str(folder), str(tmp_path / "maps.npy")],
-                          capture_output=True, text=True, env=threads)
+                          capture_output=True, text=True, env=env)
     assert done.returncode == 0, done.stderr
     assert done.stdout.split() == ["loaded"]
     assert np.array_equal(np.load(tmp_path / "maps.npy"), compiled.numpy())
@@ -111,9 +107,9 @@ def test_two_processes_building_the_same_library_at_once_both_run_it_whole(tmp_p
     folder = tmp_path / "trunks"
     script = tmp_path / "later.py"
     script.write_text(LATER_PROCESS.format(name=NAME))
-    threads = {**os.environ, "OMP_NUM_THREADS": str(torch.get_num_threads())}  # as the maps compared
+    env = {**os.environ, "OMP_NUM_THREADS": str(torch.get_num_threads())}  # as the maps compared
     runs = [subprocess.Popen([sys.executable, str(script), str(folder), str(tmp_path / f"maps-{i}.npy")],
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=threads)
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
             for i in range(2)]
     for run in runs:
         out, err = run.communicate(timeout=600)
