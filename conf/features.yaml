@@ -3,6 +3,7 @@ features:
   batch_size: 32
   precision: auto      # auto: bf16 where the CPU has native bf16 (avx512_bf16 / amx_bf16), else fp32
   scale_images: 64     # images whose per-channel spread sets the scale before float16
-  compile: true        # torch.compile with frozen weights (about 3x eager; compiling costs 10-60 s per backbone and batch size)
+  compile: true        # compiled with frozen weights (about 3x eager), kept on disk: built once per machine, backbone and
+                       # batch size (15-60 s), then loaded in milliseconds (pickbench/trunk_cache.py)
   trunk_batch: 0       # images per trunk pass; 0: by the CPU's flags: 32 with native bf16 (AMX), else 8 (on an AVX2
                        # EPYC compiled batch 32 ran mobilenet_v2, mnasnet1_0 and densenet121 1.6-1.7x slower than batch 8)

@@ -17,7 +17,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from pickbench import seeding
+from pickbench import seeding, trunk_cache
 from pickbench.config import BACKBONES
 from pickbench.errors import ParamsError
 
@@ -183,7 +183,7 @@ class Trunk:
     one shape a compiled trunk is compiled for)."""
 
     def __init__(self, name: str, weights: str, layer: str, precision: str, seed: int, compile: bool = False,
-                 batch: int = 32):
+                 batch: int = 32, on_disk: bool = True):
         model, self.weights_used = build(name, weights, seed)
         self.name, self.layer, self.batch = name, layer, batch
         self.module = nn.Sequential(*REGISTRY[name].parts(model, layer)).eval()
@@ -195,18 +195,42 @@ class Trunk:
         # bf16 as autocast over fp32 weights, compiled with the weights frozen (folded and pre-packed in bf16):
         # on the AMX machine 1.4x the same compiled on bf16 weights for resnet50 (make bench's anchors).
         self.module = self.module.to(memory_format=torch.channels_last)
-        self.compiled = compile
-        if self.compiled:
+        # Compiled, a trunk runs one input shape (batches are padded to it): as a library kept on disk
+        # (trunk_cache: built once, then loaded by every process in milliseconds, the same maps bit for bit), or
+        # with on_disk=False through torch.compile, which compiles again in every process (inductor's on-disk
+        # cache cannot keep a graph with frozen weights: README, "Where the time goes"); make bench and the tests
+        # hold the library against it.
+        self.compiled, self.on_disk = compile, on_disk
+        self._libraries: dict[tuple, trunk_cache.Library] = {}  # (input shape, threads) -> library
+        if self.compiled and not on_disk:
             import torch._inductor.config as inductor
 
             inductor.freezing = True
-            # Batches are padded to one size so that it compiles once per process. Every process compiles it
-            # again: inductor's on-disk cache keeps only the C++ kernels of a graph with frozen weights (README,
-            # "Where the time goes").
-            self.module = torch.compile(self.module)
+            self._torch_compiled = torch.compile(self.module)
         self.channels = REGISTRY[name].channels[layer]
         self._mean = torch.tensor(IMAGENET_MEAN).view(1, 3, 1, 1)
         self._std = torch.tensor(IMAGENET_STD).view(1, 3, 1, 1)
+
+    def identity(self) -> dict:
+        """What a compiled library of this trunk is valid for besides its input: the backbone, layer, precision,
+        weights' fingerprint, and this CPU's model and flags (a library holds kernels for its instruction set)."""
+        model, flags = cpu()
+        return {"name": self.name, "layer": self.layer, "precision": self.precision,
+                "fingerprint": self.fingerprint, "cpu": model, "flags": sorted(flags)}
+
+    def library(self, x: torch.Tensor, folder: Path | None = None) -> "trunk_cache.Library":
+        """The compiled library for inputs like `x` at this process's thread count, loaded (or built) from
+        `folder` (default trunk_cache.cache_dir()) at its first use and kept in this trunk."""
+        key = (tuple(x.shape), torch.get_num_threads())
+        if key not in self._libraries:
+            self._libraries[key], _ = trunk_cache.load_or_build(self.module, self.identity(), x, folder)
+        return self._libraries[key]
+
+    def _run(self, x: torch.Tensor) -> torch.Tensor:
+        if self.compiled and self.on_disk:
+            return self.library(x)(x)  # built under autocast where bf16
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=self.precision == "bf16"):
+            return (self._torch_compiled if self.compiled else self.module)(x)
 
     def preprocess(self, images: np.ndarray) -> torch.Tensor:
         x = torch.from_numpy(np.ascontiguousarray(images)).permute(0, 3, 1, 2).float().div_(255.0)
@@ -226,8 +250,7 @@ class Trunk:
             if self.compiled and n < batch_size:
                 x = torch.cat([x, x[-1:].expand(batch_size - n, *x.shape[1:])]).contiguous(
                     memory_format=torch.channels_last)
-            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=self.precision == "bf16"):
-                maps = self.module(x)[:n]
+            maps = self._run(x)[:n]
             if out is None:
                 out = torch.empty((len(images), *maps.shape[1:]), dtype=torch.float32)
             # One copy, to float32 and the contiguous layout at once, into the output: converting, then making

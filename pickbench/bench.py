@@ -10,15 +10,17 @@ one entry is measured in one run on one machine, because speeds are only compare
 - `features.<backbone>`: images/s of the pipeline's own extraction path (backbones.Trunk with params.yaml's
   `features`), its FLOPs per image (FlopCounterMode on the eager fp32 trunk: convolutions and matmuls only),
   the GFLOP/s and the share of the matmul peak that makes, and the same trunk under plain recipes (anchors);
-  `compile_seconds`, what the pipeline's first call costs above a steady one: every process that runs a
-  compiled trunk pays it, since inductor keeps no graph with frozen, prepacked weights on disk. The
+  `compile_seconds`, what the pipeline's first call costs above a steady one: for a compiled trunk, building
+  its library into an empty cache folder (the run's own: every process after the first loads it, see
+  `library`). The
   pipeline, the anchors and the matmul peaks are timed in interleaved rounds (see rounds), and the ratios
   (`efficiency`, `speedup_vs_fp32_eager`, `ratio_vs_best_anchor`) are the medians of each round's own: some
   machines' speed swings by a fifth to a half within minutes, and figures timed one after the other put
   the same module at 0.7-1.3x itself and trunks at 130-144 % of a peak taken before them;
-  and for a compiled trunk `library`: the same trunk kept on disk as a shared library (trunk_cache, which the
-  stages do not use yet) against torch.compile, as the features stage and guide_pick's evaluate workers run
-  it (see trunk_library);
+  `compiled_by`, how a compiled trunk ran (`library`; runs without it ran torch.compile); and for a compiled
+  trunk `library`: its library kept on disk (trunk_cache) against torch.compile, which the pipeline used
+  before and which compiles again in every process, as the features stage and guide_pick's
+  evaluate workers run it (see trunk_library);
 - `swing`: the slowest and fastest matmul peak of all the trunks' rounds, per precision the trunks ran in: how
   far the machine's speed moved during the run (the table warns past SWING_NOTE);
 - `render`: images/s of the guide_pick stereo camera and of the cobot_grasp scene (reset + RGB-D render) in
@@ -52,16 +54,19 @@ from __future__ import annotations
 
 import argparse
 import cProfile
+import os
 import statistics
+import tempfile
 import time
 from pathlib import Path
+from unittest import mock
 
 import numpy as np
 import torch
 import yaml
 from torch import nn
 
-from pickbench import config, seeding, store
+from pickbench import config, seeding, store, trunk_cache
 from pickbench.backbones import Trunk, cpu, cpu_has_bf16, features_trunk
 from pickbench.errors import DataError
 from pickbench.pool import WorkerPool
@@ -291,7 +296,7 @@ def anchors(plain: Trunk, images: np.ndarray, batch_size: int) -> dict:
            "fp32_eager_batched_images_per_second": (batch_size, lambda: plain(batch, batch_size))}
     if bf16:
         out["bf16_eager_batched_images_per_second"] = (batch_size, lambda: _plain(plain, plain.module, batch, True))
-    # Compiled (at its first call, in the warm-up) for one batch size; frozen weights as Trunk compiles them.
+    # Compiled (at its first call, in the warm-up) for one batch size, with frozen weights as Trunk's library.
     inductor.freezing = True
     compiled = torch.compile(plain.module)
     key = "bf16_compiled_frozen_images_per_second" if bf16 else "fp32_compiled_frozen_images_per_second"
@@ -301,11 +306,13 @@ def anchors(plain: Trunk, images: np.ndarray, batch_size: int) -> dict:
 
 def features(pipeline: Trunk, settings, seed: int, images: np.ndarray, repeats: int) -> dict:
     """The pipeline path's figures for one backbone (`pipeline`, its trunk at the features stage's trunk batch,
-    not yet called: its first call here is the compile), timed in rounds with its anchors and the matmul peaks
-    (see rounds and derived)."""
+    not yet called: its first call here builds a compiled trunk's library), timed in rounds with its anchors and
+    the matmul peaks (see rounds and derived)."""
     name = pipeline.name
     entry = {"precision": pipeline.precision, "compiled": pipeline.compiled, "batch_size": pipeline.batch,
              "layer": settings.layer}
+    if pipeline.compiled:
+        entry["compiled_by"] = "library" if pipeline.on_disk else "torch.compile"
     plain = Trunk(name, "random", settings.layer, "fp32", seed, False)
     entry["gflops_per_image"] = gflops_per_image(plain.module)
     recipes = {"images_per_second": (len(images), lambda: pipeline(images)),
@@ -317,8 +324,8 @@ def features(pipeline: Trunk, settings, seed: int, images: np.ndarray, repeats: 
     entry |= derived(entry, {key: count for key, (count, _) in recipes.items()}, times)
     for key in ("bf16_eager_batched_images_per_second", "bf16_compiled_frozen_images_per_second"):
         entry["anchors"].setdefault(key, None)  # no native bf16: not run
-    # The pipeline's first call ran first of all, as in a stage's process (with inductor's on-disk cache of C++
-    # kernels warm, as every stage after a machine's first finds it).
+    # The pipeline's first call ran first of all, as in a stage's process: for a compiled trunk, building its
+    # library into the run's empty cache (as the first stage of a fresh machine does; later ones load it).
     entry["compile_seconds"] = warm["images_per_second"][0] - statistics.median(times["images_per_second"])
     return entry
 
@@ -327,17 +334,14 @@ LIBRARY_IMAGES = 8  # images a timed call at the evaluate workers' setting: 4 pa
 
 
 def trunk_library(name: str, settings, seed: int, images: np.ndarray, repeats: int) -> dict:
-    """A compiled trunk kept on disk (trunk_cache's library) against torch.compile, both through Trunk's own
-    call: as the features stage runs it (its trunk batch, this process's threads) and as guide_pick's evaluate
-    workers do (batch 2, one thread). Per setting: the library's `build_seconds` (into an empty folder) and
-    `load_seconds` (median of 3 loads), torch.compile's `compile_seconds` (first call above a steady one), both
-    rates in interleaved rounds with `ratio_vs_compiled` the median of each round's own ratio, and whether their
-    maps are `identical` bit for bit. Resets dynamo: run it after the backbone's other figures."""
-    import copy
+    """A compiled trunk as the pipeline runs it, kept on disk (trunk_cache's library), against torch.compile (the
+    same Trunk with on_disk=False, as the pipeline ran before the library): as the features stage runs it (its
+    trunk batch, this process's threads) and as guide_pick's evaluate workers do (batch 2, one thread). Per
+    setting: the library's `build_seconds` (into an empty folder) and `load_seconds` (median of 3 loads),
+    torch.compile's `compile_seconds` (first call above a steady one), both rates in interleaved rounds with
+    `ratio_vs_compiled` the median of each round's own ratio, and whether their maps are `identical` bit for bit.
+    Resets dynamo: run it after the backbone's other figures."""
     import shutil
-    import tempfile
-
-    from pickbench import trunk_cache
 
     out, threads = {}, torch.get_num_threads()
     for setting, (batch, run_threads, count) in {"features": (0, threads, len(images)),
@@ -345,14 +349,15 @@ def trunk_library(name: str, settings, seed: int, images: np.ndarray, repeats: i
         torch._dynamo.reset()
         torch.set_num_threads(run_threads)
         try:
-            compiled = features_trunk(name, "random", settings, seed, batch=batch or None)
+            pipeline = features_trunk(name, "random", settings, seed, batch=batch or None)
+            compiled = Trunk(name, "random", settings.layer, settings.precision, seed, True, pipeline.batch,
+                             on_disk=False)
             some = images[:count]
             count = len(some)
-            example = compiled.preprocess(images[:compiled.batch])
+            example = pipeline.preprocess(images[:pipeline.batch])
             with tempfile.TemporaryDirectory(prefix="pickbench-bench-library-") as folder:
                 start = time.perf_counter()
-                library, _ = trunk_cache.load_or_build(compiled.module._orig_mod, trunk_cache.describe(compiled),
-                                                       example, Path(folder))
+                library = pipeline.library(example, Path(folder))
                 build = time.perf_counter() - start
                 loads = []
                 for copy_number in range(3):
@@ -363,14 +368,12 @@ def trunk_library(name: str, settings, seed: int, images: np.ndarray, repeats: i
                     start = time.perf_counter()
                     trunk_cache.Library(path, example)
                     loads.append(time.perf_counter() - start)
-                packaged = copy.copy(compiled)
-                packaged.module = library
-                times, warm = rounds({"compiled": lambda: compiled(some), "library": lambda: packaged(some)},
+                times, warm = rounds({"compiled": lambda: compiled(some), "library": lambda: pipeline(some)},
                                      repeats)
-                identical = bool(torch.equal(compiled(some), packaged(some)))
+                identical = bool(torch.equal(compiled(some), pipeline(some)))
         finally:
             torch.set_num_threads(threads)
-        out[setting] = {"batch_size": compiled.batch, "threads": run_threads, "build_seconds": build,
+        out[setting] = {"batch_size": pipeline.batch, "threads": run_threads, "build_seconds": build,
                         "load_seconds": statistics.median(loads),
                         "compile_seconds": warm["compiled"][0] - statistics.median(times["compiled"]),
                         **rate("compiled_images_per_second", count, times["compiled"]),
@@ -433,7 +436,7 @@ def guide_pick_evaluate_pool(world, params, repeats: int) -> tuple[dict, dict] |
     """Whole closed-loop trials (1 m) through the evaluate stage's own pool, workers and policy, with 1 and with
     POOL_WORKERS workers: trials/s and the speedup; then where a trial's time goes (the same trials profiled in
     the pool, see profile_parts). Needs the pipeline's trained POOL_BACKBONE model (None without it). Each
-    pool's start-up (spawn, trunk build and compile) is left out by the warm-up."""
+    pool's start-up (spawn, trunk build and its library's load) is left out by the warm-up."""
     from pickbench import rollout
     from pickbench.backbones import REGISTRY
     from pickbench.features import load_stats
@@ -449,6 +452,7 @@ def guide_pick_evaluate_pool(world, params, repeats: int) -> tuple[dict, dict] |
     spec = rollout.PolicySpec(POOL_BACKBONE, "auto", f, params.seed, stats, checkpoint)
     jobs = list(enumerate([1.0] * POOL_TRIALS))
     args = (world, spec, params.seed, 10.0, PICK_HEADS)
+    spec.prepare(world.camera.size)  # as the evaluate stage does: the workers load its library
     # Both pools at once (the idle one waits on its queue), so that their rounds interleave.
     with WorkerPool(1, rollout._init_worker, args, "bench", "POOL_WORKERS (bench.py)") as one, \
             WorkerPool(POOL_WORKERS, rollout._init_worker, args, "bench", "POOL_WORKERS (bench.py)") as pool:
@@ -617,11 +621,9 @@ def profile_summary(runs: list[dict], what: str, unit: str) -> dict:
 
 def features_stage_profile(trunk: Trunk, settings, pairs: int = PROFILE_PAIRS) -> dict:
     """Where a features stage's time goes: features.extract, the stage's own code, over one demo shard of `pairs`
-    random image pairs in a temporary folder, through `trunk`, already called (compiled; make bench's `comp s`
-    is that cost): the trunk (its statistics pass included) against reading, standardising, checking and
-    writing."""
-    import tempfile
-
+    random image pairs in a temporary folder, through `trunk`, already called (a compiled trunk's library built:
+    make bench's `comp s`): the trunk (its statistics pass included) against reading, standardising, checking
+    and writing."""
     from pickbench.features import extract
 
     name = trunk.name
@@ -861,10 +863,6 @@ def _table(out: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> dict:
-    from pickbench import cobot_scenes
-    from pickbench.sim import cobot_grasp
-    from pickbench.sim.guide_pick import GuidePickScene, world_settings
-
     parser = argparse.ArgumentParser(prog="python -m pickbench.bench", description=__doc__.split("\n")[0])
     parser.add_argument("backbones", nargs="*", help=f"default: all of {', '.join(config.CNN_BACKBONES)}")
     parser.add_argument("--repeats", type=int, default=REPEATS, help="timed runs per figure (median, spread)")
@@ -878,9 +876,20 @@ def main(argv: list[str] | None = None) -> dict:
     # guide_pick's evaluate); without this, the second size would compile a dynamic-shape graph the pipeline
     # never runs.
     torch._dynamo.config.automatic_dynamic_shapes = False
+    with tempfile.TemporaryDirectory(prefix="pickbench-bench-trunks-") as folder, \
+            mock.patch.dict(os.environ, {trunk_cache.CACHE_ENV: folder}):
+        # An empty cache of compiled trunks, as on a fresh machine, whatever this machine's holds.
+        return _run(names, args.repeats)
+
+
+def _run(names: list[str], repeats: int) -> dict:
+    """make bench's figures for the backbones `names` (see main)."""
+    from pickbench import cobot_scenes
+    from pickbench.sim import cobot_grasp
+    from pickbench.sim.guide_pick import GuidePickScene, world_settings
 
     params = config.load(["seed", "features", "guide_pick", "cobot_grasp", "backbones"], backbones=tuple(names))
-    repeats, seed = args.repeats, params.seed
+    seed = params.seed
     images = np.random.default_rng(0).integers(0, 256, (2 * params.features.batch_size, SIZE, SIZE, 3), np.uint8)
     out = {"machine": machine(), "date": time.strftime("%Y-%m-%d"), "repeats": repeats, "features": {},
            "rollout": {"guide_pick": {}}, "profile": {}}
@@ -977,12 +986,13 @@ channels_last, compiled with frozen weights, at the trunk batch in `bat`); GF/im
 peak of that precision (peak, GFLOP/s); then the plain recipes (fp32 eager batch 1, fp32 batched, bf16 autocast batched
 where the CPU has native bf16, the best of them compiled and frozen), the speedup over fp32 eager batch 1 and
 the ratio to the best plain recipe; steps/s: guide_pick's closed loop without the learned head; comp s: the
-seconds the pipeline's first call spends compiling its trunk, which every process that runs it pays (inductor
-keeps no graph with frozen weights on disk). Runs with a comp s figure time the pipeline, its plain recipes and the peaks in interleaved rounds, and eff, vs b1 and
+seconds the pipeline's first call spends compiling its trunk: building its library into an empty cache where
+bench.json's entry says `compiled_by: library` (later processes load it: the library line), else torch.compile,
+which every process that runs it paid (inductor keeps no graph with frozen weights on disk). Runs with a comp s figure time the pipeline, its plain recipes and the peaks in interleaved rounds, and eff, vs b1 and
 vs best are medians of each round's own ratios; runs without it timed them one after the other, with the
 peak right after the trunk ("-": against the run's opening peak on the first line). swing: the slowest and
 fastest matmul peak over the trunks' rounds. library: a compiled trunk kept on disk (pickbench/trunk_cache.py,
-not yet used by the stages) as the features stage and guide_pick's evaluate workers would run it: its build
+the pipeline's where `compiled_by` says so) as the features stage and guide_pick's evaluate workers run it: its build
 and load, torch.compile's compile in every process, and its speed against torch.compile in interleaved rounds.
 A pool's speedup with "rounds" is the median of interleaved rounds' own ratios (one process, then the pool, each
 round); without, the two were timed one after the other."""

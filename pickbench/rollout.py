@@ -17,7 +17,7 @@ import torch
 from tqdm import tqdm
 
 from pickbench import seeding, stats, strips
-from pickbench.backbones import features_trunk
+from pickbench.backbones import Trunk, features_trunk
 from pickbench.config import Features
 from pickbench.features import PairEncoder
 from pickbench.policy import PICK_HEADS, GuidePickPolicy
@@ -41,10 +41,27 @@ class PolicySpec:
     stats: np.ndarray
     checkpoint: dict
 
-    def build(self) -> tuple[PairEncoder, GuidePickPolicy]:
+    def trunk(self) -> Trunk:
         # One stereo pair per step: batches of 2, so a compiled trunk is compiled for that size.
-        trunk = features_trunk(self.backbone, self.weights, self.features, self.seed, batch=2)
-        return PairEncoder(trunk, self.stats, batch_size=2), GuidePickPolicy(self.checkpoint, xarm.Kinematics(ARM_MOUNT))
+        return features_trunk(self.backbone, self.weights, self.features, self.seed, batch=2)
+
+    def build(self) -> tuple[PairEncoder, GuidePickPolicy]:
+        return (PairEncoder(self.trunk(), self.stats, batch_size=2),
+                GuidePickPolicy(self.checkpoint, xarm.Kinematics(ARM_MOUNT)))
+
+    def prepare(self, image_size: int) -> None:
+        """Build the workers' compiled trunk library here, at their one thread, before they start (each finds it
+        in the cache folder and loads it in milliseconds; without this every worker would build the same one at
+        once). Where the cache has it already, this only loads it; an eager trunk has none."""
+        trunk = self.trunk()
+        if not trunk.compiled:
+            return
+        threads = torch.get_num_threads()
+        torch.set_num_threads(1)
+        try:
+            trunk.library(trunk.preprocess(np.zeros((2, image_size, image_size, 3), np.uint8)))
+        finally:
+            torch.set_num_threads(threads)
 
 
 _worker: dict = {}
@@ -150,6 +167,7 @@ def evaluate(world: WorldSettings, spec: PolicySpec, settings, seed: int,
     start = time.perf_counter()
     heads = (primary,) + tuple(h for h in PICK_HEADS if h != primary)
     jobs = list(enumerate(d for d in settings.distances for _ in range(settings.trials_per_distance)))
+    spec.prepare(world.camera.size)
     with WorkerPool(settings.workers, _init_worker, (world, spec, seed, settings.bearing_deg, heads),
                     f"evaluate {TASK}", f"evaluate.{TASK}.workers") as workers:
         rows = list(tqdm(workers.map(_trial_job, jobs), total=len(jobs), desc="evaluate guide_pick", unit="trial"))

@@ -1,10 +1,7 @@
 """Compiled trunks kept on disk: an AOTInductor shared library of a trunk's frozen module, built once for one
-input shape, precision and thread count and loaded by every later process in milliseconds. torch.compile with
-frozen weights compiles again in every process, since inductor's own cache cannot keep a frozen graph (README,
-"Where the time goes").
-
-Not yet used by the stages (their outputs in dvc.lock come from torch.compile on the AMX machine, and a stage
-that used this would have to be rerun there to record them); make bench times it against torch.compile.
+input shape, precision and thread count and loaded by every later process in milliseconds, where torch.compile
+with frozen weights compiles again in every process (inductor's own cache cannot keep a frozen graph: README,
+"Where the time goes"). Trunk runs its compiled passes through it; its maps are torch.compile's bit for bit.
 
 Two things made a loaded library slower than torch.compile, and are undone here (README, "Where the time goes"):
 - It is built in a process running the thread count it will run with: oneDNN prepacks each convolution's
@@ -35,20 +32,12 @@ def cache_dir() -> Path:
     return Path(os.environ.get(CACHE_ENV) or Path.home() / ".cache" / "pickbench" / "trunks")
 
 
-def describe(trunk) -> dict:
-    """What identifies a Trunk's module for load_or_build: its backbone, layer, precision and weights' fingerprint."""
-    return {"name": trunk.name, "layer": trunk.layer, "precision": trunk.precision, "fingerprint": trunk.fingerprint}
-
-
-def library_key(describe: dict, shape: tuple[int, ...], stride: tuple[int, ...], threads: int) -> str:
-    """What a library is valid for: the trunk (its description, weights' fingerprint included), the input's shape
-    and strides, the thread count, torch's version and the CPU (a library holds kernels for this CPU's
-    instruction set)."""
-    from pickbench.backbones import cpu
-
-    model, flags = cpu()
-    text = json.dumps({"trunk": describe, "shape": list(shape), "stride": list(stride), "threads": threads,
-                       "torch": torch.__version__, "cpu": model, "flags": sorted(flags)}, sort_keys=True)
+def library_key(identity: dict, shape: tuple[int, ...], stride: tuple[int, ...], threads: int) -> str:
+    """What a library is valid for: the trunk and CPU (Trunk.identity: backbone, layer, precision, weights'
+    fingerprint, the CPU's model and flags, since a library holds kernels for its instruction set), the input's
+    shape and strides, the thread count and torch's version."""
+    text = json.dumps({"trunk": identity, "shape": list(shape), "stride": list(stride), "threads": threads,
+                       "torch": torch.__version__}, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:24]
 
 
@@ -93,13 +82,12 @@ class Library:
         return self.runner.run([x])[0]
 
 
-def load_or_build(module: nn.Module, describe: dict, example: torch.Tensor, folder: Path | None = None
+def load_or_build(module: nn.Module, identity: dict, example: torch.Tensor, folder: Path | None = None
                   ) -> tuple[Library, bool]:
-    """The library of `module` (a trunk's, as `describe(trunk)` describes it: name, layer, precision, weights) for
-    `example`'s shape at this process's thread count: loaded from `folder` (default cache_dir()) if it is there,
-    else built and kept there. Returns it and whether it was built. A library that does not load (a damaged
-    file) is built again."""
-    key = library_key(describe, tuple(example.shape), example.stride(), torch.get_num_threads())
+    """The library of `module` (a trunk's, as Trunk.identity describes it) for `example`'s shape at this
+    process's thread count: loaded from `folder` (default cache_dir()) if it is there, else built and kept there.
+    Returns it and whether it was built. A library that does not load (a damaged file) is built again."""
+    key = library_key(identity, tuple(example.shape), example.stride(), torch.get_num_threads())
     path = (folder or cache_dir()) / f"{key}.so"
     if path.exists():
         try:
@@ -107,5 +95,5 @@ def load_or_build(module: nn.Module, describe: dict, example: torch.Tensor, fold
         except RuntimeError as error:
             print(f"trunk cache: {path} does not load ({str(error).splitlines()[0]}); building it again",
                   flush=True)
-    build(module, example, describe["precision"] == "bf16", path)
+    build(module, example, identity["precision"] == "bf16", path)
     return Library(path, example), True

@@ -12,6 +12,18 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 
+@pytest.fixture(scope="session", autouse=True)
+def trunk_cache_folder(tmp_path_factory) -> Path:
+    """Compiled trunks' libraries in the test session's own folder (inherited by the pipeline's processes), never
+    in the user's cache: every test builds what it runs."""
+    from pickbench.trunk_cache import CACHE_ENV
+
+    folder = tmp_path_factory.mktemp("trunks")
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv(CACHE_ENV, str(folder))
+        yield folder
+
+
 @pytest.fixture(scope="session")
 def root() -> Path:
     return ROOT
