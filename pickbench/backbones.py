@@ -8,6 +8,7 @@ nothing here can download, and every result says which weights it used.
 from __future__ import annotations
 
 import hashlib
+import importlib.metadata
 import platform
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,6 +26,9 @@ IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
 STRIDES = {"final": 32, "stride16": 16}
 PIXEL_BLOCK = 4  # the pixels control stacks 4 x 4 blocks of its downsampled image along channels
+# This file's code: a compiled library is valid only for the trunk code it was built from (the cuts below, the
+# pixels control, modules without weights, which the weights' fingerprint does not see).
+SOURCE_SHA256 = trunk_cache.source_sha256(__file__)
 
 
 def _resnet(model, layer):
@@ -201,7 +205,7 @@ class Trunk:
         # cache cannot keep a graph with frozen weights: README, "Where the time goes"); make bench and the tests
         # hold the library against it.
         self.compiled, self.on_disk = compile, on_disk
-        self._libraries: dict[tuple, trunk_cache.Library] = {}  # (input shape, threads) -> library
+        self._libraries: dict[tuple, trunk_cache.Library] = {}  # (input shape, strides, threads, folder) -> it
         if self.compiled and not on_disk:
             import torch._inductor.config as inductor
 
@@ -213,15 +217,17 @@ class Trunk:
 
     def identity(self) -> dict:
         """What a compiled library of this trunk is valid for besides its input: the backbone, layer, precision,
-        weights' fingerprint, and this CPU's model and flags (a library holds kernels for its instruction set)."""
+        weights' fingerprint, the code that made the module (this file, torchvision's version), and this CPU's
+        model and flags (a library holds kernels for its instruction set)."""
         model, flags = cpu()
         return {"name": self.name, "layer": self.layer, "precision": self.precision,
-                "fingerprint": self.fingerprint, "cpu": model, "flags": sorted(flags)}
+                "fingerprint": self.fingerprint, "code": SOURCE_SHA256,
+                "torchvision": importlib.metadata.version("torchvision"), "cpu": model, "flags": sorted(flags)}
 
     def library(self, x: torch.Tensor, folder: Path | None = None) -> "trunk_cache.Library":
         """The compiled library for inputs like `x` at this process's thread count, loaded (or built) from
         `folder` (default trunk_cache.cache_dir()) at its first use and kept in this trunk."""
-        key = (tuple(x.shape), torch.get_num_threads())
+        key = (tuple(x.shape), x.stride(), torch.get_num_threads(), folder)
         if key not in self._libraries:
             self._libraries[key], _ = trunk_cache.load_or_build(self.module, self.identity(), x, folder)
         return self._libraries[key]

@@ -14,6 +14,8 @@ Two things made a loaded library slower than torch.compile, and are undone here 
 """
 from __future__ import annotations
 
+import ast
+import functools
 import hashlib
 import json
 import os
@@ -27,17 +29,39 @@ from torch import nn
 CACHE_ENV = "PICKBENCH_TRUNK_CACHE"
 
 
+def source_sha256(path: str | Path) -> str:
+    """A short hash of a Python file's code, its comments and layout left out (its syntax tree): a library is
+    valid only for the code it was built from, and a comment's edit need not build every library again."""
+    return hashlib.sha256(ast.dump(ast.parse(Path(path).read_text())).encode()).hexdigest()[:16]
+
+
+# This file's code: how a library is built (inductor's settings) and loaded.
+SOURCE_SHA256 = source_sha256(__file__)
+
+
 def cache_dir() -> Path:
     """Where the libraries are kept: $PICKBENCH_TRUNK_CACHE, else ~/.cache/pickbench/trunks."""
     return Path(os.environ.get(CACHE_ENV) or Path.home() / ".cache" / "pickbench" / "trunks")
 
 
+@functools.cache
+def compiler() -> str:
+    """The C++ compiler inductor builds with, and its version: another compiler may give other bits."""
+    from torch._inductor import cpp_builder
+
+    name = cpp_builder.get_cpp_compiler()
+    return f"{name}: {cpp_builder.get_compiler_version_info(name)}"
+
+
 def library_key(identity: dict, shape: tuple[int, ...], stride: tuple[int, ...], threads: int) -> str:
     """What a library is valid for: the trunk and CPU (Trunk.identity: backbone, layer, precision, weights'
-    fingerprint, the CPU's model and flags, since a library holds kernels for its instruction set), the input's
-    shape and strides, the thread count and torch's version."""
+    fingerprint, the trunk's code, the CPU's model and flags, since a library holds kernels for its instruction
+    set), the input's shape and strides, the thread count, and how it was built: this file, torch's version and
+    the C++ compiler. Anything that could change a library's bits changes its key, so a stage's outputs never
+    depend on what the cache held."""
     text = json.dumps({"trunk": identity, "shape": list(shape), "stride": list(stride), "threads": threads,
-                       "torch": torch.__version__}, sort_keys=True)
+                       "builder": SOURCE_SHA256, "torch": torch.__version__, "compiler": compiler()},
+                      sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:24]
 
 

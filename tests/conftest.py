@@ -15,7 +15,7 @@ ROOT = Path(__file__).resolve().parents[1]
 @pytest.fixture(scope="session", autouse=True)
 def trunk_cache_folder(tmp_path_factory) -> Path:
     """Compiled trunks' libraries in the test session's own folder (inherited by the pipeline's processes), never
-    in the user's cache: every test builds what it runs."""
+    in the user's cache: no test sees a library built outside this session."""
     from pickbench.trunk_cache import CACHE_ENV
 
     folder = tmp_path_factory.mktemp("trunks")

@@ -3,23 +3,26 @@ rather than built again by later processes, is rebuilt when damaged, and refuses
 (conftest points the cache at the test session's own folder.)"""
 from __future__ import annotations
 
+import importlib.metadata
 import os
 import subprocess
 import sys
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 import torch
 
-from pickbench import trunk_cache
+from pickbench import backbones, trunk_cache
 from pickbench.backbones import Trunk
 
 NAME = "mnasnet1_0"  # the quickest trunk to compile (about 7 s, and 15 s to build its library here)
 
 
-def _trunk(precision: str, on_disk: bool = True) -> Trunk:
-    return Trunk(NAME, "random", "stride16", precision, 0, compile=True, batch=2, on_disk=on_disk)
+def _trunk(precision: str, on_disk: bool = True, name: str = NAME) -> Trunk:
+    weights = "auto" if name == "pixels" else "random"  # the control has no weights
+    return Trunk(name, weights, "stride16", precision, 0, compile=True, batch=2, on_disk=on_disk)
 
 
 def _images(count: int = 3) -> np.ndarray:
@@ -36,18 +39,20 @@ def _file(folder) -> tuple[str, int, int]:
     return path.name, path.stat().st_ino, path.stat().st_mtime_ns
 
 
-@pytest.mark.parametrize("precision", ["fp32", "bf16"])
-def test_a_compiled_trunk_runs_a_library_with_torch_compile_s_maps_bit_for_bit(tmp_path, monkeypatch, precision):
+@pytest.mark.parametrize("name, precision", [(NAME, "fp32"), (NAME, "bf16"), ("pixels", "fp32")])
+def test_a_compiled_trunk_runs_a_library_with_torch_compile_s_maps_bit_for_bit(tmp_path, monkeypatch, name,
+                                                                              precision):
     monkeypatch.setenv(trunk_cache.CACHE_ENV, str(tmp_path))
-    trunk, images = _trunk(precision), _images()
+    trunk, images = _trunk(precision, name=name), _images()
     maps = trunk(images)  # 3 images: a full pass and a padded one
-    compiled = _trunk(precision, on_disk=False)(images)
+    compiled = _trunk(precision, on_disk=False, name=name)(images)
     assert maps.dtype == torch.float32 and maps.shape == compiled.shape
     assert torch.equal(maps, compiled)
     assert [p.suffix for p in tmp_path.iterdir()] == [".so"]  # one input shape, one library
     # The weights it runs on sit 64-byte aligned, as torch.compile's do (the runtime's own copy: 16 bytes only).
     constants = trunk.library(trunk.preprocess(images[:2])).runner.extract_constants_map(False).values()
-    assert constants and all(_pointer(c) % 64 == 0 for c in constants)
+    assert all(_pointer(c) % 64 == 0 for c in constants)
+    assert constants or name == "pixels"  # the control has no weights
 
 
 LATER_PROCESS = """
@@ -137,11 +142,20 @@ def test_guide_pick_s_evaluation_builds_its_workers_library_before_starting_them
     assert _file(tmp_path) == kept
 
 
-def test_a_library_is_kept_per_trunk_cpu_input_threads_and_torch(monkeypatch):
+def test_a_library_is_kept_per_trunk_its_code_cpu_input_threads_and_build(monkeypatch, tmp_path):
     trunk = Trunk(NAME, "random", "stride16", "fp32", 0, compile=True, batch=2)
     identity = trunk.identity()
     assert identity == {"name": NAME, "layer": "stride16", "precision": "fp32", "fingerprint": trunk.fingerprint,
+                        "code": backbones.SOURCE_SHA256, "torchvision": importlib.metadata.version("torchvision"),
                         "cpu": identity["cpu"], "flags": identity["flags"]}
+    # The trunk's code is backbones.py's (the weights' fingerprint misses modules without weights); a comment is not.
+    source = Path(backbones.__file__).read_text()
+    assert backbones.SOURCE_SHA256 == trunk_cache.source_sha256(backbones.__file__)
+    edited = {"comment": source + "\n# a comment\n", "code": source + "\nPIXEL_BLOCK = 2\n"}
+    for change, text in edited.items():
+        path = tmp_path / f"{change}.py"
+        path.write_text(text)
+        assert (trunk_cache.source_sha256(path) == backbones.SOURCE_SHA256) == (change == "comment")
     monkeypatch.setattr("pickbench.backbones.cpu", lambda: ("another CPU", {"avx2"}))
     assert (trunk.identity()["cpu"], trunk.identity()["flags"]) == ("another CPU", ["avx2"])
     monkeypatch.undo()
@@ -153,9 +167,13 @@ def test_a_library_is_kept_per_trunk_cpu_input_threads_and_torch(monkeypatch):
     others += [trunk_cache.library_key(identity, (4, 3, 64, 64), x.stride(), 1),
                trunk_cache.library_key(identity, tuple(x.shape), x.contiguous().stride(), 1),
                trunk_cache.library_key(identity, tuple(x.shape), x.stride(), 2)]
-    monkeypatch.setattr(torch, "__version__", "0.0.0")
-    others.append(trunk_cache.library_key(identity, tuple(x.shape), x.stride(), 1))
+    for module, field in ((torch, "__version__"), (trunk_cache, "SOURCE_SHA256"), (trunk_cache, "compiler")):
+        with monkeypatch.context() as patch:
+            patch.setattr(module, field, (lambda: "other") if field == "compiler" else "other")
+            others.append(trunk_cache.library_key(identity, tuple(x.shape), x.stride(), 1))
     assert len({key, *others}) == len(others) + 1
+    name, version = trunk_cache.compiler().split(": ", 1)
+    assert name and version  # the compiler inductor found, with its version
 
 
 def test_the_cache_folder_is_the_environment_s_or_the_user_s(monkeypatch, tmp_path):
