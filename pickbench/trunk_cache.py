@@ -20,6 +20,7 @@ import hashlib
 import json
 import os
 import tempfile
+import time
 import zipfile
 from pathlib import Path
 
@@ -27,6 +28,9 @@ import torch
 from torch import nn
 
 CACHE_ENV = "PICKBENCH_TRUNK_CACHE"
+# A library neither built nor loaded for this long is removed when another is built: every change of a trunk,
+# its code, torch or the compiler makes new ones, and the cache would otherwise only grow.
+UNUSED_DAYS = 30
 
 
 def source_sha256(path: str | Path) -> str:
@@ -115,9 +119,41 @@ def load_or_build(module: nn.Module, identity: dict, example: torch.Tensor, fold
     path = (folder or cache_dir()) / f"{key}.so"
     if path.exists():
         try:
-            return Library(path, example), False
+            library = Library(path, example)
         except RuntimeError as error:
             print(f"trunk cache: {path} does not load ({str(error).splitlines()[0]}); building it again",
                   flush=True)
+        else:
+            _mark_used(path)
+            return library, False
     build(module, example, identity["precision"] == "bf16", path)
+    prune(path.parent, keep=path)
     return Library(path, example), True
+
+
+def _mark_used(path: Path) -> None:
+    """A library's modification time is the cache's record of its last use: a load refreshes it."""
+    try:
+        os.utime(path)
+    except OSError:  # a cache someone else owns, read-only here: it still serves, it is only never pruned
+        pass
+
+
+def prune(folder: Path, keep: Path, days: float = UNUSED_DAYS) -> list[Path]:
+    """Remove the libraries in `folder` neither built nor loaded for `days` (by their modification time), but
+    `keep`; returns those removed. Another process removing the same file at once is no error."""
+    cutoff, removed, freed = time.time() - days * 86400, [], 0
+    for path in sorted(folder.glob("*.so")):
+        try:
+            stat = path.stat()
+            if path == keep or stat.st_mtime >= cutoff:
+                continue
+            path.unlink()
+        except FileNotFoundError:
+            continue
+        removed.append(path)
+        freed += stat.st_size
+    if removed:
+        print(f"trunk cache: removed {len(removed)} libraries unused for {days:g} days from {folder} "
+              f"({freed / 2**20:.0f} MB)", flush=True)
+    return removed

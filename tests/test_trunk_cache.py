@@ -7,6 +7,7 @@ import importlib.metadata
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -33,10 +34,11 @@ def _pointer(tensor: torch.Tensor) -> int:
     return torch.ops.mkldnn.data_ptr(tensor) if tensor.is_mkldnn else tensor.data_ptr()
 
 
-def _file(folder) -> tuple[str, int, int]:
-    """The one library in `folder`: its name, inode and modification time (a rebuild renames a new file in)."""
+def _file(folder) -> tuple[str, int]:
+    """The one library in `folder`: its name and inode (a rebuild renames a new file in; a load only refreshes
+    its modification time)."""
     [path] = folder.iterdir()
-    return path.name, path.stat().st_ino, path.stat().st_mtime_ns
+    return path.name, path.stat().st_ino
 
 
 @pytest.mark.parametrize("name, precision", [(NAME, "fp32"), (NAME, "bf16"), ("pixels", "fp32")])
@@ -140,6 +142,25 @@ def test_guide_pick_s_evaluation_builds_its_workers_library_before_starting_them
     eager = PolicySpec(NAME, "random", SimpleNamespace(**{**vars(features), "compile": False}), 0, None, None)
     eager.prepare(64)
     assert _file(tmp_path) == kept
+
+
+def test_libraries_unused_for_a_month_are_removed_when_another_is_built_and_a_load_counts_as_use(tmp_path):
+    day = 86400
+    ages = {"old": trunk_cache.UNUSED_DAYS + 1, "recent": trunk_cache.UNUSED_DAYS - 1}
+    for name, age in ages.items():
+        (tmp_path / f"{name}.so").write_bytes(b"a library of another trunk")
+        os.utime(tmp_path / f"{name}.so", (time.time() - age * day,) * 2)
+    (tmp_path / "notes.txt").write_text("not a library")
+    os.utime(tmp_path / "notes.txt", (time.time() - 99 * day,) * 2)
+    trunk = _trunk("fp32", name="pixels")  # the quickest to build
+    example = trunk.preprocess(_images(2))
+    built = trunk.library(example, tmp_path).path
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([built.name, "recent.so", "notes.txt"])
+    # Loaded a month and more after it was built, the library counts as used again and is kept.
+    os.utime(built, (time.time() - 40 * day,) * 2)
+    assert _trunk("fp32", name="pixels").library(example, tmp_path).path == built
+    assert time.time() - built.stat().st_mtime < day
+    assert trunk_cache.prune(tmp_path, keep=tmp_path / "none.so") == []  # nothing left that old
 
 
 def test_a_library_is_kept_per_trunk_its_code_cpu_input_threads_and_build(monkeypatch, tmp_path):
