@@ -61,8 +61,9 @@ def library_key(identity: dict, shape: tuple[int, ...], stride: tuple[int, ...],
     """What a library is valid for: the trunk and CPU (Trunk.identity: backbone, layer, precision, weights'
     fingerprint, the trunk's code, the CPU's model and flags, since a library holds kernels for its instruction
     set), the input's shape and strides, the thread count, and how it was built: this file, torch's version and
-    the C++ compiler. Anything that could change a library's bits changes its key, so a stage's outputs never
-    depend on what the cache held."""
+    the C++ compiler. What in the code or the installed packages could change a library's bits changes its key
+    (environment variables that steer inductor or oneDNN are not read), so a stage's outputs do not depend on
+    what the cache held."""
     text = json.dumps({"trunk": identity, "shape": list(shape), "stride": list(stride), "threads": threads,
                        "builder": SOURCE_SHA256, "torch": torch.__version__, "compiler": compiler()},
                       sort_keys=True)
