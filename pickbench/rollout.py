@@ -17,7 +17,7 @@ import torch
 from tqdm import tqdm
 
 from pickbench import seeding, stats, strips
-from pickbench.backbones import Trunk, features_trunk
+from pickbench.backbones import Trunk, features_trunk, trunk_recipe
 from pickbench.config import Features
 from pickbench.features import PairEncoder
 from pickbench.policy import PICK_HEADS, GuidePickPolicy
@@ -52,10 +52,12 @@ class PolicySpec:
     def prepare(self, image_size: int) -> None:
         """Build the workers' compiled trunk library here, at their one thread, before they start (each finds it
         in the cache folder and loads it in milliseconds; without this every worker would build the same one at
-        once). Where the cache has it already, this only loads it; an eager trunk has none."""
-        trunk = self.trunk()
-        if not trunk.compiled:
+        once). Where the cache has it already, this only loads it; an eager trunk has none (answered before the
+        trunk's model is built)."""
+        if not trunk_recipe(self.backbone, self.features.precision, self.features.trunk_batch,
+                            self.features.compile)[1]:
             return
+        trunk = self.trunk()
         threads = torch.get_num_threads()
         torch.set_num_threads(1)
         try:

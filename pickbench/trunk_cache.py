@@ -57,16 +57,30 @@ def compiler() -> str:
     return f"{name}: {cpp_builder.get_compiler_version_info(name)}"
 
 
+# Environment variables torch.compile would follow in every process and a kept library followed once, when it was
+# built: inductor's settings (TORCHINDUCTOR_*, TORCH_COMPILE_*), the vector instruction set inductor and ATen
+# pick (ATEN_CPU_CAPABILITY), and oneDNN's (ONEDNN_*, DNNL_*: the instruction set it prepacks weights for).
+STEERING_PREFIXES = ("TORCHINDUCTOR_", "TORCH_COMPILE_", "ATEN_CPU_CAPABILITY", "ONEDNN_", "DNNL_")
+# ...but for those that only log or say where inductor keeps its own cache: they change no bit.
+NOT_STEERING = ("VERBOSE", "CACHE_DIR")
+
+
+def steering_environment() -> dict[str, str]:
+    """This process's environment variables that could change what a library holds (STEERING_PREFIXES)."""
+    return {name: value for name, value in sorted(os.environ.items())
+            if name.startswith(STEERING_PREFIXES) and not any(word in name for word in NOT_STEERING)}
+
+
 def library_key(identity: dict, shape: tuple[int, ...], stride: tuple[int, ...], threads: int) -> str:
     """What a library is valid for: the trunk and CPU (Trunk.identity: backbone, layer, precision, weights'
     fingerprint, the trunk's code, the CPU's model and flags, since a library holds kernels for its instruction
-    set), the input's shape and strides, the thread count, and how it was built: this file, torch's version and
-    the C++ compiler. What in the code or the installed packages could change a library's bits changes its key
-    (environment variables that steer inductor or oneDNN are not read), so a stage's outputs do not depend on
-    what the cache held."""
+    set), the input's shape and strides, the thread count, and how it was built: this file, torch's version,
+    the C++ compiler and the environment variables that steer inductor or oneDNN (steering_environment). What
+    in the code, the installed packages or the environment could change a library's bits changes its key, so a
+    stage's outputs do not depend on what the cache held."""
     text = json.dumps({"trunk": identity, "shape": list(shape), "stride": list(stride), "threads": threads,
-                       "builder": SOURCE_SHA256, "torch": torch.__version__, "compiler": compiler()},
-                      sort_keys=True)
+                       "builder": SOURCE_SHA256, "torch": torch.__version__, "compiler": compiler(),
+                       "environment": steering_environment()}, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:24]
 
 

@@ -58,22 +58,36 @@ def test_a_compiled_trunk_runs_a_library_with_torch_compile_s_maps_bit_for_bit(t
 
 
 LATER_PROCESS = """
-import sys
+import os, sys, time
+from pathlib import Path
 import numpy as np
+from pickbench import trunk_cache
 from pickbench.backbones import Trunk
 trunk = Trunk("{name}", "random", "stride16", "fp32", 0, compile=True, batch=2)
 images = np.random.default_rng(0).integers(0, 256, (3, 64, 64, 3), np.uint8)
+if len(sys.argv) > 2:  # a meeting folder and a count: build only once that many processes have found it missing
+    meeting, count, build = Path(sys.argv[2]), int(sys.argv[3]), trunk_cache.build
+    def meet_then_build(*args):
+        (meeting / str(os.getpid())).touch()
+        deadline = time.monotonic() + 300
+        while len(list(meeting.iterdir())) < count:
+            assert time.monotonic() < deadline, "the other process never came to build"
+            time.sleep(0.05)
+        print("building", flush=True)
+        build(*args)
+    trunk_cache.build = meet_then_build
 np.save(sys.argv[1], trunk(images).numpy())
 """
 
 
-def _later_process(tmp_path, folder, out: str) -> subprocess.Popen:
+def _later_process(tmp_path, folder, out: str, meeting: tuple[Path, int] | None = None) -> subprocess.Popen:
     """A process running the same compiled trunk as a stage does, with the cache at `folder`, at this process's
-    thread count (the library's)."""
+    thread count (the library's); with `meeting` (a folder, a count), its build waits for that many processes'."""
     script = tmp_path / "later.py"
     script.write_text(LATER_PROCESS.format(name=NAME))
     env = {**os.environ, trunk_cache.CACHE_ENV: str(folder), "OMP_NUM_THREADS": str(torch.get_num_threads())}
-    return subprocess.Popen([sys.executable, str(script), str(tmp_path / out)], stdout=subprocess.PIPE,
+    meet = [str(meeting[0]), str(meeting[1])] if meeting else []
+    return subprocess.Popen([sys.executable, str(script), str(tmp_path / out), *meet], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env=env)
 
 
@@ -110,11 +124,14 @@ def test_two_processes_building_the_same_library_at_once_both_run_it_whole(tmp_p
     # As two evaluate workers would, each at its first call: both build, each renames its own whole file into
     # place, and both run it.
     compiled = _trunk("fp32", on_disk=False)(_images())
-    folder = tmp_path / "trunks"
-    runs = [_later_process(tmp_path, folder, f"maps-{i}.npy") for i in range(2)]
+    folder, meeting = tmp_path / "trunks", tmp_path / "meeting"
+    meeting.mkdir()
+    # Each starts its build only once both have found the library missing, so the two builds overlap.
+    runs = [_later_process(tmp_path, folder, f"maps-{i}.npy", (meeting, 2)) for i in range(2)]
     for run in runs:
-        _, err = run.communicate(timeout=600)
+        out, err = run.communicate(timeout=600)
         assert run.returncode == 0, err
+        assert "building" in out
     for i in range(2):
         assert np.array_equal(np.load(tmp_path / f"maps-{i}.npy"), compiled.numpy())
     assert [p.suffix for p in folder.iterdir()] == [".so"]  # one library, no temporary left
@@ -142,6 +159,10 @@ def test_guide_pick_s_evaluation_builds_its_workers_library_before_starting_them
     eager = PolicySpec(NAME, "random", SimpleNamespace(**{**vars(features), "compile": False}), 0, None, None)
     eager.prepare(64)
     assert _file(tmp_path) == kept
+    # Nor do the VGGs in fp32, eager whatever features.compile says: known before their model is built.
+    monkeypatch.setattr(PolicySpec, "trunk", lambda self: pytest.fail(f"built {self.backbone}'s trunk to prepare"))
+    PolicySpec("vgg16", "random", features, 0, None, None).prepare(64)
+    assert _file(tmp_path) == kept
 
 
 def test_libraries_unused_for_a_month_are_removed_when_another_is_built_and_a_load_counts_as_use(tmp_path):
@@ -163,7 +184,7 @@ def test_libraries_unused_for_a_month_are_removed_when_another_is_built_and_a_lo
     assert trunk_cache.prune(tmp_path, keep=tmp_path / "none.so") == []  # nothing left that old
 
 
-def test_a_library_is_kept_per_trunk_its_code_cpu_input_threads_and_build(monkeypatch, tmp_path):
+def test_a_library_is_kept_per_trunk_its_code_cpu_input_threads_build_and_environment(monkeypatch, tmp_path):
     trunk = Trunk(NAME, "random", "stride16", "fp32", 0, compile=True, batch=2)
     identity = trunk.identity()
     assert identity == {"name": NAME, "layer": "stride16", "precision": "fp32", "fingerprint": trunk.fingerprint,
@@ -192,7 +213,16 @@ def test_a_library_is_kept_per_trunk_its_code_cpu_input_threads_and_build(monkey
         with monkeypatch.context() as patch:
             patch.setattr(module, field, (lambda: "other") if field == "compiler" else "other")
             others.append(trunk_cache.library_key(identity, tuple(x.shape), x.stride(), 1))
+    for variable in ("TORCHINDUCTOR_MAX_AUTOTUNE", "ATEN_CPU_CAPABILITY", "ONEDNN_MAX_CPU_ISA"):
+        with monkeypatch.context() as patch:
+            patch.setenv(variable, "other")
+            others.append(trunk_cache.library_key(identity, tuple(x.shape), x.stride(), 1))
     assert len({key, *others}) == len(others) + 1
+    # Logging and inductor's own cache folder change no bit, so they keep the library.
+    for variable in ("ONEDNN_VERBOSE", "TORCHINDUCTOR_CACHE_DIR", "PICKBENCH_UNRELATED"):
+        with monkeypatch.context() as patch:
+            patch.setenv(variable, "1")
+            assert trunk_cache.library_key(identity, tuple(x.shape), x.stride(), 1) == key, variable
     name, version = trunk_cache.compiler().split(": ", 1)
     assert name and version  # the compiler inductor found, with its version
 
