@@ -202,7 +202,7 @@ class Trunk:
         # Compiled, a trunk runs one input shape (batches are padded to it): as a library kept on disk
         # (trunk_cache: built once, then loaded by every process in milliseconds, the same maps bit for bit), or
         # with on_disk=False through torch.compile, which compiles again in every process (inductor's on-disk
-        # cache cannot keep a graph with frozen weights: README, "Where the time goes"); make bench and the tests
+        # cache cannot keep a graph with frozen weights: docs/speed.md, "Compiling the trunks"); make bench and the tests
         # hold the library against it.
         self.compiled, self.on_disk = compile, on_disk
         self._libraries: dict[tuple, trunk_cache.Library] = {}  # (input shape, strides, threads, folder) -> it

@@ -1,9 +1,11 @@
 """Compiled trunks kept on disk: an AOTInductor shared library of a trunk's frozen module, built once for one
 input shape, precision and thread count and loaded by every later process in milliseconds, where torch.compile
-with frozen weights compiles again in every process (inductor's own cache cannot keep a frozen graph: README,
-"Where the time goes"). Trunk runs its compiled passes through it; its maps are torch.compile's bit for bit.
+with frozen weights compiles again in every process (inductor's own cache cannot keep a frozen graph:
+docs/speed.md, "Compiling the trunks"). Trunk runs its compiled passes through it; its maps are torch.compile's
+bit for bit.
 
-Two things made a loaded library slower than torch.compile, and are undone here (README, "Where the time goes"):
+Two things made a loaded library slower than torch.compile, and are undone here (docs/speed.md, "Compiling the
+trunks"):
 - It is built in a process running the thread count it will run with: oneDNN prepacks each convolution's
   weights in a blocking that depends on it, and a library built on 2 threads reordered vgg16's weights on every
   call on one (0.64x torch.compile on the AVX2 EPYC; built on one: 1.01x).
@@ -34,9 +36,17 @@ UNUSED_DAYS = 30
 
 
 def source_sha256(path: str | Path) -> str:
-    """A short hash of a Python file's code, its comments and layout left out (its syntax tree): a library is
-    valid only for the code it was built from, and a comment's edit need not build every library again."""
-    return hashlib.sha256(ast.dump(ast.parse(Path(path).read_text())).encode()).hexdigest()[:16]
+    """A short hash of a Python file's code, its comments, docstrings and layout left out (its syntax tree,
+    without the docstrings): a library is valid only for the code it was built from, and an edit of the words
+    about it need not build every library again."""
+    tree = ast.parse(Path(path).read_text())
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if (isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and body
+                and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant)
+                and isinstance(body[0].value.value, str)):
+            node.body = body[1:] or [ast.Pass()]
+    return hashlib.sha256(ast.dump(tree).encode()).hexdigest()[:16]
 
 
 # This file's code: how a library is built (inductor's settings) and loaded.

@@ -190,14 +190,19 @@ def test_a_library_is_kept_per_trunk_its_code_cpu_input_threads_build_and_enviro
     assert identity == {"name": NAME, "layer": "stride16", "precision": "fp32", "fingerprint": trunk.fingerprint,
                         "code": backbones.SOURCE_SHA256, "torchvision": importlib.metadata.version("torchvision"),
                         "cpu": identity["cpu"], "flags": identity["flags"]}
-    # The trunk's code is backbones.py's (the weights' fingerprint misses modules without weights); a comment is not.
+    # The trunk's code is backbones.py's (the weights' fingerprint misses modules without weights); its
+    # comments and docstrings are not.
     source = Path(backbones.__file__).read_text()
     assert backbones.SOURCE_SHA256 == trunk_cache.source_sha256(backbones.__file__)
-    edited = {"comment": source + "\n# a comment\n", "code": source + "\nPIXEL_BLOCK = 2\n"}
+    docstring = '"""' + "The seven pretrained CNN backbones"
+    assert source.count(docstring) == 1
+    edited = {"comment": source + "\n# a comment\n", "docstring": source.replace(docstring, docstring + " (edited)"),
+              "code": source + "\nPIXEL_BLOCK = 2\n", "a string statement": source + '\n"""not a docstring"""\n'}
     for change, text in edited.items():
         path = tmp_path / f"{change}.py"
         path.write_text(text)
-        assert (trunk_cache.source_sha256(path) == backbones.SOURCE_SHA256) == (change == "comment")
+        assert (trunk_cache.source_sha256(path) == backbones.SOURCE_SHA256) == (change in ("comment", "docstring")), \
+            change
     monkeypatch.setattr("pickbench.backbones.cpu", lambda: ("another CPU", {"avx2"}))
     assert (trunk.identity()["cpu"], trunk.identity()["flags"]) == ("another CPU", ["avx2"])
     monkeypatch.undo()
