@@ -1,5 +1,6 @@
-"""`make bench`: speed figures of this machine, into reports/bench.json under this machine's class, and the
-tables of every class recorded there into reports/bench.md.
+"""`make bench`: speed figures of this machine, into reports/bench.json under this machine's class, the
+tables of every class recorded there into reports/bench.md, and each class's last run against issue 6's goals
+into the README's Speed section (goals_table).
 
 The best recipe differs between CPUs (AMX, AVX-512 BF16, plain AVX2), so reports/bench.json keeps the last run
 of each machine class (machine_class) side by side; a run replaces only its own class's entry. Everything in
@@ -43,7 +44,9 @@ one entry is measured in one run on one machine, because speeds are only compare
 - `pipeline`: the floor the last `dvc repro`'s work (the image counts in reports/metrics) would take at this
   run's rates, and that repro's stage times against it (see pipeline_floor). The stage times only where this
   checkout holds every output dvc.lock records (lock_outputs_missing), since the committed metrics may come
-  from another machine; elsewhere only the floor, which needs nothing but the counts.
+  from another machine; elsewhere only the floor, which needs nothing but the counts. Among the stage times,
+  `cobot_train_seconds`: each cobot_grasp train stage's (a backbone's training session, its head variants
+  side by side).
 
 Every rate is the median of `--repeats` timed runs after untimed warm-up runs (which also compile; see
 warm_up), with the spread [slowest, fastest] under `<key>_spread`; the features' ratios likewise.
@@ -56,6 +59,7 @@ import argparse
 import cProfile
 import os
 import statistics
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -105,7 +109,15 @@ METRICS = "reports/metrics"
 MODELS = "data/models"
 LOCK = "dvc.lock"
 # The pipeline figures that come from the last repro's own stage times, not from this run's rates.
-REPRO_KEYS = ("paper_repro_minutes", "stage_minutes", "head_change_minutes", "missing")
+REPRO_KEYS = ("paper_repro_minutes", "stage_minutes", "head_change_minutes", "cobot_train_seconds", "missing")
+README = "README.md"
+# The README's lines between these two are goals_table's, rewritten by every run.
+README_MARKS = ("<!-- make bench writes this table from reports/bench.json: do not edit it by hand -->",
+                "<!-- end of make bench's table -->")
+# Issue 6's goals (a figure at least this, or, for times, at most this), which goals_table holds each class against.
+DENSE_TRUNKS = ("resnet50", "resnext50_32x4d", "vgg16", "vgg19")
+GOALS = {"ratio_vs_best_anchor": 1.0, "efficiency": 0.85, "amx_resnet50_speedup": 15.0, "pool_speedup": 1.8,
+         "amx_repro_minutes": 30.0, "floor_ratio": 1.3, "head_change_minutes": 2.0, "cobot_train_seconds": 60.0}
 
 
 # ---- timing ------------------------------------------------------------------------------------------------
@@ -673,6 +685,7 @@ def pipeline_floor(metrics_dir, image_rates: dict, guide_pick_images_per_second:
     stage_minutes = the same sum by stage and task ({stage: {task: minutes}}): where the time goes.
     head_change_minutes = per train section (guide_pick; cobot_grasp, read by both cobot variants), the same sum over
     the train and evaluate files of the tasks that read it: what a head-only change reruns.
+    cobot_train_seconds = {task-backbone: seconds} of the cobot_grasp family's train files.
 
     floor_minutes = (features + renders) / 60, where
       features = sum over features/<task>-<backbone>.json of samples * 2 images / images_per_second of that
@@ -720,7 +733,10 @@ def pipeline_floor(metrics_dir, image_rates: dict, guide_pick_images_per_second:
                                for name, m in stages[stage].items()
                                if config.FAMILY.get(name.split("-", 1)[0]) == family) / 60
                    for family in dict.fromkeys(config.FAMILY.values())}
+    cobot_train = {name: float(m["seconds"]) for name, m in stages["train"].items()
+                   if config.FAMILY.get(name.split("-", 1)[0]) == "cobot_grasp" and "seconds" in m}
     return {"paper_repro_minutes": seconds / 60, "stage_minutes": by_stage, "head_change_minutes": head_change,
+            "cobot_train_seconds": cobot_train,
             "floor_minutes": (features_s + renders_s) / 60,
             "floor_features_minutes": features_s / 60, "floor_render_minutes": renders_s / 60,
             "features_images": sum(2 * m["samples"] for m in stages["features"].values()),
@@ -859,6 +875,9 @@ def _table(out: dict) -> str:
         if "head_change_minutes" in p:
             rows.append("head-only change reruns: " + ", ".join(f"train.{k} {v:.1f} min"
                                                               for k, v in p["head_change_minutes"].items()))
+        if p.get("cobot_train_seconds"):
+            rows.append(f"cobot_grasp training: {_range(p['cobot_train_seconds'], ' s', 0, 'highest')} a backbone "
+                        f"(its head variants side by side)")
     return "\n".join(rows)
 
 
@@ -872,6 +891,10 @@ def main(argv: list[str] | None = None) -> dict:
         config.check_backbone(name)
     if args.repeats < 1:
         parser.error("--repeats must be at least 1")
+    try:  # where the run's table goes: checked before half an hour of timing, not after
+        _readme_parts(README)
+    except DataError as error:
+        sys.exit(f"error: {error}")
     # Each pipeline process compiles its trunk for one batch size (the trunk batch for features, 2 for
     # guide_pick's evaluate); without this, the second size would compile a dynamic-shape graph the pipeline
     # never runs.
@@ -964,8 +987,9 @@ def _run(names: list[str], repeats: int) -> dict:
             out["pipeline_note"] = note
     runs = record(OUT, out)
     store.atomic_write_bytes(TABLES, tables(runs).encode())
+    write_goals_table(README, runs)
     print(_table(out))
-    print(f"{OUT} ({out['machine']['class']}) and {TABLES} written")
+    print(f"{OUT} ({out['machine']['class']}), {TABLES} and the table in {README}'s Speed section written")
     return out
 
 
@@ -1011,6 +1035,98 @@ def tables(runs: dict) -> str:
             lines += [f"pipeline: {run['pipeline_note']}.", ""]
         lines += [f"Note: {note}" for note in run.get("notes", [])] + ([""] if run.get("notes") else [])
     return "\n".join(lines + [LEGEND, ""])
+
+
+def _verdict(value: float, goal: float, at_most: bool = False) -> str:
+    return "met" if (value <= goal if at_most else value >= goal) else "not met"
+
+
+def _range(values: dict, unit: str, digits: int, named: str) -> str:
+    """'low-high<unit> (<named> <its key>)', named 'lowest' or 'highest'."""
+    low, high = min(values, key=values.get), max(values, key=values.get)
+    return (f"{values[low]:.{digits}f}-{values[high]:.{digits}f}{unit} "
+            f"({named} {low if named == 'lowest' else high})")
+
+
+def goals_table(runs: dict) -> str:
+    """The README's table: each machine class's last run (reports/bench.json) against issue 6's goals (GOALS),
+    every cell from that run's entry; "-" where the entry lacks the figure (a run from before the bench
+    recorded it, or the last repro's stage times where they are another machine's: pipeline_entry)."""
+    def cells(run: dict) -> list[str]:
+        m, f, p = run["machine"], run["features"], run.get("pipeline", {})
+        amx = m["class"] == "amx"
+        swing = "; ".join(f"{high / low:.2f}x ({key.split('_')[0]})"
+                          + (f", past {SWING_NOTE}x" if high / low > SWING_NOTE else "")
+                          for key, (low, high) in run.get("swing", {}).items()) or "-"
+        ratios = {n: e["ratio_vs_best_anchor"] for n, e in f.items()}
+        ratio = (f"{_verdict(min(ratios.values()), GOALS['ratio_vs_best_anchor'])}: "
+                 f"{_range(ratios, 'x', 2, 'lowest')}")
+        dense = {n: f[n]["efficiency"] for n in DENSE_TRUNKS if n in f}
+        efficiency = (f"{_verdict(min(dense.values()), GOALS['efficiency'])}: "
+                      + ", ".join(f"{n} {v:.1%}" for n, v in dense.items())) if dense else "-"
+        speedup = f["resnet50"]["speedup_vs_fp32_eager"] if "resnet50" in f else None
+        resnet = ("-" if speedup is None else
+                  f"{_verdict(speedup, GOALS['amx_resnet50_speedup'])}: {speedup:.1f}x" if amx else
+                  f"{speedup:.1f}x (not a goal on this class)")
+        pools = {"render guide_pick": run["render"]["guide_pick"]["pool_speedup"],
+                 "render cobot_grasp": run["render"]["cobot_grasp"]["pool_speedup"]}
+        if "guide_pick_pool" in run["rollout"]:
+            g = run["rollout"]["guide_pick_pool"]
+            pools[f"guide_pick evaluate ({g['trials']} trials)"] = g["pool_speedup"]
+        pool = (f"{_verdict(min(pools.values()), GOALS['pool_speedup'])}: "
+                + ", ".join(f"{k} {v:.2f}x" for k, v in pools.items()))
+        floor = f"floor {p['floor_minutes']:.1f} min" if "floor_minutes" in p else "no floor"
+        if "paper_repro_minutes" in p:
+            minutes = p["paper_repro_minutes"]
+            repro = (f"{_verdict(minutes, GOALS['amx_repro_minutes'], True)}: {minutes:.1f} min" if amx else
+                     f"{minutes:.1f} min (not a goal on this class)")
+            to_floor = (f"{_verdict(minutes / p['floor_minutes'], GOALS['floor_ratio'], True)}: "
+                        f"{minutes / p['floor_minutes']:.2f}x ({floor})")
+        else:
+            repro, to_floor = "-", f"- ({floor})"
+        heads = p.get("head_change_minutes")
+        head = (f"{_verdict(max(heads.values()), GOALS['head_change_minutes'], True)}: "
+                + ", ".join(f"train.{k} {v:.1f} min" for k, v in heads.items())) if heads else "-"
+        cobot = p.get("cobot_train_seconds")
+        train = (f"{_verdict(max(cobot.values()), GOALS['cobot_train_seconds'], True)}: "
+                 f"{_range(cobot, ' s', 0, 'highest')}") if cobot else "-"
+        return [f"{m['cpu']}, {run.get('date', 'undated')}", swing, ratio, efficiency, resnet, pool, repro,
+                to_floor, head, train]
+
+    goals = ["machine, date",
+             f"the matmul peak's swing over the trunks' rounds (past {SWING_NOTE}x, a figure near its goal cannot "
+             f"be called from the run)",
+             f"every trunk's `ratio_vs_best_anchor` at least {GOALS['ratio_vs_best_anchor']}",
+             f"`efficiency` of {', '.join(DENSE_TRUNKS)} at least {GOALS['efficiency']}",
+             f"resnet50's `speedup_vs_fp32_eager` at least {GOALS['amx_resnet50_speedup']:.0f}x (AMX)",
+             f"every pool's `pool_speedup` at least {GOALS['pool_speedup']}x",
+             f"`paper_repro_minutes` at most {GOALS['amx_repro_minutes']:.0f} (AMX)",
+             f"`paper_repro_minutes` at most {GOALS['floor_ratio']}x `floor_minutes`",
+             f"`head_change_minutes` at most {GOALS['head_change_minutes']:.0f}",
+             f"`cobot_train_seconds` at most {GOALS['cobot_train_seconds']:.0f} a backbone"]
+    names = sorted(runs)
+    columns = [cells(runs[name]) for name in names]
+    lines = ["| goal | " + " | ".join(f"`{name}`" for name in names) + " |", "|---" * (len(names) + 1) + "|"]
+    lines += ["| " + " | ".join([goal, *(column[i] for column in columns)]) + " |" for i, goal in enumerate(goals)]
+    return "\n".join(lines)
+
+
+def _readme_parts(readme) -> tuple[str, str]:
+    """The README's text before and after make bench's table (README_MARKS included)."""
+    path = Path(readme)
+    text = path.read_text() if path.exists() else ""
+    start, end = README_MARKS
+    if text.count(start) != 1 or text.count(end) != 1 or text.index(start) > text.index(end):
+        raise DataError(f"{path} lacks the lines that mark make bench's table ({start} ... {end}) once each, in "
+                        f"that order; put them back in its Speed section (git log -p {path} shows them)")
+    before, rest = text.split(start)
+    return before + start + "\n", "\n" + end + rest.split(end)[1]
+
+
+def write_goals_table(readme, runs: dict) -> None:
+    """Put goals_table(runs) between the README's README_MARKS (atomically), replacing what was there."""
+    before, after = _readme_parts(readme)
+    store.atomic_write_bytes(readme, (before + goals_table(runs) + after).encode())
 
 
 if __name__ == "__main__":

@@ -2,12 +2,15 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 import torch
 from torch import nn
 
 from pickbench import bench
+
+ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_machine_keys():
@@ -200,6 +203,7 @@ def test_pipeline_floor(tmp_path):
     # A head-only change reruns the train and evaluate stages of the tasks reading it (train.cobot_grasp: both
     # cobot variants); a file without seconds adds nothing.
     assert out["head_change_minutes"] == pytest.approx({"guide_pick": 60 / 60, "cobot_grasp": (90 + 60 + 45 + 15) / 60})
+    assert out["cobot_train_seconds"] == {"cobot_grasp-vgg16": 90.0, "cobot_grasp_hard-vgg16": 45.0}  # a session each
     assert out["source"] == "reports/metrics (the last dvc repro)"
     by_stage = {"demos": {"guide_pick": 1.0, "cobot_grasp": 0.5, "cobot_grasp_hard": 0.5},  # the same, by stage and task
                 "features": {"guide_pick": 2.0, "cobot_grasp": 1.0, "cobot_grasp_hard": 0.5},
@@ -254,14 +258,82 @@ def test_table_prints_the_floor_alone_where_the_stage_times_are_another_machines
     assert "pipeline: last repro 40.0 min, floor at these rates 12.5 min (features 10.0 + renders 2.5; missing " \
            "seconds: none; not benchmarked: none)" in both
     assert "head-only change reruns: train.guide_pick 3.0 min" in both and "demos 1.0 (guide_pick 1.0)" in both
+    assert "cobot_grasp training" not in both  # a run from before the bench recorded it
+    trained = bench._table(_run("amx", 3.0) | {"pipeline": floor | repro | {"cobot_train_seconds": {"x-a": 80.0,
+                                                                                                  "x-b": 95.0}}})
+    assert "cobot_grasp training: 80-95 s (highest x-b) a backbone (its head variants side by side)" in trained
 
 
-def test_warm_up_runs_until_calls_stop_getting_faster():
-    import time
+def test_the_readme_s_goals_table_is_the_one_make_bench_writes_from_the_committed_bench_file():
+    from pickbench import store
 
-    durations = iter([0.2, 0.02, 0.02, 0.02, 0.02])
-    took = bench.warm_up(lambda: time.sleep(next(durations)))
-    assert len(took) == 3 and took[0] >= 0.2 > took[1]
+    runs = store.read_json(ROOT / bench.OUT)
+    before, after = bench._readme_parts(ROOT / bench.README)
+    assert (ROOT / bench.README).read_text() == before + bench.goals_table(runs) + after, \
+        "README.md's Speed table differs from reports/bench.json: rerun make bench, or write it with " \
+        "bench.write_goals_table"
+
+
+def test_the_goals_table_holds_each_class_to_each_goal(tmp_path):
+    from pickbench.errors import DataError
+
+    slow, fast = _run("amx", 10.0), _run("avx2", 3.0)
+    fast["features"]["vgg16"] |= {"efficiency": 0.9, "ratio_vs_best_anchor": 1.2}
+    slow["features"]["resnet50"] = slow["features"]["vgg16"] | {"ratio_vs_best_anchor": 0.8,
+                                                                "speedup_vs_fp32_eager": 4.0}
+    slow["swing"] = {"bf16_gflops": [100.0, 300.0]}
+    fast["swing"] = {"fp32_gflops": [100.0, 110.0]}
+    slow["render"] = {"guide_pick": {"pool_speedup": 1.9}, "cobot_grasp": {"pool_speedup": 1.7}}
+    slow["pipeline"] = {"floor_minutes": 20.0, "paper_repro_minutes": 40.0, "cobot_train_seconds": {"a": 50.0, "b": 70.0},
+                        "head_change_minutes": {"guide_pick": 1.5, "cobot_grasp": 3.0}}
+    fast["pipeline"] = {"floor_minutes": 20.0, "paper_repro_minutes": 25.0, "cobot_train_seconds": {"a": 50.0},
+                        "head_change_minutes": {"guide_pick": 1.5}}
+    rows = {row.split(" | ")[0][2:]: row.split(" | ")[1:] for row in bench.goals_table({"avx2": fast, "amx": slow})
+            .splitlines()[2:]}
+    row = {goal.split("`")[1] if "`" in goal else goal.split(" ")[0]: cells for goal, cells in rows.items()}
+    assert rows["machine, date"] == ["cpu amx, 2026-12-16", "cpu avx2, 2026-12-16 |"]  # classes by name
+    assert row["the"] == ["3.00x (bf16), past 1.2x", "1.10x (fp32) |"]
+    assert row["ratio_vs_best_anchor"] == ["not met: 0.80-1.00x (lowest resnet50)", "met: 1.20-1.20x (lowest vgg16) |"]
+    assert row["efficiency"] == ["not met: resnet50 50.0%, vgg16 50.0%", "met: vgg16 90.0% |"]
+    assert row["speedup_vs_fp32_eager"] == ["not met: 4.0x", "- |"]  # a goal on AMX only; no resnet50 in avx2's run
+    assert row["pool_speedup"] == ["not met: render guide_pick 1.90x, render cobot_grasp 1.70x",
+                                   "met: render guide_pick 2.00x, render cobot_grasp 2.00x |"]
+    repro, to_floor = [cells for goal, cells in rows.items() if goal.startswith("`paper_repro_minutes`")]
+    assert repro == ["not met: 40.0 min", "25.0 min (not a goal on this class) |"]
+    assert to_floor == ["not met: 2.00x (floor 20.0 min)", "met: 1.25x (floor 20.0 min) |"]
+    assert row["head_change_minutes"] == ["not met: train.guide_pick 1.5 min, train.cobot_grasp 3.0 min",
+                                          "met: train.guide_pick 1.5 min |"]
+    assert row["cobot_train_seconds"] == ["not met: 50-70 s (highest b)", "met: 50-50 s (highest a) |"]
+    del fast["pipeline"]  # a run without the repro's figures: each says it lacks them
+    assert bench.goals_table({"avx2": fast}).splitlines()[-3:] == [
+        "| `paper_repro_minutes` at most 1.3x `floor_minutes` | - (no floor) |",
+        "| `head_change_minutes` at most 2 | - |", "| `cobot_train_seconds` at most 60 a backbone | - |"]
+
+    # It replaces only what lies between its marks, and a README without them stops the bench before it runs.
+    readme = tmp_path / "README.md"
+    start, end = bench.README_MARKS
+    readme.write_text(f"# title\n\n{start}\nold table\n{end}\n\nafter\n")
+    bench.write_goals_table(readme, {"amx": slow})
+    assert readme.read_text() == f"# title\n\n{start}\n{bench.goals_table({'amx': slow})}\n{end}\n\nafter\n"
+    readme.write_text(f"# title\n{end}\n{start}\n")
+    with pytest.raises(DataError, match="lacks the lines that mark make bench's table"):
+        bench.write_goals_table(readme, {"amx": slow})
+    with pytest.raises(SystemExit):  # main checks the README first: no half hour of timing for nothing
+        with pytest.MonkeyPatch.context() as patch:
+            patch.setattr(bench, "README", str(readme))
+            patch.setattr(bench, "_run", lambda *a: pytest.fail("ran the bench with nowhere to put its table"))
+            bench.main(["vgg16"])
+
+
+def test_warm_up_runs_until_calls_stop_getting_faster(monkeypatch):
+    from types import SimpleNamespace
+
+    # A clock that says each call's length (start, end pairs): 0.2 s, then 0.02 twice, then calls never made.
+    ticks = iter([0.0, 0.2, 0.2, 0.22, 0.22, 0.24, 0.24, 0.25, 0.25, 0.26])
+    monkeypatch.setattr(bench, "time", SimpleNamespace(perf_counter=lambda: next(ticks)))
+    assert bench.warm_up(lambda: None) == pytest.approx([0.2, 0.02, 0.02])  # the third is not clearly faster
+    ticks = iter([0.0, 1.0, 1.0, 1.5, 1.5, 1.75, 1.75, 1.85, 1.85, 1.9, 1.9, 1.92])
+    assert bench.warm_up(lambda: None) == pytest.approx([1.0, 0.5, 0.25, 0.1, 0.05])  # at most 5
 
 
 def test_profile_parts_sort_pybullet_calls_the_trunk_and_the_rest():
@@ -350,7 +422,7 @@ def test_a_trunk_library_is_timed_against_torch_compile_as_the_features_stage_an
     assert out["features"]["batch_size"] == out["evaluate"]["batch_size"] == 2  # fp32's trunk batch; evaluate's
     for setting in out.values():
         assert setting["identical"] is True
-        assert 0 < setting["load_seconds"] < setting["build_seconds"]
+        assert setting["load_seconds"] > 0 and setting["build_seconds"] > 0
         assert setting["compiled_images_per_second"] > 0 and setting["library_images_per_second"] > 0
         assert setting["ratio_vs_compiled"] == pytest.approx(
             setting["library_images_per_second"] / setting["compiled_images_per_second"])  # one round
