@@ -117,7 +117,7 @@ def test_the_hard_variant_keeps_the_plain_scene_s_objects_and_changes_only_what_
         seen = {}
         for task, s in scenes.items():
             state = s.reset(seeding.rng(0, "demos", "cobot_grasp", index), s.world.seen)
-            seen[task] = state, s.observe(), s.grasp(*state["centres"][0][:2], 0.0).reason
+            seen[task] = state, s.observe(), s.grasp(*state["centres"][0][:2], 0.0)
         state = hard_scene.reset(seeding.rng(0, "demos", "cobot_grasp", index), hard_scene.world.seen)
         repeat = hard_scene.observe()
         box = hard_scene.look.distractors[0]
@@ -127,7 +127,7 @@ def test_the_hard_variant_keeps_the_plain_scene_s_objects_and_changes_only_what_
             s.close()
     (plain, (rgb, depth), plain_grasp), (hard, (hard_rgb, hard_depth), hard_grasp) = seen.values()
     assert plain["names"] == hard["names"] and np.array_equal(plain["centres"], hard["centres"])
-    assert plain_grasp == hard_grasp  # neither the look nor the distractors reach the target's grasp
+    assert plain_grasp == hard_grasp  # neither the look nor the distractors reach the target's grasp: its end, its rise
     assert np.abs(hard_rgb.astype(int) - rgb).mean() > 5 and not np.array_equal(hard_depth, depth)
     assert np.array_equal(repeat[0], hard_rgb) and np.array_equal(repeat[1], hard_depth)  # a function of the seed
     assert (hard_depth == 255).mean() >= 0.5 * SETTINGS.depth_dropout  # the lost pixels read as far

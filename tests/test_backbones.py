@@ -79,6 +79,7 @@ def test_bf16_features_agree_with_fp32(torch_home):
     images = np.random.default_rng(1).integers(0, 256, (4, 224, 224, 3), dtype=np.uint8)
     fp32 = Trunk("resnet50", "random", "stride16", "fp32", seed=0)(images)
     bf16 = Trunk("resnet50", "random", "stride16", "bf16", seed=0)(images)
+    assert not torch.equal(fp32, bf16)  # bf16 really ran
     cosine = torch.nn.functional.cosine_similarity(fp32.flatten(1), bf16.flatten(1)).min()
     assert cosine > 0.99
 

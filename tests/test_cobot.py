@@ -51,6 +51,8 @@ def test_a_fixed_wrist_along_the_screwdriver_fails_and_turned_across_it_lifts_it
         state = scene.reset(np.random.default_rng(index), ("screwdriver",))
         if len(state["names"]) == 1:
             break
+    else:
+        raise AssertionError("no scene of the first 100 holds the screwdriver alone")
     x, y, _ = state["centres"][0]
     across = cobot_grasp.oracle_yaw(state["narrow_yaws"][0], math.pi)
     assert scene.grasp(x, y, across + math.pi / 2).reason != "success"  # fingers closing along its length
@@ -118,6 +120,11 @@ def test_reward_is_eq3_within_2_cm_and_zero_beyond():
     gx, gy = np.meshgrid(xs, ys, indexing="ij")
     d = np.hypot(gx, gy)
     assert np.all(maps[d > 0.0201] == 0) and np.all(maps[d <= 0.0199] > 0)
+    # Two objects 3 cm apart: each cell earns eq. 3 of its nearest one (not their sum, not a flat reward).
+    centres = np.array([[[0.0, 0.0, 0.7], [0.03, 0.0, 0.7], [np.nan] * 3]])
+    maps = qlearning.reward_maps(centres, np.array([[0.0, 0.0, np.nan]]), np.array([[math.pi, math.pi, np.nan]]),
+                                 xs, ys, np.zeros(1), None)[0, 0]
+    np.testing.assert_allclose(maps, qlearning.eq3(np.minimum(d, np.hypot(gx - 0.03, gy))), rtol=1e-6)
 
 
 def test_rotation_reward_needs_the_fingers_across_the_narrow_width():

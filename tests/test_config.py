@@ -26,6 +26,19 @@ def test_tiny_profile_overrides_counts(root, tmp_path):
     assert tiny["profile"] == "tiny"
     assert tiny["demos"]["guide_pick"]["episodes"] < 50
 
+    # Every value the profile sets, however deep, is the composed one.
+    def leaves(tree, path=()):
+        for key, value in tree.items():
+            yield from leaves(value, path + (key,)) if isinstance(value, dict) else [(path + (key,), value)]
+
+    profile = yaml.safe_load((root / "conf" / "profile" / "tiny.yaml").read_text())
+    assert len(list(leaves(profile))) > 10
+    for path, value in leaves(profile):
+        composed = tiny
+        for key in path:
+            composed = composed[key]
+        assert composed == value, f"{'.'.join(path)}: the tiny profile says {value!r}, params.yaml {composed!r}"
+
 
 def test_every_section_parses(paper_params):
     params = config.load(list(config.SECTIONS), paper_params, backbones=config.BACKBONES)

@@ -109,12 +109,17 @@ def test_cobot_evaluation_scenes_never_repeat_a_demo_scene(paper_params):
     index); the streams differ even where the seeds are equal."""
     from pickbench import cobot_rollout
 
-    params = config.load(["seed", "evaluate"], paper_params)
+    params = config.load(["seed", "evaluate", "demos", "cobot_grasp"], paper_params)
+    world = cobot_grasp.world_settings(params.cobot_grasp)
     for evaluate_seed in (params.evaluate.seed, params.seed):
-        demo = {tuple(seeding.rng(params.seed, "demos", cobot_scenes.TASK, i).integers(0, 2**62, 4)) for i in range(800)}
-        scenes = {tuple(seeding.rng(evaluate_seed, cobot_rollout.STAGE, cobot_scenes.TASK, i).integers(0, 2**62, 4))
-                  for i in range(300)}
-        assert cobot_rollout.STAGE != "demos" and not demo & scenes
+        demo = {tuple(seeding.rng(params.seed, "demos", cobot_scenes.TASK, i).integers(0, 2**62, 4))
+                for i in range(params.demos.cobot_grasp.episodes)}
+        # The evaluation's own jobs, the unseen scenes' among them.
+        jobs, sets = cobot_rollout.scene_jobs(world, params.evaluate.cobot_grasp, evaluate_seed)
+        assert set(sets) == {"seen", "unseen"}
+        scenes = {tuple(seeding.rng(seed, stage, cobot_scenes.TASK, index).integers(0, 2**62, 4))
+                  for seed, stage, index, _ in jobs}
+        assert len(scenes) == len(jobs) and not demo & scenes
 
 
 @contextlib.contextmanager

@@ -51,6 +51,42 @@ def test_features_train_and_evaluate_metrics(reproduced, backbone):
     assert sum(e["failures"].values()) == e["trials"] - successes
     assert e["ci95"][0] <= e["success_rate"] <= e["ci95"][1]
     assert set(e["by_pick_head"]) == {"paper", "projection"}
+    _agree_with_the_trials(reproduced, f"guide_pick-{backbone}", e, "by_pick_head", e["pick_head"],
+                           lambda head: f"outcome_{head}")
+
+
+def _agree_with_the_trials(repo, pair: str, e: dict, heads: str, primary: str, column) -> None:
+    """An evaluation's metrics are its per-trial rows counted: each head's successes and failures by reason, and
+    the top-level figures the primary head's."""
+    rows = pd.read_csv(repo / "reports" / "plots" / "evaluate" / f"{pair}.csv")
+    assert len(rows) == e["trials"]
+    for head, summary in e[heads].items():
+        outcomes = rows[column(head)]
+        assert summary["success_rate"] == pytest.approx((outcomes == "success").mean()), head
+        assert summary["failures"] == outcomes[outcomes != "success"].value_counts().to_dict(), head
+    for key, value in e[heads][primary].items():
+        assert e[key] == value, key
+
+
+@pytest.mark.parametrize("task", ["guide_pick", "cobot_grasp_hard"])
+def test_the_stored_features_are_the_trunk_s_maps_of_the_demo_images_in_order(reproduced, task):
+    import torch
+
+    from pickbench import features, store
+    from pickbench.backbones import features_trunk
+
+    backbone = "mobilenet_v2"
+    params = config.load(["seed", "features", "backbones"], reproduced / "params.yaml", backbones=(backbone,))
+    folder = reproduced / "data" / "features" / task / backbone
+    trunk = features_trunk(backbone, params.backbones[backbone].weights, params.features, params.seed)
+    assert trunk.fingerprint == store.read_manifest(folder)["fingerprint"]  # the stage's trunk, weights and all
+    encoder = features.PairEncoder(trunk, features.load_stats(folder, trunk.channels), params.features.batch_size)
+    pairs = store.read_all(reproduced / "data" / "demos" / task, ["images"])["images"]
+    stored = store.read_all(folder, ["features"])["features"]
+    assert len(stored) == len(pairs)
+    for k in (0, len(pairs) // 2, len(pairs) - 1):  # the first, a middle and the last pair: other shards
+        torch.testing.assert_close(torch.from_numpy(stored[k:k + 1]).float(), encoder(pairs[k:k + 1]),
+                                   atol=2e-2, rtol=1e-2)
 
 
 @pytest.mark.parametrize("task", COBOT_TASKS)
@@ -76,6 +112,8 @@ def test_cobot_features_train_and_evaluate_metrics(reproduced, task, backbone):
     assert e["trials"] == 5 and e["by_object_set"]["seen"]["trials"] == 3 and e["by_object_set"]["unseen"]["trials"] == 2
     assert set(e["failures"]) <= set(cobot_grasp.REASONS) - {"success"}
     assert set(e["by_head"]) == set(t["by_head"])
+    assert np.isfinite(t["final_loss"]) and 0 <= t["train_success_rate"] <= 1
+    _agree_with_the_trials(reproduced, f"{task}-{backbone}", e, "by_head", e["head"], lambda head: f"{head}_outcome")
 
 
 def test_every_stage_records_its_peak_memory(reproduced):
@@ -132,6 +170,16 @@ def test_report_pairwise_tests_read_the_per_trial_outcomes(reproduced, task):
     trials = len(pd.read_csv(reproduced / "reports" / "plots" / "evaluate" / f"{task}-{BACKBONES[0]}.csv"))
     assert ((pairs["a_only"] + pairs["b_only"]) <= trials).all()
     assert ((pairs["p_holm"] >= pairs["p"]) & (pairs["p_holm"] <= 1)).all()
+    # Each pair's discordant trials are those its two primary heads ended differently, trial by trial.
+    won = {}
+    for backbone in BACKBONES:
+        e = _metrics(reproduced, "evaluate", f"{task}-{backbone}")
+        rows = pd.read_csv(reproduced / "reports" / "plots" / "evaluate" / f"{task}-{backbone}.csv")
+        column = f"outcome_{e['pick_head']}" if task == "guide_pick" else f"{e['head']}_outcome"
+        won[backbone] = (rows[column] == "success").to_numpy()
+    for r in pairs.itertuples():
+        assert (r.a_only, r.b_only) == ((won[r.a] & ~won[r.b]).sum(), (won[r.b] & ~won[r.a]).sum()), (r.a, r.b)
+        assert (r.rate_a, r.rate_b) == (pytest.approx(won[r.a].mean()), pytest.approx(won[r.b].mean()))
 
 
 def test_the_hard_variant_ran_the_plain_variant_s_trials_and_the_report_compares_them(reproduced):

@@ -36,12 +36,16 @@ def test_a_worker_that_dies_stops_the_pool_with_a_message():
 
 
 def test_an_error_in_the_stage_does_not_wait_for_running_jobs():
-    start = time.monotonic()
     with pytest.raises(KeyError), _pool() as workers:
         workers.submit(time.sleep, 120)
         time.sleep(1.0)  # the job is running
+        processes = list(workers.executor._processes.values())
         raise KeyError("the stage's own error")
-    assert time.monotonic() - start < 60, "leaving the pool on an error waited for the running job"
+    # Leaving the pool stopped the workers, the running job's too, rather than leaving them to run it out.
+    assert processes
+    for process in processes:
+        process.join(30)
+        assert process.exitcode is not None, "leaving the pool on an error left a worker running its job"
 
 
 def test_a_worker_that_fails_to_start_stops_the_pool_with_a_message():
