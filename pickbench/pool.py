@@ -14,6 +14,10 @@ from concurrent.futures.process import BrokenProcessPool
 
 from pickbench.errors import WorkerError
 
+# How long leaving a pool on an error waits for its management thread to finish (it takes milliseconds once the
+# workers are stopped): a bound, so that a thread stuck for any reason cannot hold the stage's error back.
+MANAGER_JOIN_SECONDS = 30
+
 
 class Workers:
     """What `with WorkerPool(...)` gives: `submit`, and `map`, which yields the results in job order.
@@ -60,7 +64,14 @@ class WorkerPool:
         # 3.14's terminate_workers() does this.
         for process in list((self.executor._processes or {}).values()):
             process.terminate()
+        manager = self.executor._executor_manager_thread  # shutdown forgets it
         self.executor.shutdown(wait=False)  # no cancel_futures: see Workers
+        if manager is not None:
+            # The management thread sees its workers gone, fails the pending jobs and closes its wakeup pipe;
+            # this process must not exit before it has: Python 3.11's exit hook writes to that pipe without the
+            # lock its close holds, and an exit racing the close printed "Exception ignored ... Bad file
+            # descriptor" after the stage's message (seen once in 2026-12-22's make test, on a loaded machine).
+            manager.join(MANAGER_JOIN_SECONDS)
         if isinstance(error, BrokenProcessPool):
             raise WorkerError(
                 f"{self.stage}: one of its {self.workers} worker processes died: killed (the out-of-memory killer "

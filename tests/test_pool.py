@@ -55,17 +55,38 @@ def test_a_worker_that_fails_to_start_stops_the_pool_with_a_message():
             list(workers.map(abs, [1, 2]))
 
 
-def test_an_error_leaves_no_traceback_of_the_pools_own_threads():
-    # A job raising with many jobs still pending, five times over: under Executor.map's cancel-on-error, Python
-    # 3.11's management thread raised InvalidStateError in most of these (a traceback after the stage's message).
+def _exits_without_a_word(after: str = "") -> None:
+    """A script leaving a pool on a job's error (one raising, many still pending) five times, then running
+    `after`, must exit cleanly with nothing on stderr."""
     script = (
+        "import time\n"
+        "from concurrent.futures import process\n"
         "from pickbench.pool import WorkerPool\n"
+        "def slow_wakeup(self):\n"
+        "    if not self._closed:\n"
+        "        time.sleep(0.5)\n"
+        "        self._writer.send_bytes(b'')\n"
         "if __name__ == '__main__':\n"
         "    for _ in range(5):\n"
         "        try:\n"
         "            with WorkerPool(2, None, (), 'demos guide_pick', 'demos.guide_pick.workers') as workers:\n"
         "                list(workers.map(int, ['x'] + ['1'] * 200))\n"
         "        except ValueError:\n"
-        "            pass\n")
+        "            pass\n"
+        f"    {after or 'pass'}\n")
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0 and done.stderr == "", done.stderr
+
+
+def test_an_error_leaves_no_traceback_of_the_pools_own_threads():
+    # Under Executor.map's cancel-on-error, Python 3.11's management thread raised InvalidStateError in most of
+    # these (a traceback after the stage's message).
+    _exits_without_a_word()
+
+
+def test_leaving_the_pool_on_an_error_leaves_no_management_thread_to_race_the_exit():
+    # Python 3.11's exit hook wakes every executor's management thread through a pipe, without the lock that
+    # thread holds to close it as it finishes. Here the hook pauses inside that window: a thread still
+    # finishing closes the pipe under it and the exit prints a traceback (which once happened by chance in
+    # make test on a loaded machine). The pool waits for the thread before it lets the error out.
+    _exits_without_a_word("process._ThreadWakeup.wakeup = slow_wakeup  # only the exit hook wakes it from here on")
