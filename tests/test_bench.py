@@ -2,15 +2,12 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import pytest
 import torch
 from torch import nn
 
 from pickbench import bench
-
-ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_machine_keys():
@@ -264,12 +261,12 @@ def test_table_prints_the_floor_alone_where_the_stage_times_are_another_machines
     assert "cobot_grasp training: 80-95 s (highest x-b) a backbone (its head variants side by side)" in trained
 
 
-def test_the_readme_s_goals_table_is_the_one_make_bench_writes_from_the_committed_bench_file():
+def test_the_readme_s_goals_table_is_the_one_make_bench_writes_from_the_committed_bench_file(root):
     from pickbench import store
 
-    runs = store.read_json(ROOT / bench.OUT)
-    before, after = bench._readme_parts(ROOT / bench.README)
-    assert (ROOT / bench.README).read_text() == before + bench.goals_table(runs) + after, \
+    runs = store.read_json(root / bench.OUT)
+    before, after = bench._readme_parts(root / bench.README)
+    assert (root / bench.README).read_text() == before + bench.goals_table(runs) + after, \
         "README.md's Speed table differs from reports/bench.json: rerun make bench, or write it with " \
         "bench.write_goals_table"
 
