@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 import math
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -145,6 +147,31 @@ def test_drift_scale_scales_the_wheel_drift_and_zero_drives_exactly(paper_params
         finally:
             scene.close()
     assert errors[0.0] < 1e-9 < errors[1.0]
+
+
+def test_processes_share_one_folder_of_xarm_hulls_and_leave_nothing_else(tmp_path):
+    """Processes started at once (a pool's workers) each load the arm from xarm.urdf_path, and leave behind
+    only the one folder they share, complete (once a folder a process, removed at exit, which every worker
+    stopped at the end of a pool outlived)."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("import pybullet as p; from pickbench.sim import xarm; c = p.connect(p.DIRECT); "
+            "xarm.load(c, [0, 0, 0]); xarm.load(c, [1, 0, 0], visuals=False); print(xarm.urdf_path(), flush=True)")
+    env = {**os.environ, "TMPDIR": str(tmp_path)}
+    # The last one ends as a stopped worker does, without its exit handlers.
+    runs = [subprocess.Popen([sys.executable, "-c", code + end], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True) for end in ("", "", "; import os; os._exit(0)")]
+    outputs = [run.communicate(timeout=300) for run in runs]
+    assert all(run.returncode == 0 for run in runs), [err for _, err in outputs]
+    paths = {out.strip() for out, _ in outputs}
+    assert len(paths) == 1, paths
+    folder = Path(paths.pop()).parent
+    assert [entry.name for entry in tmp_path.iterdir()] == [folder.name]
+    urdf = (folder / "xarm6_with_gripper_hulls.urdf").read_text()
+    hulls = [Path(name) for name in re.findall(r'filename="([^"]+_hull\.stl)"', urdf)]
+    assert hulls and all(hull.parent == folder and hull.stat().st_size > 84 for hull in hulls)
 
 
 def test_the_xarm_with_precomputed_hulls_collides_as_pybullet_datas_does():

@@ -7,13 +7,15 @@ every physics step; the knuckle links get no collisions so that the open linkage
 """
 from __future__ import annotations
 
-import atexit
+import hashlib
 import math
+import os
 import re
 import shutil
 import tempfile
 from dataclasses import dataclass
 from functools import cache
+from importlib import metadata
 from pathlib import Path
 
 import numpy as np
@@ -58,50 +60,69 @@ def _hull_stl(client: int, mesh: str, dest: Path) -> None:
     dest.write_bytes(bytes(80) + np.uint32(len(triangles)).tobytes() + triangles.tobytes())
 
 
-@cache
-def _hulls() -> tuple[Path, str]:
-    """A temporary folder (removed at exit) holding the convex hull of each of the xArm URDF's STL collision
-    meshes, and pybullet_data's URDF text with those hulls for collision shapes and every path absolute."""
-    folder = Path(tempfile.mkdtemp(prefix="pickbench-xarm-"))
-    atexit.register(shutil.rmtree, folder, True)
-    client = p.connect(p.DIRECT)
+def _hull_folder() -> Path:
+    """The temporary folder of this file's hulls and URDFs for this pybullet install, named by both: every
+    process shares it, so that none leaves one behind (a folder a process, removed at exit, outlived every
+    worker stopped at the end of a pool), and an edit of this file or another pybullet makes a new one."""
+    key = hashlib.sha256(Path(__file__).read_bytes() + metadata.version("pybullet").encode()
+                         + data_path(URDF).encode()).hexdigest()[:16]
+    return Path(tempfile.gettempdir()) / f"pickbench-xarm-{key}"
 
+
+def _with_hulls(folder: Path) -> tuple[str, dict[str, str]]:
+    """pybullet_data's xArm URDF text with each STL collision mesh replaced by its hull in `folder` and every
+    path absolute, and {hull file name: the mesh it is made from}."""
     def in_data(name: str) -> str:
         for package, path in PACKAGES.items():
             name = name.replace(package, data_path(path))
         return name
+
+    hulls: dict[str, str] = {}
 
     def collision(match) -> str:
         block = match.group(0)
         mesh = re.search(r'filename="([^"]+)"', block).group(1)
         if not mesh.lower().endswith(".stl"):
             return block
-        hull = folder / f"{Path(mesh).stem}_hull.stl"
-        if not hull.exists():
-            _hull_stl(client, in_data(mesh), hull)
-        return block.replace(mesh, str(hull))
+        hulls[f"{Path(mesh).stem}_hull.stl"] = in_data(mesh)
+        return block.replace(mesh, str(folder / f"{Path(mesh).stem}_hull.stl"))
 
     urdf = re.sub(r"<collision>.*?</collision>", collision, Path(data_path(URDF)).read_text(), flags=re.S)
-    p.disconnect(client)
-    return folder, in_data(urdf)
+    return in_data(urdf), hulls
+
+
+def _urdf_name(visuals: bool) -> str:
+    return f"xarm6_with_gripper_hulls{'' if visuals else '_no_visuals'}.urdf"
 
 
 @cache
 def urdf_path(visuals: bool = True) -> str:
-    """pybullet_data's xArm URDF with each STL collision mesh replaced by its convex hull, written once per
-    process; without its visual shapes too where `visuals` is False, for a scene that is never rendered.
+    """pybullet_data's xArm URDF with each STL collision mesh replaced by its convex hull; without its visual
+    shapes too where `visuals` is False, for a scene that is never rendered. The first process to need them
+    writes them into _hull_folder, for every later one.
 
     pybullet collides with a moving link's mesh as its convex hull, and builds that hull from the whole mesh on
     every load: the gripper base's 24,000 triangles alone took 44 ms, about half the xArm's load, paid at every
     scene rebuild. The hull of the hull is the same shape to within 0.02 mm (pybullet's hull rounds its
     vertices to a grid). Of the 44 ms a load then takes, parsing the visual meshes for the renderer is 37:
     a scene rebuilt only to be grasped skips them (no visual shape takes part in the physics)."""
-    folder, urdf = _hulls()
-    if not visuals:
-        urdf = re.sub(r"<visual>.*?</visual>", "", urdf, flags=re.S)
-    path = folder / f"xarm6_with_gripper_hulls{'' if visuals else '_no_visuals'}.urdf"
-    path.write_text(urdf)
-    return str(path)
+    folder = _hull_folder()
+    if not folder.is_dir():
+        # Written aside and renamed into place whole, so that no process reads a half-written file; a process
+        # that lost the race to another drops its own copy (the same bytes).
+        build = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=folder.parent))
+        urdf, hulls = _with_hulls(folder)
+        (build / _urdf_name(True)).write_text(urdf)
+        (build / _urdf_name(False)).write_text(re.sub(r"<visual>.*?</visual>", "", urdf, flags=re.S))
+        client = p.connect(p.DIRECT)
+        for name, mesh in hulls.items():
+            _hull_stl(client, mesh, build / name)
+        p.disconnect(client)
+        try:
+            os.rename(build, folder)
+        except OSError:  # another process renamed its folder there first
+            shutil.rmtree(build, ignore_errors=True)
+    return str(folder / _urdf_name(visuals))
 
 
 def load(client: int, position, orientation=(0, 0, 0, 1), visuals: bool = True) -> int:
