@@ -31,6 +31,11 @@ one entry is measured in one run on one machine, because speeds are only compare
   backbone; whole guide_pick trials/s of the evaluate stage's own pool (rollout's workers, the pipeline's
   trained POOL_BACKBONE model) with 1 and with POOL_WORKERS workers, in interleaved rounds as the renders;
   cobot_grasp episodes/s (render + one grasp) through the pool;
+- `train.cobot_grasp`: the cobot_grasp train stage's own sessions (qlearning.run_session) of every head variant,
+  timed over a few episodes on random maps of the shallowest and the deepest benchmarked trunk, in fp32 and,
+  where the CPU has native bf16, under the bf16 autocast the cobot heads do not yet train in: ms an episode
+  of each session, and `stage_seconds`, a stage at the params' episodes with its workers sharing the variants
+  as the stage does (see cobot_training);
 - `profile`: where a stage's time goes, as shares of its wall time (cProfile; see profile_parts): physics
   steps, loading worlds, rendering, kinematics, pybullet's other calls, the trunk and the rest. `features`:
   the features stage's own code over one shard of random pairs through PROFILE_BACKBONE's trunk;
@@ -71,7 +76,7 @@ import yaml
 from torch import nn
 
 from pickbench import config, seeding, store, trunk_cache
-from pickbench.backbones import Trunk, cpu, cpu_has_bf16, features_trunk
+from pickbench.backbones import REGISTRY, STRIDES, Trunk, cpu, cpu_has_bf16, features_trunk
 from pickbench.errors import DataError
 from pickbench.pool import WorkerPool
 
@@ -450,7 +455,6 @@ def guide_pick_evaluate_pool(world, params, repeats: int) -> tuple[dict, dict] |
     the pool, see profile_parts). Needs the pipeline's trained POOL_BACKBONE model (None without it). Each
     pool's start-up (spawn, trunk build and its library's load) is left out by the warm-up."""
     from pickbench import rollout
-    from pickbench.backbones import REGISTRY
     from pickbench.features import load_stats
     from pickbench.policy import PICK_HEADS
 
@@ -500,7 +504,6 @@ def precision_agreement(name: str, params, pairs: int = PRECISION_PAIRS, root: P
     Q-maps) bf16 against fp32, mean absolute difference, in units of their mean absolute deviation over the
     pairs in fp32 (0: bf16 changes nothing; 1: bf16 moves them as far as another image does). None without
     the pipeline's models (run dvc repro first)."""
-    from pickbench.backbones import REGISTRY
     from pickbench.features import PairEncoder, load_stats
     from pickbench.heads import SharedPart
     from pickbench import cobot_policy
@@ -591,6 +594,92 @@ def cobot_rollout(jobs: list, workers, repeats: int) -> dict:
 
     return {**rate("episodes_per_second", len(jobs), timed(run, repeats)), "workers": POOL_WORKERS,
             "scenes": len(jobs)}
+
+
+# ---- training ----------------------------------------------------------------------------------------------
+
+TRAIN_EPISODES = 20  # episodes of each timed session: a cobot_grasp session's cost per episode
+TRAIN_SCENES = 64  # random scenes the timed sessions draw from (the stage's ~680 cost the same per episode)
+
+
+def cobot_training(world, settings, depths: dict[str, int], map_size: int, repeats: int) -> dict:
+    """The cobot_grasp train stage's own loop (qlearning.run_session) on random maps of the features' shape,
+    one thread as in its workers: for each head variant of `settings` (train.cobot_grasp) and each map depth
+    in `depths` ({backbone: channels per image}), seconds per episode of session 1 and of session 2 over
+    TRAIN_EPISODES each, in fp32 and, where the CPU has native bf16, under bf16 autocast (the recipe of
+    guide_pick's projection head, which the cobot heads do not run: what it would give), all in interleaved
+    rounds. `stage_seconds` scales a round's figures to the params' episode counts and hands the variants to
+    settings.workers workers in order as the stage does: the stage's training time less its reading."""
+    from types import SimpleNamespace
+
+    from pickbench.cobot_policy import grids_for
+    from pickbench.heads import QMapHead
+    from pickbench.learn.qlearning import run_session
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        short = SimpleNamespace(**{**vars(settings), "session1_episodes": TRAIN_EPISODES,
+                                   "session2_episodes": TRAIN_EPISODES})
+        precisions = ["fp32"] + (["bf16"] if cpu_has_bf16() else [])
+        rng = np.random.default_rng(0)
+        recipes = {}
+        for backbone, channels in depths.items():
+            maps = torch.from_numpy(rng.standard_normal((TRAIN_SCENES + 16, 2 * channels, map_size, map_size),
+                                                        np.float32).astype(np.float16))
+            for variant in settings.heads:
+                mapping, action = variant.split("-")
+                yaws = world.wrist_yaws(action)
+                rewards = (rng.random((TRAIN_SCENES + 16, len(yaws), world.grid_cells, world.grid_cells)) > 0.97
+                           ).astype(np.float32)
+                for precision in precisions:
+                    with seeding.torch_init(0):
+                        head = QMapHead(channels, mapping, *grids_for(world, yaws), settings.width)
+                    data = (maps[:TRAIN_SCENES], rewards[:TRAIN_SCENES], maps[TRAIN_SCENES:], rewards[TRAIN_SCENES:],
+                            short, np.random.default_rng(1), variant)
+                    for session in (1, 2):
+                        def run(head=head, session=session, data=data, bf16=precision == "bf16"):
+                            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+                                run_session(head, session, *data)
+                        recipes[(backbone, variant, precision, session)] = run
+        times, _ = rounds(recipes, repeats)
+    finally:
+        torch.set_num_threads(threads)
+    episodes = {1: settings.session1_episodes, 2: settings.session2_episodes}
+    runs = []
+    for backbone, channels in depths.items():
+        for precision in precisions:
+            def per_episode(variant, session):
+                return [t / TRAIN_EPISODES for t in times[(backbone, variant, precision, session)]]
+
+            heads = {v: {f"session{k}_ms": 1000 * statistics.median(per_episode(v, k)) for k in (1, 2)}
+                     for v in settings.heads}
+            stage = []
+            for r in range(repeats):
+                free = [0.0] * min(settings.workers, len(settings.heads))
+                for v in settings.heads:  # each to the next free worker, as qlearning.train submits them
+                    free[free.index(min(free))] += sum(episodes[k] * per_episode(v, k)[r] for k in (1, 2))
+                stage.append(max(free))
+            runs.append({"backbone": backbone, "channels": channels, "precision": precision, "heads": heads,
+                         **median_spread("stage_seconds", stage)})
+    return {"what": f"{TRAIN_EPISODES}-episode sessions on random {map_size} x {map_size} maps, one thread",
+            "episodes": {f"session{k}": n for k, n in episodes.items()}, "workers": settings.workers, "runs": runs}
+
+
+def _training_lines(out: dict) -> list[str]:
+    """cobot_grasp's training sessions (out["train"], runs since 2026-12-22), one line per precision."""
+    t = out.get("train", {}).get("cobot_grasp")
+    if not t:
+        return []
+    lines = []
+    for precision in dict.fromkeys(r["precision"] for r in t["runs"]):
+        runs = [r for r in t["runs"] if r["precision"] == precision]
+        lines.append(f"training: cobot_grasp in {precision}, {t['what']}, scaled to {t['episodes']['session1']} + "
+                     f"{t['episodes']['session2']} episodes on {t['workers']} workers: " + "; ".join(
+                         f"{r['backbone']} ({r['channels']} channels) {r['stage_seconds']:.0f} s a stage ("
+                         + ", ".join(f"{v} {h['session1_ms']:.0f} + {h['session2_ms']:.0f} ms"
+                                     for v, h in r["heads"].items()) + " an episode)" for r in runs))
+    return lines
 
 
 # ---- where the time goes -----------------------------------------------------------------------------------
@@ -851,6 +940,7 @@ def _table(out: dict) -> str:
         rows.append(f"rollout: guide_pick evaluate ({g['backbone']}) {g['trials_per_second']:.2f} trials/s in 1 worker, "
                     f"{g['pool_trials_per_second']:.2f} in {g['pool_workers']} ({_speedup(g)})")
     rows += _profile_lines(out)
+    rows += _training_lines(out)
     for name, a in out.get("precision_agreement", {}).items():
         rows.append(f"precision: {name} bf16 vs fp32 on {a.get('guide_pick_pairs', a['pairs'])} and "
                     f"{a.get('cobot_grasp_pairs', a['pairs'])} demo pairs: guide_pick motion "
@@ -911,7 +1001,8 @@ def _run(names: list[str], repeats: int) -> dict:
     from pickbench.sim import cobot_grasp
     from pickbench.sim.guide_pick import GuidePickScene, world_settings
 
-    params = config.load(["seed", "features", "guide_pick", "cobot_grasp", "backbones"], backbones=tuple(names))
+    params = config.load(["seed", "features", "guide_pick", "cobot_grasp", "train", "backbones"],
+                         backbones=tuple(names))
     seed = params.seed
     images = np.random.default_rng(0).integers(0, 256, (2 * params.features.batch_size, SIZE, SIZE, 3), np.uint8)
     out = {"machine": machine(), "date": time.strftime("%Y-%m-%d"), "repeats": repeats, "features": {},
@@ -938,6 +1029,12 @@ def _run(names: list[str], repeats: int) -> dict:
                 f"a scene rendered, then rebuilt for each of {len(PROFILE_YAWS)} grasps", "scenes")
         for line in _profile_lines(out):
             print(line, flush=True)
+        # The cobot heads' cost grows with the maps' depth: the shallowest and the deepest of this run's trunks.
+        depth = {n: REGISTRY[n].channels[params.features.layer] for n in names}
+        depths = {n: depth[n] for n in (min(names, key=depth.get), max(names, key=depth.get))}
+        out["train"] = {"cobot_grasp": cobot_training(world, params.train.cobot_grasp, depths,
+                                                      SIZE // STRIDES[params.features.layer], repeats)}
+        print(*_training_lines(out), sep="\n", flush=True)
         print(f"render: guide_pick {out['render']['guide_pick']['images_per_second']:.1f} images/s, cobot_grasp "
               f"{out['render']['cobot_grasp']['images_per_second']:.1f} (pool "
               f"{out['render']['cobot_grasp']['pool_images_per_second']:.1f}); cobot_grasp "
@@ -1090,6 +1187,13 @@ def goals_table(runs: dict) -> str:
         cobot = p.get("cobot_train_seconds")
         train = (f"{_verdict(max(cobot.values()), GOALS['cobot_train_seconds'], True)}: "
                  f"{_range(cobot, ' s', 0, 'highest')}") if cobot else "-"
+        sessions = run.get("train", {}).get("cobot_grasp")
+        if sessions:  # what this run's timed sessions put a stage at (cobot_training), in each precision
+            by_precision = {}
+            for r in sessions["runs"]:
+                by_precision.setdefault(r["precision"], {})[r["backbone"]] = r["stage_seconds"]
+            train += " (this run's timed sessions: " + ", ".join(
+                f"{precision} {_range(stages, ' s', 0, 'highest')}" for precision, stages in by_precision.items()) + ")"
         return [f"{m['cpu']}, {run.get('date', 'undated')}", swing, ratio, efficiency, resnet, pool, repro,
                 to_floor, head, train]
 

@@ -288,6 +288,11 @@ def test_the_goals_table_holds_each_class_to_each_goal(tmp_path):
     rows = {row.split(" | ")[0][2:]: row.split(" | ")[1:] for row in bench.goals_table({"avx2": fast, "amx": slow})
             .splitlines()[2:]}
     row = {goal.split("`")[1] if "`" in goal else goal.split(" ")[0]: cells for goal, cells in rows.items()}
+
+    def goals(run):  # {goal key: the run's cell}, the run alone in the table
+        lines = bench.goals_table({"amx": run}).splitlines()[2:]
+        return {line.split(" | ")[0].split("`")[1]: line.split(" | ")[1].removesuffix(" |") for line in lines
+                if "`" in line.split(" | ")[0]}
     assert rows["machine, date"] == ["cpu amx, 2026-12-16", "cpu avx2, 2026-12-16 |"]  # classes by name
     assert row["the"] == ["3.00x (bf16), past 1.2x", "1.10x (fp32) |"]
     assert row["ratio_vs_best_anchor"] == ["not met: 0.80-1.00x (lowest resnet50)", "met: 1.20-1.20x (lowest vgg16) |"]
@@ -301,6 +306,14 @@ def test_the_goals_table_holds_each_class_to_each_goal(tmp_path):
     assert row["head_change_minutes"] == ["not met: train.guide_pick 1.5 min, train.cobot_grasp 3.0 min",
                                           "met: train.guide_pick 1.5 min |"]
     assert row["cobot_train_seconds"] == ["not met: 50-70 s (highest b)", "met: 50-50 s (highest a) |"]
+    # The bench's timed training sessions stand beside the repro's stage times, or alone where those are missing.
+    sessions = [{"backbone": b, "precision": p, "stage_seconds": t}
+                for b, p, t in (("a", "fp32", 90.0), ("a", "bf16", 40.0), ("b", "fp32", 120.0), ("b", "bf16", 55.0))]
+    slow["train"] = {"cobot_grasp": {"runs": sessions}}
+    assert goals(slow)["cobot_train_seconds"] == ("not met: 50-70 s (highest b) (this run's timed sessions: fp32 "
+                                                  "90-120 s (highest b), bf16 40-55 s (highest b))")
+    del slow["pipeline"]["cobot_train_seconds"]
+    assert goals(slow)["cobot_train_seconds"].startswith("- (this run's timed sessions: fp32 90-120 s")
     del fast["pipeline"]  # a run without the repro's figures: each says it lacks them
     assert bench.goals_table({"avx2": fast}).splitlines()[-3:] == [
         "| `paper_repro_minutes` at most 1.3x `floor_minutes` | - (no floor) |",
@@ -428,3 +441,67 @@ def test_a_trunk_library_is_timed_against_torch_compile_as_the_features_stage_an
     assert "MAPS DIFFER" not in line
     out["evaluate"]["identical"] = False
     assert bench._library_lines({"features": {"mnasnet1_0": {"library": out}}})[0].endswith("MAPS DIFFER")
+
+
+def test_cobot_training_times_the_stages_own_sessions_in_each_precision(paper_params, monkeypatch):
+    """Every head variant of train.cobot_grasp, at each map depth, runs qlearning.run_session's two sessions of
+    TRAIN_EPISODES on maps of the features' shape, one thread, bf16 ones under autocast."""
+    from pickbench import config
+    from pickbench.learn import qlearning
+    from pickbench.sim import cobot_grasp
+
+    params = config.load(["cobot_grasp", "train"], paper_params)
+    world = cobot_grasp.world_settings(params.cobot_grasp)
+    ran, real = [], qlearning.run_session
+
+    def counted(head, session, maps, rewards, val_maps, val_rewards, s, rng, desc):
+        episodes = s.session1_episodes if session == 1 else s.session2_episodes
+        ran.append((desc, session, episodes, tuple(maps.shape[1:]), torch.is_autocast_enabled("cpu"),
+                    torch.get_num_threads()))
+        return real(head, session, maps, rewards, val_maps, val_rewards, s, rng, desc)
+
+    monkeypatch.setattr(qlearning, "run_session", counted)
+    monkeypatch.setattr(bench, "TRAIN_EPISODES", 2)
+    monkeypatch.setattr(bench, "TRAIN_SCENES", 4)
+    monkeypatch.setattr(bench, "cpu_has_bf16", lambda: True)  # both precisions, whatever this CPU has
+    threads = torch.get_num_threads()
+    out = bench.cobot_training(world, params.train.cobot_grasp, {"shallow": 4, "deep": 8}, 14, repeats=2)
+    assert torch.get_num_threads() == threads  # put back
+    heads = params.train.cobot_grasp.heads
+    assert {(d, k, c, bf16) for d, k, _, (c, *_), bf16, _ in ran} == {
+        (v, k, 2 * depth, bf16) for v in heads for k in (1, 2) for depth in (4, 8) for bf16 in (False, True)}
+    assert all(episodes == 2 and shape[1:] == (14, 14) and one == 1 for _, _, episodes, shape, _, one in ran)
+    assert len(ran) >= 24 * (2 + 2)  # each after at least two warm-up calls
+    assert [(r["backbone"], r["channels"], r["precision"]) for r in out["runs"]] == [
+        ("shallow", 4, "fp32"), ("shallow", 4, "bf16"), ("deep", 8, "fp32"), ("deep", 8, "bf16")]
+    assert all(list(r["heads"]) == list(heads) and r["stage_seconds"] > 0 for r in out["runs"])
+    assert out["episodes"] == {"session1": params.train.cobot_grasp.session1_episodes,
+                               "session2": params.train.cobot_grasp.session2_episodes}
+
+
+def test_cobot_training_scales_each_round_to_the_stage_as_its_workers_share_the_heads(paper_params, monkeypatch):
+    """A stage's seconds: each variant's episodes at that round's cost an episode, the variants handed in order
+    to the next free worker (qlearning.train's pool)."""
+    from dataclasses import replace
+
+    from pickbench import config
+    from pickbench.sim import cobot_grasp
+
+    params = config.load(["cobot_grasp", "train"], paper_params)
+    world = cobot_grasp.world_settings(params.cobot_grasp)
+    # Seconds an episode (session 1, session 2) of the three variants; round 2 runs twice as slow.
+    cost = {"projection-rotation": (0.01, 0.04), "projection-fixed": (0.005, 0.02), "paper-fixed": (0.002, 0.008)}
+
+    def rounds(recipes, repeats):
+        return {key: [f * cost[key[1]][key[3] - 1] * bench.TRAIN_EPISODES for f in (1, 2)] for key in recipes}, {}
+
+    monkeypatch.setattr(bench, "rounds", rounds)
+    settings = replace(params.train.cobot_grasp, heads=list(cost), session1_episodes=1000, session2_episodes=1500)
+    # 70, 35 and 14 s: the first on one worker, the other two on the other (49 s); one worker runs all three.
+    for workers, seconds in ((2, 70.0), (1, 119.0), (3, 70.0)):
+        out = bench.cobot_training(world, replace(settings, workers=workers), {"a": 4}, 14, repeats=2)
+        run = next(r for r in out["runs"] if r["precision"] == "fp32")
+        assert run["stage_seconds_spread"] == pytest.approx([seconds, 2 * seconds])
+        assert run["heads"]["projection-rotation"] == pytest.approx({"session1_ms": 15.0, "session2_ms": 60.0})
+    line = bench._training_lines({"train": {"cobot_grasp": out}})[0]
+    assert line.startswith("training: cobot_grasp in fp32, ") and "a (4 channels) 105 s a stage (" in line
