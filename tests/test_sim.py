@@ -152,7 +152,7 @@ def test_drift_scale_scales_the_wheel_drift_and_zero_drives_exactly(paper_params
 def test_processes_share_one_folder_of_xarm_hulls_and_leave_nothing_else(tmp_path):
     """Processes started at once (a pool's workers) each load the arm from xarm.urdf_path, and leave behind
     only the one folder they share, complete (once a folder a process, removed at exit, which every worker
-    stopped at the end of a pool outlived)."""
+    stopped at the end of a pool outlived); a file missing from it is written again."""
     import os
     import subprocess
     import sys
@@ -172,6 +172,12 @@ def test_processes_share_one_folder_of_xarm_hulls_and_leave_nothing_else(tmp_pat
     urdf = (folder / "xarm6_with_gripper_hulls.urdf").read_text()
     hulls = [Path(name) for name in re.findall(r'filename="([^"]+_hull\.stl)"', urdf)]
     assert hulls and all(hull.parent == folder and hull.stat().st_size > 84 for hull in hulls)
+    assert not list(folder.glob(".*"))  # no temporary left
+    # A file taken by a cleaner of old temporary files is written again, the same bytes.
+    kept = hulls[0].read_bytes()
+    hulls[0].unlink()
+    subprocess.run([sys.executable, "-c", code], env=env, check=True, capture_output=True, timeout=300)
+    assert hulls[0].read_bytes() == kept
 
 
 def test_the_xarm_with_precomputed_hulls_collides_as_pybullet_datas_does():

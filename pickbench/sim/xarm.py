@@ -11,7 +11,6 @@ import hashlib
 import math
 import os
 import re
-import shutil
 import tempfile
 from dataclasses import dataclass
 from functools import cache
@@ -98,8 +97,8 @@ def _urdf_name(visuals: bool) -> str:
 @cache
 def urdf_path(visuals: bool = True) -> str:
     """pybullet_data's xArm URDF with each STL collision mesh replaced by its convex hull; without its visual
-    shapes too where `visuals` is False, for a scene that is never rendered. The first process to need them
-    writes them into _hull_folder, for every later one.
+    shapes too where `visuals` is False, for a scene that is never rendered. The first process to need a file
+    writes it into _hull_folder, for every later one.
 
     pybullet collides with a moving link's mesh as its convex hull, and builds that hull from the whole mesh on
     every load: the gripper base's 24,000 triangles alone took 44 ms, about half the xArm's load, paid at every
@@ -107,21 +106,24 @@ def urdf_path(visuals: bool = True) -> str:
     vertices to a grid). Of the 44 ms a load then takes, parsing the visual meshes for the renderer is 37:
     a scene rebuilt only to be grasped skips them (no visual shape takes part in the physics)."""
     folder = _hull_folder()
-    if not folder.is_dir():
-        # Written aside and renamed into place whole, so that no process reads a half-written file; a process
-        # that lost the race to another drops its own copy (the same bytes).
-        build = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=folder.parent))
-        urdf, hulls = _with_hulls(folder)
-        (build / _urdf_name(True)).write_text(urdf)
-        (build / _urdf_name(False)).write_text(re.sub(r"<visual>.*?</visual>", "", urdf, flags=re.S))
-        client = p.connect(p.DIRECT)
-        for name, mesh in hulls.items():
-            _hull_stl(client, mesh, build / name)
+    folder.mkdir(exist_ok=True)
+    urdf, hulls = _with_hulls(folder)
+    texts = {_urdf_name(True): urdf, _urdf_name(False): re.sub(r"<visual>.*?</visual>", "", urdf, flags=re.S)}
+    client = None
+    # A file missing (never written, or taken by a cleaner of old temporary files) is written whole beside its
+    # name and renamed onto it, so that no process reads half a file; writers racing write the same bytes.
+    for name in [*hulls, *texts]:
+        path = folder / name
+        if not path.exists():
+            tmp = path.with_name(f".{name}.{os.getpid()}.tmp")
+            if name in texts:
+                tmp.write_text(texts[name])
+            else:
+                client = p.connect(p.DIRECT) if client is None else client
+                _hull_stl(client, hulls[name], tmp)
+            tmp.replace(path)
+    if client is not None:
         p.disconnect(client)
-        try:
-            os.rename(build, folder)
-        except OSError:  # another process renamed its folder there first
-            shutil.rmtree(build, ignore_errors=True)
     return str(folder / _urdf_name(visuals))
 
 
