@@ -602,15 +602,30 @@ TRAIN_EPISODES = 20  # episodes of each timed session: a cobot_grasp session's c
 TRAIN_SCENES = 64  # random scenes the timed sessions draw from (the stage's ~680 cost the same per episode)
 
 
+class Bf16Forward(nn.Module):
+    """A head whose forward runs under bf16 autocast and hands back float32, as guide_pick's projection head
+    trains (imitation.PROJECTION_PRECISION): the loss, the backward's float32 weights and Adam stay float32."""
+
+    def __init__(self, head: nn.Module):
+        super().__init__()
+        self.head = head
+
+    def forward(self, maps: torch.Tensor) -> torch.Tensor:
+        with torch.autocast("cpu", dtype=torch.bfloat16):
+            return self.head(maps).float()
+
+
 def cobot_training(world, settings, depths: dict[str, int], map_size: int, repeats: int) -> dict:
     """The cobot_grasp train stage's own loop (qlearning.run_session) on random maps of the features' shape,
     one thread as in its workers: for each head variant of `settings` (train.cobot_grasp) and each map depth
-    in `depths` ({backbone: channels per image}), seconds per episode of session 1 and of session 2 over
-    TRAIN_EPISODES each, in fp32 and, where the CPU has native bf16, under bf16 autocast (the recipe of
-    guide_pick's projection head, which the cobot heads do not run: what it would give), all in interleaved
+    in `depths` ({backbone: channels per image}), ms an episode of session 1 and of session 2 over
+    TRAIN_EPISODES each (so one held-out accuracy check every accuracy_every episodes, as in the stage, where
+    that divides TRAIN_EPISODES), in fp32 and, where the CPU has native bf16, with the head's forward under
+    bf16 autocast (Bf16Forward: what that recipe would give; the stage trains in fp32), all in interleaved
     rounds. `stage_seconds` scales a round's figures to the params' episode counts and hands the variants to
-    settings.workers workers in order as the stage does: the stage's training time less its reading."""
-    from types import SimpleNamespace
+    settings.workers workers in order as the stage does: a stage's sessions, without its reading the data,
+    its reward maps and its workers' start."""
+    from dataclasses import replace
 
     from pickbench.cobot_policy import grids_for
     from pickbench.heads import QMapHead
@@ -619,8 +634,7 @@ def cobot_training(world, settings, depths: dict[str, int], map_size: int, repea
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
     try:
-        short = SimpleNamespace(**{**vars(settings), "session1_episodes": TRAIN_EPISODES,
-                                   "session2_episodes": TRAIN_EPISODES})
+        short = replace(settings, session1_episodes=TRAIN_EPISODES, session2_episodes=TRAIN_EPISODES)
         precisions = ["fp32"] + (["bf16"] if cpu_has_bf16() else [])
         rng = np.random.default_rng(0)
         recipes = {}
@@ -635,13 +649,12 @@ def cobot_training(world, settings, depths: dict[str, int], map_size: int, repea
                 for precision in precisions:
                     with seeding.torch_init(0):
                         head = QMapHead(channels, mapping, *grids_for(world, yaws), settings.width)
+                    head = Bf16Forward(head) if precision == "bf16" else head
                     data = (maps[:TRAIN_SCENES], rewards[:TRAIN_SCENES], maps[TRAIN_SCENES:], rewards[TRAIN_SCENES:],
                             short, np.random.default_rng(1), variant)
                     for session in (1, 2):
-                        def run(head=head, session=session, data=data, bf16=precision == "bf16"):
-                            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
-                                run_session(head, session, *data)
-                        recipes[(backbone, variant, precision, session)] = run
+                        recipes[(backbone, variant, precision, session)] = (
+                            lambda head=head, session=session, data=data: run_session(head, session, *data))
         times, _ = rounds(recipes, repeats)
     finally:
         torch.set_num_threads(threads)
@@ -674,7 +687,8 @@ def _training_lines(out: dict) -> list[str]:
     lines = []
     for precision in dict.fromkeys(r["precision"] for r in t["runs"]):
         runs = [r for r in t["runs"] if r["precision"] == precision]
-        lines.append(f"training: cobot_grasp in {precision}, {t['what']}, scaled to {t['episodes']['session1']} + "
+        label = "fp32" if precision == "fp32" else f"{precision} autocast (not yet the stage's recipe)"
+        lines.append(f"training: cobot_grasp in {label}, {t['what']}, scaled to {t['episodes']['session1']} + "
                      f"{t['episodes']['session2']} episodes on {t['workers']} workers: " + "; ".join(
                          f"{r['backbone']} ({r['channels']} channels) {r['stage_seconds']:.0f} s a stage ("
                          + ", ".join(f"{v} {h['session1_ms']:.0f} + {h['session2_ms']:.0f} ms"
@@ -1033,7 +1047,8 @@ def _run(names: list[str], repeats: int) -> dict:
         depth = {n: REGISTRY[n].channels[params.features.layer] for n in names}
         depths = {n: depth[n] for n in (min(names, key=depth.get), max(names, key=depth.get))}
         out["train"] = {"cobot_grasp": cobot_training(world, params.train.cobot_grasp, depths,
-                                                      SIZE // STRIDES[params.features.layer], repeats)}
+                                                      world.camera.size // STRIDES[params.features.layer],
+                                                      repeats)}
         print(*_training_lines(out), sep="\n", flush=True)
         print(f"render: guide_pick {out['render']['guide_pick']['images_per_second']:.1f} images/s, cobot_grasp "
               f"{out['render']['cobot_grasp']['images_per_second']:.1f} (pool "
@@ -1116,7 +1131,9 @@ fastest matmul peak over the trunks' rounds. library: a compiled trunk kept on d
 the pipeline's where `compiled_by` says so) as the features stage and guide_pick's evaluate workers run it: its build
 and load, torch.compile's compile in every process, and its speed against torch.compile in interleaved rounds.
 A pool's speedup with "rounds" is the median of interleaved rounds' own ratios (one process, then the pool, each
-round); without, the two were timed one after the other."""
+round); without, the two were timed one after the other. training: the cobot_grasp train stage's own sessions of
+each head variant, timed over a few episodes on random maps of the shallowest and deepest trunk, scaled to a
+stage (runs before 2026-12-22 have none)."""
 
 
 def tables(runs: dict) -> str:
@@ -1148,7 +1165,8 @@ def _range(values: dict, unit: str, digits: int, named: str) -> str:
 def goals_table(runs: dict) -> str:
     """The README's table: each machine class's last run (reports/bench.json) against issue 6's goals (GOALS),
     every cell from that run's entry; "-" where the entry lacks the figure (a run from before the bench
-    recorded it, or the last repro's stage times where they are another machine's: pipeline_entry)."""
+    recorded it, or the last repro's stage times where they are another machine's: pipeline_entry), beside
+    which the cobot training cell gives what the run's timed sessions put a stage at (cobot_training)."""
     def cells(run: dict) -> list[str]:
         m, f, p = run["machine"], run["features"], run.get("pipeline", {})
         amx = m["class"] == "amx"
@@ -1193,7 +1211,8 @@ def goals_table(runs: dict) -> str:
             for r in sessions["runs"]:
                 by_precision.setdefault(r["precision"], {})[r["backbone"]] = r["stage_seconds"]
             train += " (this run's timed sessions: " + ", ".join(
-                f"{precision} {_range(stages, ' s', 0, 'highest')}" for precision, stages in by_precision.items()) + ")"
+                ("fp32" if precision == "fp32" else f"{precision} autocast, not yet the stage's recipe,")
+                + f" {_range(stages, ' s', 0, 'highest')}" for precision, stages in by_precision.items()) + ")"
         return [f"{m['cpu']}, {run.get('date', 'undated')}", swing, ratio, efficiency, resnet, pool, repro,
                 to_floor, head, train]
 

@@ -311,7 +311,8 @@ def test_the_goals_table_holds_each_class_to_each_goal(tmp_path):
                 for b, p, t in (("a", "fp32", 90.0), ("a", "bf16", 40.0), ("b", "fp32", 120.0), ("b", "bf16", 55.0))]
     slow["train"] = {"cobot_grasp": {"runs": sessions}}
     assert goals(slow)["cobot_train_seconds"] == ("not met: 50-70 s (highest b) (this run's timed sessions: fp32 "
-                                                  "90-120 s (highest b), bf16 40-55 s (highest b))")
+                                                  "90-120 s (highest b), bf16 autocast, not yet the stage's recipe, "
+                                                  "40-55 s (highest b))")
     del slow["pipeline"]["cobot_train_seconds"]
     assert goals(slow)["cobot_train_seconds"].startswith("- (this run's timed sessions: fp32 90-120 s")
     del fast["pipeline"]  # a run without the repro's figures: each says it lacks them
@@ -445,7 +446,8 @@ def test_a_trunk_library_is_timed_against_torch_compile_as_the_features_stage_an
 
 def test_cobot_training_times_the_stages_own_sessions_in_each_precision(paper_params, monkeypatch):
     """Every head variant of train.cobot_grasp, at each map depth, runs qlearning.run_session's two sessions of
-    TRAIN_EPISODES on maps of the features' shape, one thread, bf16 ones under autocast."""
+    TRAIN_EPISODES on maps of the features' shape, one thread; in bf16 the head's convolutions run in bf16 under
+    autocast and the session (its loss and Adam) sees float32."""
     from pickbench import config
     from pickbench.learn import qlearning
     from pickbench.sim import cobot_grasp
@@ -455,22 +457,39 @@ def test_cobot_training_times_the_stages_own_sessions_in_each_precision(paper_pa
     ran, real = [], qlearning.run_session
 
     def counted(head, session, maps, rewards, val_maps, val_rewards, s, rng, desc):
+        inner = getattr(head, "head", head)  # bench.Bf16Forward holds the QMapHead
+        convs = set()
+        hook = inner.body[0].register_forward_hook(
+            lambda module, args, out: convs.add((torch.is_autocast_enabled("cpu"), out.dtype)))
+        outputs = set()
+        out_hook = head.register_forward_hook(lambda module, args, out: outputs.add(out.dtype))
+        try:
+            result = real(head, session, maps, rewards, val_maps, val_rewards, s, rng, desc)
+        finally:
+            hook.remove()
+            out_hook.remove()
         episodes = s.session1_episodes if session == 1 else s.session2_episodes
-        ran.append((desc, session, episodes, tuple(maps.shape[1:]), torch.is_autocast_enabled("cpu"),
+        ran.append((desc, session, episodes, tuple(maps.shape[1:]), frozenset(convs), frozenset(outputs),
                     torch.get_num_threads()))
-        return real(head, session, maps, rewards, val_maps, val_rewards, s, rng, desc)
+        return result
 
     monkeypatch.setattr(qlearning, "run_session", counted)
     monkeypatch.setattr(bench, "TRAIN_EPISODES", 2)
     monkeypatch.setattr(bench, "TRAIN_SCENES", 4)
     monkeypatch.setattr(bench, "cpu_has_bf16", lambda: True)  # both precisions, whatever this CPU has
     threads = torch.get_num_threads()
-    out = bench.cobot_training(world, params.train.cobot_grasp, {"shallow": 4, "deep": 8}, 14, repeats=2)
-    assert torch.get_num_threads() == threads  # put back
+    torch.set_num_threads(3)  # so that the sessions' one thread is a change
+    try:
+        out = bench.cobot_training(world, params.train.cobot_grasp, {"shallow": 4, "deep": 8}, 14, repeats=2)
+        assert torch.get_num_threads() == 3  # put back
+    finally:
+        torch.set_num_threads(threads)
     heads = params.train.cobot_grasp.heads
-    assert {(d, k, c, bf16) for d, k, _, (c, *_), bf16, _ in ran} == {
-        (v, k, 2 * depth, bf16) for v in heads for k in (1, 2) for depth in (4, 8) for bf16 in (False, True)}
-    assert all(episodes == 2 and shape[1:] == (14, 14) and one == 1 for _, _, episodes, shape, _, one in ran)
+    fp32, bf16 = frozenset({(False, torch.float32)}), frozenset({(True, torch.bfloat16)})
+    assert {(d, k, c, convs) for d, k, _, (c, *_), convs, _, _ in ran} == {
+        (v, k, 2 * depth, convs) for v in heads for k in (1, 2) for depth in (4, 8) for convs in (fp32, bf16)}
+    assert all(episodes == 2 and shape[1:] == (14, 14) and outputs == {torch.float32} and one == 1
+               for _, _, episodes, shape, _, outputs, one in ran)
     assert len(ran) >= 24 * (2 + 2)  # each after at least two warm-up calls
     assert [(r["backbone"], r["channels"], r["precision"]) for r in out["runs"]] == [
         ("shallow", 4, "fp32"), ("shallow", 4, "bf16"), ("deep", 8, "fp32"), ("deep", 8, "bf16")]
@@ -503,5 +522,9 @@ def test_cobot_training_scales_each_round_to_the_stage_as_its_workers_share_the_
         run = next(r for r in out["runs"] if r["precision"] == "fp32")
         assert run["stage_seconds_spread"] == pytest.approx([seconds, 2 * seconds])
         assert run["heads"]["projection-rotation"] == pytest.approx({"session1_ms": 15.0, "session2_ms": 60.0})
+    # Handed out in order, not longest first: the shortest two first, then the longest beside the shortest.
+    out = bench.cobot_training(world, replace(settings, heads=list(cost)[::-1]), {"a": 4}, 14, repeats=2)
+    assert next(r for r in out["runs"] if r["precision"] == "fp32")["stage_seconds_spread"] == pytest.approx([84.0, 168.0])
+    out = bench.cobot_training(world, settings, {"a": 4}, 14, repeats=2)
     line = bench._training_lines({"train": {"cobot_grasp": out}})[0]
     assert line.startswith("training: cobot_grasp in fp32, ") and "a (4 channels) 105 s a stage (" in line

@@ -182,6 +182,32 @@ def test_report_pairwise_tests_read_the_per_trial_outcomes(reproduced, task):
         assert (r.rate_a, r.rate_b) == (pytest.approx(won[r.a].mean()), pytest.approx(won[r.b].mean()))
 
 
+def test_each_guide_pick_trial_row_is_the_trial_its_own_seed_draws(reproduced):
+    """Trial i of every backbone starts from the draws of (evaluate.seed, "evaluate", "guide_pick", i) at the
+    i-th distance of the distances' blocks: the object and bearing of each per-trial row are what a fresh scene
+    draws from that generator (so the backbones were compared on the same trials, each where it belongs)."""
+    from pickbench import seeding
+    from pickbench.sim.guide_pick import GuidePickScene, world_settings
+
+    params = config.load(["evaluate", "guide_pick"], reproduced / "params.yaml")
+    e = params.evaluate.guide_pick
+    scene = GuidePickScene(world_settings(params.guide_pick))
+    try:
+        drawn = [scene.reset(seeding.rng(params.evaluate.seed, "evaluate", "guide_pick", i), distance,
+                             e.bearing_deg, visuals=False)
+                 for i, distance in enumerate(d for d in e.distances for _ in range(e.trials_per_distance))]
+    finally:
+        scene.close()
+    assert len({(d["object"], round(d["bearing_deg"], 3)) for d in drawn}) > 1  # the trials differ
+    for backbone in BACKBONES:
+        rows = pd.read_csv(reproduced / "reports" / "plots" / "evaluate" / f"guide_pick-{backbone}.csv",
+                           float_precision="round_trip")  # the decimals as written, not one ulp off
+        assert rows["trial"].tolist() == list(range(len(drawn))), backbone
+        assert rows["distance"].tolist() == [d["distance"] for d in drawn], backbone
+        assert rows["object"].tolist() == [d["object"] for d in drawn], backbone
+        assert rows["bearing_deg"].tolist() == [round(d["bearing_deg"], 3) for d in drawn], backbone
+
+
 def test_the_hard_variant_ran_the_plain_variant_s_trials_and_the_report_compares_them(reproduced):
     plain, hard = (pd.read_csv(reproduced / "reports" / "plots" / "evaluate" / f"{task}-mobilenet_v2.csv")
                    for task in COBOT_TASKS)

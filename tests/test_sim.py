@@ -173,6 +173,7 @@ def test_processes_share_one_folder_of_xarm_hulls_and_leave_nothing_else(tmp_pat
     hulls = [Path(name) for name in re.findall(r'filename="([^"]+_hull\.stl)"', urdf)]
     assert hulls and all(hull.parent == folder and hull.stat().st_size > 84 for hull in hulls)
     assert not list(folder.glob(".*"))  # no temporary left
+    assert folder.stat().st_mode & 0o077 == 0  # the user's own
     # A file taken by a cleaner of old temporary files is written again, the same bytes.
     kept = hulls[0].read_bytes()
     hulls[0].unlink()

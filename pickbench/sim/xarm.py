@@ -60,12 +60,13 @@ def _hull_stl(client: int, mesh: str, dest: Path) -> None:
 
 
 def _hull_folder() -> Path:
-    """The temporary folder of this file's hulls and URDFs for this pybullet install, named by both: every
-    process shares it, so that none leaves one behind (a folder a process, removed at exit, outlived every
-    worker stopped at the end of a pool), and an edit of this file or another pybullet makes a new one."""
+    """The temporary folder of this file's hulls and URDFs for this pybullet install and user, named by them:
+    every process of the user shares it, so that none leaves one behind (a folder a process, removed at exit,
+    outlived every worker stopped at the end of a pool); an edit of this file or another pybullet makes a new
+    one (the old ones stay, 100 KB each)."""
     key = hashlib.sha256(Path(__file__).read_bytes() + metadata.version("pybullet").encode()
                          + data_path(URDF).encode()).hexdigest()[:16]
-    return Path(tempfile.gettempdir()) / f"pickbench-xarm-{key}"
+    return Path(tempfile.gettempdir()) / f"pickbench-xarm-{os.getuid()}-{key}"  # a user's own, not another's
 
 
 def _with_hulls(folder: Path) -> tuple[str, dict[str, str]]:
@@ -106,24 +107,32 @@ def urdf_path(visuals: bool = True) -> str:
     vertices to a grid). Of the 44 ms a load then takes, parsing the visual meshes for the renderer is 37:
     a scene rebuilt only to be grasped skips them (no visual shape takes part in the physics)."""
     folder = _hull_folder()
-    folder.mkdir(exist_ok=True)
+    folder.mkdir(mode=0o700, exist_ok=True)
     urdf, hulls = _with_hulls(folder)
     texts = {_urdf_name(True): urdf, _urdf_name(False): re.sub(r"<visual>.*?</visual>", "", urdf, flags=re.S)}
     client = None
-    # A file missing (never written, or taken by a cleaner of old temporary files) is written whole beside its
-    # name and renamed onto it, so that no process reads half a file; writers racing write the same bytes.
-    for name in [*hulls, *texts]:
-        path = folder / name
-        if not path.exists():
-            tmp = path.with_name(f".{name}.{os.getpid()}.tmp")
-            if name in texts:
-                tmp.write_text(texts[name])
-            else:
-                client = p.connect(p.DIRECT) if client is None else client
-                _hull_stl(client, hulls[name], tmp)
-            tmp.replace(path)
-    if client is not None:
-        p.disconnect(client)
+    # A file missing at a process's first call (never written, or taken by a cleaner of old temporary files) is
+    # written whole under a name of its own and renamed onto its name, so that no process reads half a file;
+    # writers racing write the same bytes.
+    try:
+        for name in [*hulls, *texts]:
+            path = folder / name
+            if path.exists():
+                continue
+            handle, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=folder)
+            os.close(handle)
+            try:
+                if name in texts:
+                    Path(tmp).write_text(texts[name])
+                else:
+                    client = p.connect(p.DIRECT) if client is None else client
+                    _hull_stl(client, hulls[name], Path(tmp))
+                os.replace(tmp, path)
+            finally:
+                Path(tmp).unlink(missing_ok=True)
+    finally:
+        if client is not None:
+            p.disconnect(client)
     return str(folder / _urdf_name(visuals))
 
 
