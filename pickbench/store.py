@@ -67,6 +67,32 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> None:
             os.unlink(tmp)
 
 
+def user_temp_folder(name: str) -> Path:
+    """`<system temporary folder>/<name>-<uid>`, mode 0700: a cache shared by every process of this user and by
+    no other user (whose files could not be trusted, nor this user's written into theirs)."""
+    folder = Path(tempfile.gettempdir()) / f"{name}-{os.getuid()}"
+    folder.mkdir(mode=0o700, exist_ok=True)
+    if folder.stat().st_uid != os.getuid():
+        raise DataError(f"{folder} belongs to another user; remove it, or set TMPDIR to a folder of your own")
+    return folder
+
+
+def write_shared_file(path: Path, data: bytes) -> None:
+    """Write `path` where it is missing, for a cache file that processes may write at the same time, with the
+    same bytes (named by its content or its maker): whole under a temporary of this call's own, renamed onto
+    its name, so that no process reads half a file. Unlike atomic_write_bytes it leaves other writers'
+    temporaries alone: they may be writing still."""
+    if path.exists():
+        return
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, path)
+    finally:
+        Path(tmp).unlink(missing_ok=True)
+
+
 def write_json(path: str | Path, data) -> None:
     atomic_write_bytes(path, (json.dumps(data, indent=2, sort_keys=True) + "\n").encode())
 

@@ -96,6 +96,32 @@ def test_texture_patches_and_light_change_the_image_and_not_the_physics(scene):
     assert np.abs(lit - textured).mean() > 2
 
 
+def test_a_texture_is_written_once_into_the_users_own_folder(tmp_path, monkeypatch):
+    """pybullet loads textures from files: each is a PNG named by its content in this user's temporary folder,
+    the image itself, written once and whole."""
+    import os
+    import tempfile
+
+    import cv2
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    texture = _draw(0).texture
+    client = p.connect(p.DIRECT)
+    try:
+        first = appearance._texture_id(client, texture)
+        written = list(tmp_path.glob("pickbench-textures-*/*"))
+        assert len(written) == 1 and written[0].parent.name == f"pickbench-textures-{os.getuid()}"
+        assert written[0].parent.stat().st_mode & 0o077 == 0
+        assert np.array_equal(cv2.cvtColor(cv2.imread(str(written[0])), cv2.COLOR_BGR2RGB), texture)
+        stamp = written[0].stat().st_mtime_ns
+        again = appearance._texture_id(client, texture)  # loaded again, from the same file
+        assert first >= 0 and again >= 0
+        assert list(tmp_path.glob("pickbench-textures-*/*")) == written and written[0].stat().st_mtime_ns == stamp
+        assert not list(tmp_path.glob("pickbench-textures-*/.*"))  # no temporary left
+    finally:
+        p.disconnect(client)
+
+
 def test_depth_noise_has_the_stated_spread_and_holes():
     depth = np.full((224, 224), 0.7, np.float32)
     noisy = appearance.noisy_depth(depth, seeding.rng(0, "test", "depth"), SETTINGS, far=1.0)

@@ -181,6 +181,28 @@ def test_processes_share_one_folder_of_xarm_hulls_and_leave_nothing_else(tmp_pat
     assert hulls[0].read_bytes() == kept
 
 
+def test_a_hull_taken_while_a_process_runs_is_written_again_before_its_next_load(tmp_path, monkeypatch):
+    """A cleaner of old temporary files may take a hull during a long stage: the next load writes it again,
+    where a new physics client would refuse the arm ("Cannot load URDF file") and stop the stage."""
+    import tempfile
+
+    import pybullet as p
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    client = p.connect(p.DIRECT)
+    try:
+        xarm.load(client, [0, 0, 0], visuals=False)
+        folder = Path(xarm.urdf_path(False)).parent
+        assert folder.parent == tmp_path
+        hull = sorted(folder.glob("*_hull.stl"))[0]
+        kept = hull.read_bytes()
+        hull.unlink()
+        xarm.load(client, [1, 0, 0], visuals=False)
+    finally:
+        p.disconnect(client)
+    assert hull.read_bytes() == kept
+
+
 def test_the_xarm_with_precomputed_hulls_collides_as_pybullet_datas_does():
     """xarm.urdf_path's STL hulls stand for pybullet_data's meshes: every link's bounding box is the same, and
     every vertex of each new hull lies within 0.05 mm of a vertex of the hull pybullet builds from the original

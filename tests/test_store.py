@@ -39,6 +39,37 @@ def test_temporaries_a_killed_writer_left_are_removed_by_the_next_write(tmp_path
     assert sorted(p.name for p in tmp_path.iterdir()) == [".other.tmp-alive", "metrics.json", "out"]
 
 
+def test_a_shared_file_is_written_whole_once_and_other_writers_temporaries_are_left_alone(tmp_path):
+    """write_shared_file: processes racing write the same file; one may be writing its temporary still."""
+    path = tmp_path / "hull.stl"
+    other = tmp_path / ".hull.stl.another-writer.tmp"
+    other.write_bytes(b"half")
+    store.write_shared_file(path, b"whole")
+    assert path.read_bytes() == b"whole" and other.read_bytes() == b"half"
+    store.write_shared_file(path, b"other bytes")  # present: kept as it is
+    assert path.read_bytes() == b"whole"
+    with pytest.raises(TypeError):  # a failed write leaves neither the file nor its temporary
+        store.write_shared_file(tmp_path / "broken.stl", None)
+    assert sorted(entry.name for entry in tmp_path.iterdir()) == [other.name, path.name]
+
+
+def test_a_user_temp_folder_is_the_users_own_and_another_users_is_refused(tmp_path, monkeypatch):
+    import os
+    import tempfile
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    folder = store.user_temp_folder("pickbench-test")
+    assert folder == tmp_path / f"pickbench-test-{os.getuid()}" and folder.is_dir()
+    assert folder.stat().st_mode & 0o777 == 0o700
+    assert store.user_temp_folder("pickbench-test") == folder  # every process of the user shares it
+    # A folder of that name made by someone else (here this user, seen as another one) is not written into.
+    uid = os.getuid()
+    monkeypatch.setattr(os, "getuid", lambda: uid + 1)
+    (tmp_path / f"pickbench-test-{uid + 1}").mkdir()
+    with pytest.raises(DataError, match="belongs to another user.*TMPDIR"):
+        store.user_temp_folder("pickbench-test")
+
+
 def test_metrics_carry_the_peak_memory_of_the_stage(tmp_path):
     store.write_metrics(tmp_path / "m.json", {"a": 1})
     metrics = store.read_json(tmp_path / "m.json")

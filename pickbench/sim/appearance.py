@@ -20,14 +20,13 @@ from __future__ import annotations
 
 import hashlib
 import math
-import os
-import tempfile
 from dataclasses import dataclass
-from pathlib import Path
 
 import cv2
 import numpy as np
 import pybullet as p
+
+from pickbench import store
 
 TEXTURE_SIZE = 256  # pixels of the table texture (the table top is 1.5 x 1 m)
 PATTERNS = ("checks", "stripes", "blotches")
@@ -154,16 +153,12 @@ def draw(rng: np.random.Generator, settings: LookSettings, area_centre: tuple[fl
 
 def _texture_id(client: int, texture: np.ndarray) -> int:
     """The texture loaded into the client, from a PNG named by its content (pybullet loads textures from
-    files only); the file lives in this process's temporary folder."""
-    folder = Path(tempfile.gettempdir()) / "pickbench-textures"
-    folder.mkdir(exist_ok=True)
-    path = folder / f"{hashlib.sha256(texture.tobytes()).hexdigest()[:16]}.png"
+    files only), in this user's temporary folder of them."""
+    name = f"{hashlib.sha256(texture.tobytes()).hexdigest()[:16]}.png"
+    path = store.user_temp_folder("pickbench-textures") / name
     if not path.exists():
-        # Not store.atomic_write_bytes: workers may write the same texture at once, and that one clears every
-        # other writer's temporary of the path; a temporary of this process's own is safe.
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp.png")
-        cv2.imwrite(str(tmp), cv2.cvtColor(texture, cv2.COLOR_RGB2BGR))
-        tmp.replace(path)
+        png = cv2.imencode(".png", cv2.cvtColor(texture, cv2.COLOR_RGB2BGR))[1]
+        store.write_shared_file(path, png.tobytes())
     return p.loadTexture(str(path), physicsClientId=client)
 
 

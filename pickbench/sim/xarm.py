@@ -9,9 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import math
-import os
 import re
-import tempfile
 from dataclasses import dataclass
 from functools import cache
 from importlib import metadata
@@ -20,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pybullet as p
 
+from pickbench import store
 from pickbench.sim.world import data_path, eased_fractions, seconds_to_steps
 
 URDF = "xarm/xarm6_with_gripper.urdf"
@@ -47,7 +46,7 @@ def top_down(yaw: float) -> tuple[float, float, float, float]:
     return p.getQuaternionFromEuler((TOP_DOWN_ROLL, 0.0, yaw))
 
 
-def _hull_stl(client: int, mesh: str, dest: Path) -> None:
+def _hull_stl(client: int, mesh: str) -> bytes:
     """The convex hull pybullet makes of a mesh as a collision shape, as a binary STL (its vertices, fanned
     into triangles: a convex shape is the hull of its points, whatever the triangles)."""
     body = p.createMultiBody(0.0, p.createCollisionShape(p.GEOM_MESH, fileName=mesh, physicsClientId=client),
@@ -56,7 +55,13 @@ def _hull_stl(client: int, mesh: str, dest: Path) -> None:
     record = [("normal", "<f4", 3), ("corners", "<f4", (3, 3)), ("attribute", "<u2")]  # binary STL's triangle
     triangles = np.zeros(len(points) - 2, dtype=record)
     triangles["corners"] = np.stack([np.repeat(points[:1], len(points) - 2, 0), points[1:-1], points[2:]], 1)
-    dest.write_bytes(bytes(80) + np.uint32(len(triangles)).tobytes() + triangles.tobytes())
+    return bytes(80) + np.uint32(len(triangles)).tobytes() + triangles.tobytes()
+
+
+@cache
+def _hull_key() -> str:
+    return hashlib.sha256(Path(__file__).read_bytes() + metadata.version("pybullet").encode()
+                          + data_path(URDF).encode()).hexdigest()[:16]
 
 
 def _hull_folder() -> Path:
@@ -64,9 +69,7 @@ def _hull_folder() -> Path:
     every process of the user shares it, so that none leaves one behind (a folder a process, removed at exit,
     outlived every worker stopped at the end of a pool); an edit of this file or another pybullet makes a new
     one (the old ones stay, 100 KB each)."""
-    key = hashlib.sha256(Path(__file__).read_bytes() + metadata.version("pybullet").encode()
-                         + data_path(URDF).encode()).hexdigest()[:16]
-    return Path(tempfile.gettempdir()) / f"pickbench-xarm-{os.getuid()}-{key}"  # a user's own, not another's
+    return store.user_temp_folder(f"pickbench-xarm-{_hull_key()}")
 
 
 def _with_hulls(folder: Path) -> tuple[str, dict[str, str]]:
@@ -96,6 +99,13 @@ def _urdf_name(visuals: bool) -> str:
 
 
 @cache
+def _files(folder: Path) -> dict[str, str | bytes]:
+    """The folder's files: {hull file name: the mesh it is made from} and {URDF file name: its bytes}."""
+    urdf, hulls = _with_hulls(folder)
+    texts = {_urdf_name(True): urdf, _urdf_name(False): re.sub(r"<visual>.*?</visual>", "", urdf, flags=re.S)}
+    return {**hulls, **{name: text.encode() for name, text in texts.items()}}
+
+
 def urdf_path(visuals: bool = True) -> str:
     """pybullet_data's xArm URDF with each STL collision mesh replaced by its convex hull; without its visual
     shapes too where `visuals` is False, for a scene that is never rendered. The first process to need a file
@@ -107,29 +117,21 @@ def urdf_path(visuals: bool = True) -> str:
     vertices to a grid). Of the 44 ms a load then takes, parsing the visual meshes for the renderer is 37:
     a scene rebuilt only to be grasped skips them (no visual shape takes part in the physics)."""
     folder = _hull_folder()
-    folder.mkdir(mode=0o700, exist_ok=True)
-    urdf, hulls = _with_hulls(folder)
-    texts = {_urdf_name(True): urdf, _urdf_name(False): re.sub(r"<visual>.*?</visual>", "", urdf, flags=re.S)}
     client = None
-    # A file missing at a process's first call (never written, or taken by a cleaner of old temporary files) is
-    # written whole under a name of its own and renamed onto its name, so that no process reads half a file;
-    # writers racing write the same bytes.
+    # Checked at every call (0.1 ms against a load's 30 ms or more): a file missing (never written, or
+    # taken by a cleaner of old temporary files while a long stage runs) is written again before the load.
+    # Writers racing write the same bytes.
     try:
-        for name in [*hulls, *texts]:
+        for name, made_from in _files(folder).items():
             path = folder / name
             if path.exists():
                 continue
-            handle, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=folder)
-            os.close(handle)
-            try:
-                if name in texts:
-                    Path(tmp).write_text(texts[name])
-                else:
-                    client = p.connect(p.DIRECT) if client is None else client
-                    _hull_stl(client, hulls[name], Path(tmp))
-                os.replace(tmp, path)
-            finally:
-                Path(tmp).unlink(missing_ok=True)
+            if isinstance(made_from, bytes):
+                data = made_from
+            else:
+                client = p.connect(p.DIRECT) if client is None else client
+                data = _hull_stl(client, made_from)
+            store.write_shared_file(path, data)
     finally:
         if client is not None:
             p.disconnect(client)
