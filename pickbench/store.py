@@ -12,6 +12,7 @@ import json
 import os
 import resource
 import shutil
+import stat
 import tempfile
 from pathlib import Path
 
@@ -72,18 +73,23 @@ def user_temp_folder(name: str) -> Path:
     no other user (whose files could not be trusted, nor this user's written into theirs)."""
     folder = Path(tempfile.gettempdir()) / f"{name}-{os.getuid()}"
     folder.mkdir(mode=0o700, exist_ok=True)
-    if folder.stat().st_uid != os.getuid():
-        raise DataError(f"{folder} belongs to another user; remove it, or set TMPDIR to a folder of your own")
+    found = os.lstat(folder)  # the entry itself: a link planted in a shared folder is not followed
+    if not stat.S_ISDIR(found.st_mode) or found.st_uid != os.getuid() or found.st_mode & 0o077:
+        raise DataError(f"{folder} is not a folder of this user's alone (a link, another user's, or open to "
+                        f"others: mode {stat.filemode(found.st_mode)}); remove it, or set TMPDIR to a folder "
+                        f"of your own")
     return folder
 
 
-def write_shared_file(path: Path, data: bytes) -> None:
+def write_shared_file(path: str | Path, data: bytes) -> None:
     """Write `path` where it is missing, for a cache file that processes may write at the same time, with the
     same bytes (named by its content or its maker): whole under a temporary of this call's own, renamed onto
     its name, so that no process reads half a file. Unlike atomic_write_bytes it leaves other writers'
     temporaries alone: they may be writing still."""
+    path = Path(path)
     if path.exists():
         return
+    path.parent.mkdir(mode=0o700, exist_ok=True)  # a cleaner of old temporary files may have taken the folder
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as f:

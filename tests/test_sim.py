@@ -189,17 +189,18 @@ def test_a_hull_taken_while_a_process_runs_is_written_again_before_its_next_load
     import pybullet as p
 
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
-    client = p.connect(p.DIRECT)
-    try:
-        xarm.load(client, [0, 0, 0], visuals=False)
-        folder = Path(xarm.urdf_path(False)).parent
-        assert folder.parent == tmp_path
-        hull = sorted(folder.glob("*_hull.stl"))[0]
-        kept = hull.read_bytes()
-        hull.unlink()
-        xarm.load(client, [1, 0, 0], visuals=False)
-    finally:
-        p.disconnect(client)
+    for load in range(2):  # each in a new client, as every episode is built (a client keeps the meshes it read)
+        client = p.connect(p.DIRECT)
+        try:
+            xarm.load(client, [0, 0, 0], visuals=False)
+        finally:
+            p.disconnect(client)
+        if load == 0:
+            folder = Path(xarm.urdf_path(False)).parent
+            assert folder.parent == tmp_path
+            hull = sorted(folder.glob("*_hull.stl"))[0]
+            kept = hull.read_bytes()
+            hull.unlink()
     assert hull.read_bytes() == kept
 
 

@@ -42,15 +42,16 @@ def test_temporaries_a_killed_writer_left_are_removed_by_the_next_write(tmp_path
 def test_a_shared_file_is_written_whole_once_and_other_writers_temporaries_are_left_alone(tmp_path):
     """write_shared_file: processes racing write the same file; one may be writing its temporary still."""
     path = tmp_path / "hull.stl"
-    other = tmp_path / ".hull.stl.another-writer.tmp"
-    other.write_bytes(b"half")
+    others = [tmp_path / ".hull.stl.another-writer.tmp", tmp_path / ".hull.stl.tmp-another-writer"]
+    for other in others:
+        other.write_bytes(b"half")
     store.write_shared_file(path, b"whole")
-    assert path.read_bytes() == b"whole" and other.read_bytes() == b"half"
+    assert path.read_bytes() == b"whole" and all(other.read_bytes() == b"half" for other in others)
     store.write_shared_file(path, b"other bytes")  # present: kept as it is
     assert path.read_bytes() == b"whole"
     with pytest.raises(TypeError):  # a failed write leaves neither the file nor its temporary
         store.write_shared_file(tmp_path / "broken.stl", None)
-    assert sorted(entry.name for entry in tmp_path.iterdir()) == [other.name, path.name]
+    assert sorted(entry.name for entry in tmp_path.iterdir()) == sorted([*(other.name for other in others), path.name])
 
 
 def test_a_user_temp_folder_is_the_users_own_and_another_users_is_refused(tmp_path, monkeypatch):
@@ -62,11 +63,17 @@ def test_a_user_temp_folder_is_the_users_own_and_another_users_is_refused(tmp_pa
     assert folder == tmp_path / f"pickbench-test-{os.getuid()}" and folder.is_dir()
     assert folder.stat().st_mode & 0o777 == 0o700
     assert store.user_temp_folder("pickbench-test") == folder  # every process of the user shares it
-    # A folder of that name made by someone else (here this user, seen as another one) is not written into.
+    # A folder of that name open to others, or a link planted there, is not written into.
+    (tmp_path / f"pickbench-open-{os.getuid()}").mkdir(mode=0o755)
+    (tmp_path / f"pickbench-link-{os.getuid()}").symlink_to(folder)
+    for name in ("pickbench-open", "pickbench-link"):
+        with pytest.raises(DataError, match="not a folder of this user's alone.*TMPDIR"):
+            store.user_temp_folder(name)
+    # Nor one made by someone else (here this user, seen as another one).
     uid = os.getuid()
     monkeypatch.setattr(os, "getuid", lambda: uid + 1)
-    (tmp_path / f"pickbench-test-{uid + 1}").mkdir()
-    with pytest.raises(DataError, match="belongs to another user.*TMPDIR"):
+    (tmp_path / f"pickbench-test-{uid + 1}").mkdir(mode=0o700)
+    with pytest.raises(DataError, match="not a folder of this user's alone"):
         store.user_temp_folder("pickbench-test")
 
 

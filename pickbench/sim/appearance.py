@@ -157,7 +157,9 @@ def _texture_id(client: int, texture: np.ndarray) -> int:
     name = f"{hashlib.sha256(texture.tobytes()).hexdigest()[:16]}.png"
     path = store.user_temp_folder("pickbench-textures") / name
     if not path.exists():
-        png = cv2.imencode(".png", cv2.cvtColor(texture, cv2.COLOR_RGB2BGR))[1]
+        encoded, png = cv2.imencode(".png", cv2.cvtColor(texture, cv2.COLOR_RGB2BGR))
+        if not encoded:  # never an empty file that every later call would trust
+            raise RuntimeError(f"OpenCV could not encode a {texture.shape} {texture.dtype} texture as PNG")
         store.write_shared_file(path, png.tobytes())
     return p.loadTexture(str(path), physicsClientId=client)
 

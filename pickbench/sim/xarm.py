@@ -60,6 +60,7 @@ def _hull_stl(client: int, mesh: str) -> bytes:
 
 @cache
 def _hull_key() -> str:
+    """What the folder's files are made from: this file, the pybullet install and its data."""
     return hashlib.sha256(Path(__file__).read_bytes() + metadata.version("pybullet").encode()
                           + data_path(URDF).encode()).hexdigest()[:16]
 
@@ -90,7 +91,7 @@ def _with_hulls(folder: Path) -> tuple[str, dict[str, str]]:
         hulls[f"{Path(mesh).stem}_hull.stl"] = in_data(mesh)
         return block.replace(mesh, str(folder / f"{Path(mesh).stem}_hull.stl"))
 
-    urdf = re.sub(r"<collision>.*?</collision>", collision, Path(data_path(URDF)).read_text(), flags=re.S)
+    urdf = re.sub(r"<collision>.*?</collision>", collision, Path(data_path(URDF)).read_text(encoding="utf-8"), flags=re.S)
     return in_data(urdf), hulls
 
 
@@ -99,11 +100,11 @@ def _urdf_name(visuals: bool) -> str:
 
 
 @cache
-def _files(folder: Path) -> dict[str, str | bytes]:
-    """The folder's files: {hull file name: the mesh it is made from} and {URDF file name: its bytes}."""
+def _files(folder: Path) -> tuple[dict[str, str], dict[str, bytes]]:
+    """The folder's files: {hull file name: the mesh it is made from}, {URDF file name: its bytes}."""
     urdf, hulls = _with_hulls(folder)
     texts = {_urdf_name(True): urdf, _urdf_name(False): re.sub(r"<visual>.*?</visual>", "", urdf, flags=re.S)}
-    return {**hulls, **{name: text.encode() for name, text in texts.items()}}
+    return hulls, {name: text.encode() for name, text in texts.items()}
 
 
 def urdf_path(visuals: bool = True) -> str:
@@ -121,17 +122,14 @@ def urdf_path(visuals: bool = True) -> str:
     # Checked at every call (0.1 ms against a load's 30 ms or more): a file missing (never written, or
     # taken by a cleaner of old temporary files while a long stage runs) is written again before the load.
     # Writers racing write the same bytes.
+    hulls, urdfs = _files(folder)
     try:
-        for name, made_from in _files(folder).items():
-            path = folder / name
-            if path.exists():
-                continue
-            if isinstance(made_from, bytes):
-                data = made_from
-            else:
+        for name, mesh in hulls.items():
+            if not (folder / name).exists():
                 client = p.connect(p.DIRECT) if client is None else client
-                data = _hull_stl(client, made_from)
-            store.write_shared_file(path, data)
+                store.write_shared_file(folder / name, _hull_stl(client, mesh))
+        for name, data in urdfs.items():
+            store.write_shared_file(folder / name, data)
     finally:
         if client is not None:
             p.disconnect(client)
