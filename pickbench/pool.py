@@ -4,19 +4,34 @@ a worker that dies stops the stage with a message.
 multiprocessing.Pool replaces a worker killed from outside (the out-of-memory killer, a stray `kill`) with a
 fresh one, but the job it held never completes, so the stage waited forever. concurrent.futures marks the
 pool broken instead, and WorkerPool turns that into a WorkerError that names the stage and its workers param.
-(A worker whose initializer raises ends the same way; Pool started replacements that failed again, forever.)
+(A worker whose initializer raises ends the same way; Pool started replacements that failed again, forever.
+A ParamsError or DataError there, such as a temporary folder that is not the user's own, is printed as the
+stage prints it, not as a traceback.)
 """
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
+import sys
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 
-from pickbench.errors import WorkerError
+from pickbench.errors import DataError, ParamsError, WorkerError
 
 # How long leaving a pool on an error waits for its management thread to finish (it takes milliseconds once the
 # workers are stopped): a bound, so that a thread stuck for any reason cannot hold the stage's error back.
 MANAGER_JOIN_SECONDS = 30
+
+
+def _start_worker(initializer, initargs: tuple) -> None:
+    """A worker's initializer, its plain-message errors printed as stages print them (stages/_main.py); the worker
+    then ends, and WorkerPool's WorkerError names the stage. os._exit: the pool logs the traceback of anything
+    raised out of an initializer, SystemExit included."""
+    try:
+        initializer(*initargs)
+    except (ParamsError, DataError) as error:
+        print(f"error: {error}", file=sys.stderr, flush=True)
+        os._exit(1)
 
 
 class Workers:
@@ -50,8 +65,9 @@ class WorkerPool:
 
     def __init__(self, workers: int, initializer, initargs: tuple, stage: str, workers_key: str):
         self.stage, self.workers, self.workers_key = stage, workers, workers_key
-        self.executor = ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"), initializer=initializer,
-                                            initargs=initargs)
+        self.executor = ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"),
+                                            initializer=_start_worker if initializer else None,
+                                            initargs=(initializer, initargs))
 
     def __enter__(self) -> Workers:
         return Workers(self.executor)
@@ -75,6 +91,6 @@ class WorkerPool:
         if isinstance(error, BrokenProcessPool):
             raise WorkerError(
                 f"{self.stage}: one of its {self.workers} worker processes died: killed (the out-of-memory killer "
-                f"says so in `dmesg | tail`) or failed while starting (its traceback is above); nothing was "
+                f"says so in `dmesg | tail`) or failed while starting (its message is above); nothing was "
                 f"written. Rerun it; if memory ran out, lower {self.workers_key}") from None
         return False

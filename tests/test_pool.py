@@ -55,6 +55,18 @@ def test_a_worker_that_fails_to_start_stops_the_pool_with_a_message():
             list(workers.map(abs, [1, 2]))
 
 
+def test_a_worker_that_cannot_start_for_a_reason_it_can_say_says_it_without_a_traceback(tmp_path, capfd):
+    # A DataError in every worker's initializer (here a shard folder without its manifest), as a temporary folder
+    # that is not the user's own gives: printed as a stage prints it, then the pool's own message.
+    from pickbench import store
+
+    with pytest.raises(WorkerError, match="failed while starting \\(its message is above\\)"):
+        with WorkerPool(2, store.read_manifest, (tmp_path,), "demos guide_pick", "demos.guide_pick.workers") as workers:
+            list(workers.map(abs, [1, 2]))
+    err = capfd.readouterr().err
+    assert f"error: {tmp_path / 'manifest.json'} is missing" in err and "Traceback" not in err, err
+
+
 def _exits_without_a_word(after: str = "") -> None:
     """A script leaving a pool on a job's error (one raising, many still pending) five times, then running
     `after`, must exit cleanly with nothing on stderr."""
