@@ -64,7 +64,8 @@ def test_a_user_temp_folder_is_the_users_own_and_another_users_is_refused(tmp_pa
     assert folder.stat().st_mode & 0o777 == 0o700
     assert store.user_temp_folder("pickbench-test") == folder  # every process of the user shares it
     # A folder of that name open to others, or a link planted there, is not written into.
-    (tmp_path / f"pickbench-open-{os.getuid()}").mkdir(mode=0o755)
+    (tmp_path / f"pickbench-open-{os.getuid()}").mkdir()
+    (tmp_path / f"pickbench-open-{os.getuid()}").chmod(0o755)  # whatever the umask
     (tmp_path / f"pickbench-link-{os.getuid()}").symlink_to(folder)
     for name in ("pickbench-open", "pickbench-link"):
         with pytest.raises(DataError, match="not a folder of this user's alone.*TMPDIR"):
