@@ -200,8 +200,8 @@ def test_each_guide_pick_trial_row_is_the_trial_its_own_seed_draws(reproduced):
         scene.close()
     assert len({(d["object"], round(d["bearing_deg"], 3)) for d in drawn}) > 1  # the trials differ
     for backbone in BACKBONES:
-        rows = pd.read_csv(reproduced / "reports" / "plots" / "evaluate" / f"guide_pick-{backbone}.csv",
-                           float_precision="round_trip")  # the decimals as written, not one ulp off
+        # pandas 3's default parser reads the decimals as written (float_precision, deprecated, is not needed)
+        rows = pd.read_csv(reproduced / "reports" / "plots" / "evaluate" / f"guide_pick-{backbone}.csv")
         assert rows["trial"].tolist() == list(range(len(drawn))), backbone
         assert rows["distance"].tolist() == [d["distance"] for d in drawn], backbone
         assert rows["object"].tolist() == [d["object"] for d in drawn], backbone
