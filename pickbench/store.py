@@ -71,7 +71,11 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> None:
 def user_temp_folder(name: str) -> Path:
     """`<system temporary folder>/<name>-<uid>`, mode 0700: a cache shared by every process of this user and by
     no other user (whose files could not be trusted, nor this user's written into theirs)."""
-    folder = Path(tempfile.gettempdir()) / f"{name}-{os.getuid()}"
+    return _own_folder(Path(tempfile.gettempdir()) / f"{name}-{os.getuid()}")
+
+
+def _own_folder(folder: Path) -> Path:
+    """`folder`, made where missing, once checked to be a folder of this user's alone."""
     folder.mkdir(mode=0o700, exist_ok=True)
     found = os.lstat(folder)  # the entry itself: a link planted in a shared folder is not followed
     if not stat.S_ISDIR(found.st_mode) or found.st_uid != os.getuid() or found.st_mode & 0o077:
@@ -89,7 +93,9 @@ def write_shared_file(path: str | Path, data: bytes) -> None:
     path = Path(path)
     if path.exists():
         return
-    path.parent.mkdir(mode=0o700, exist_ok=True)  # a cleaner of old temporary files may have taken the folder
+    # A cleaner of old temporary files may have taken the folder since user_temp_folder checked it, and another
+    # user may have made one of that name since: checked again.
+    _own_folder(path.parent)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as f:

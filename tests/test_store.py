@@ -52,6 +52,12 @@ def test_a_shared_file_is_written_whole_once_and_other_writers_temporaries_are_l
     with pytest.raises(TypeError):  # a failed write leaves neither the file nor its temporary
         store.write_shared_file(tmp_path / "broken.stl", None)
     assert sorted(entry.name for entry in tmp_path.iterdir()) == sorted([*(other.name for other in others), path.name])
+    # Its folder, gone and made again by someone else (here: open to others), is not written into.
+    (tmp_path / "open").mkdir()
+    (tmp_path / "open").chmod(0o755)  # whatever the umask
+    with pytest.raises(DataError, match="not a folder of this user's alone"):
+        store.write_shared_file(tmp_path / "open" / "hull.stl", b"whole")
+    assert list((tmp_path / "open").iterdir()) == []
 
 
 def test_a_user_temp_folder_is_the_users_own_and_another_users_is_refused(tmp_path, monkeypatch):
