@@ -5,8 +5,8 @@ multiprocessing.Pool replaces a worker killed from outside (the out-of-memory ki
 fresh one, but the job it held never completes, so the stage waited forever. concurrent.futures marks the
 pool broken instead, and WorkerPool turns that into a WorkerError that names the stage and its workers param.
 (A worker whose initializer raises ends the same way; Pool started replacements that failed again, forever.
-A ParamsError or DataError there, such as a temporary folder that is not the user's own, is printed as the
-stage prints it, not as a traceback.)
+A ParamsError or DataError there, such as a temporary folder that is not the user's own, is printed once, as
+the stage prints it, not as a traceback.)
 """
 from __future__ import annotations
 
@@ -23,14 +23,18 @@ from pickbench.errors import DataError, ParamsError, WorkerError
 MANAGER_JOIN_SECONDS = 30
 
 
-def _start_worker(initializer, initargs: tuple) -> None:
-    """A worker's initializer, its plain-message errors printed as stages print them (stages/_main.py); the worker
-    then ends, and WorkerPool's WorkerError names the stage. os._exit: the pool logs the traceback of anything
-    raised out of an initializer, SystemExit included."""
+def _start_worker(initializer, initargs: tuple, reported) -> None:
+    """A worker's initializer, its plain-message errors printed as stages print them (stages/_main.py), by the
+    first worker to fail only (`reported`, shared by the pool's workers: they start alike and fail alike); the
+    worker then ends, and WorkerPool's WorkerError names the stage. os._exit: the pool logs the traceback of
+    anything raised out of an initializer, SystemExit included."""
     try:
         initializer(*initargs)
     except (ParamsError, DataError) as error:
-        print(f"error: {error}", file=sys.stderr, flush=True)
+        with reported.get_lock():
+            if not reported.value:
+                reported.value = True
+                print(f"error: {error}", file=sys.stderr, flush=True)
         os._exit(1)
 
 
@@ -65,9 +69,10 @@ class WorkerPool:
 
     def __init__(self, workers: int, initializer, initargs: tuple, stage: str, workers_key: str):
         self.stage, self.workers, self.workers_key = stage, workers, workers_key
-        self.executor = ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"),
+        context = mp.get_context("spawn")
+        self.executor = ProcessPoolExecutor(workers, mp_context=context,
                                             initializer=_start_worker if initializer else None,
-                                            initargs=(initializer, initargs))
+                                            initargs=(initializer, initargs, context.Value("b", False)))
 
     def __enter__(self) -> Workers:
         return Workers(self.executor)

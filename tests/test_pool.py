@@ -64,7 +64,8 @@ def test_a_worker_that_cannot_start_for_a_reason_it_can_say_says_it_without_a_tr
         with WorkerPool(2, store.read_manifest, (tmp_path,), "demos guide_pick", "demos.guide_pick.workers") as workers:
             list(workers.map(abs, [1, 2]))
     err = capfd.readouterr().err
-    assert f"error: {tmp_path / 'manifest.json'} is missing" in err and "Traceback" not in err, err
+    # Once, though both workers failed alike.
+    assert err.count(f"error: {tmp_path / 'manifest.json'} is missing") == 1 and "Traceback" not in err, err
 
 
 def _exits_without_a_word(after: str = "") -> None:
