@@ -12,9 +12,10 @@ from pathlib import Path
 
 from dvc.repo import Repo
 
+from conftest import ROOT
+
 from pickbench.config import FAMILY
 
-ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("pickbench", "stages")
 
 
