@@ -12,8 +12,8 @@ one entry is measured in one run on one machine, because speeds are only compare
   `features`), its FLOPs per image (FlopCounterMode on the eager fp32 trunk: convolutions and matmuls only),
   the GFLOP/s and the share of the matmul peak that makes, and the same trunk under plain recipes (anchors);
   `compile_seconds`, what the pipeline's first call costs above a steady one: for a compiled trunk, building
-  its library into an empty cache folder (the run's own: every process after the first loads it, see
-  `library`). The
+  its library into an empty cache folder (`build_seconds`, that build timed alone; the run's own folder:
+  every process after the first loads it, see `library`). The
   pipeline, the anchors and the matmul peaks are timed in interleaved rounds (see rounds), and the ratios
   (`efficiency`, `speedup_vs_fp32_eager`, `ratio_vs_best_anchor`) are the medians of each round's own: some
   machines' speed swings by a fifth to a half within minutes, and figures timed one after the other put
@@ -330,6 +330,14 @@ def features(pipeline: Trunk, settings, seed: int, images: np.ndarray, repeats: 
              "layer": settings.layer}
     if pipeline.compiled:
         entry["compiled_by"] = "library" if pipeline.on_disk else "torch.compile"
+    build = 0.0
+    if pipeline.compiled and pipeline.on_disk:
+        # The first step of the pipeline's first call, as in a stage's process on a fresh machine: its library
+        # built into the run's empty cache (later processes load it), timed alone for trunk_library, which
+        # times its loads from there rather than building it again.
+        start = time.perf_counter()
+        pipeline.library(pipeline.preprocess(images[:pipeline.batch]))
+        entry["build_seconds"] = build = time.perf_counter() - start
     plain = Trunk(name, "random", settings.layer, "fp32", seed, False)
     entry["gflops_per_image"] = gflops_per_image(plain.module)
     recipes = {"images_per_second": (len(images), lambda: pipeline(images)),
@@ -341,20 +349,22 @@ def features(pipeline: Trunk, settings, seed: int, images: np.ndarray, repeats: 
     entry |= derived(entry, {key: count for key, (count, _) in recipes.items()}, times)
     for key in ("bf16_eager_batched_images_per_second", "bf16_compiled_frozen_images_per_second"):
         entry["anchors"].setdefault(key, None)  # no native bf16: not run
-    # The pipeline's first call ran first of all, as in a stage's process: for a compiled trunk, building its
-    # library into the run's empty cache (as the first stage of a fresh machine does; later ones load it).
-    entry["compile_seconds"] = warm["images_per_second"][0] - statistics.median(times["images_per_second"])
+    # The pipeline's first call ran first of all, as in a stage's process, its library built just before it.
+    entry["compile_seconds"] = build + warm["images_per_second"][0] - statistics.median(times["images_per_second"])
     return entry
 
 
 LIBRARY_IMAGES = 8  # images a timed call at the evaluate workers' setting: 4 passes of 2
 
 
-def trunk_library(name: str, settings, seed: int, images: np.ndarray, repeats: int) -> dict:
+def trunk_library(name: str, settings, seed: int, images: np.ndarray, repeats: int,
+                  features_build_seconds: float | None = None) -> dict:
     """A compiled trunk as the pipeline runs it, kept on disk (trunk_cache's library), against torch.compile (the
     same Trunk with on_disk=False, as the pipeline ran before the library): as the features stage runs it (its
     trunk batch, this process's threads) and as guide_pick's evaluate workers do (batch 2, one thread). Per
-    setting: the library's `build_seconds` (into an empty folder) and `load_seconds` (median of 3 loads),
+    setting: the library's `build_seconds` (into an empty folder; for the features setting, where
+    `features_build_seconds` is given, the build features() timed into the run's cache, whose library is then
+    loaded from there) and `load_seconds` (median of 3 loads),
     torch.compile's `compile_seconds` (first call above a steady one), both rates in interleaved rounds with
     `ratio_vs_compiled` the median of each round's own ratio, and whether their maps are `identical` bit for bit.
     Resets dynamo: run it after the backbone's other figures."""
@@ -373,14 +383,18 @@ def trunk_library(name: str, settings, seed: int, images: np.ndarray, repeats: i
             count = len(some)
             example = pipeline.preprocess(images[:pipeline.batch])
             with tempfile.TemporaryDirectory(prefix="pickbench-bench-library-") as folder:
-                start = time.perf_counter()
-                library = pipeline.library(example, Path(folder))
-                build = time.perf_counter() - start
+                # The library the timed calls run (Trunk keeps it): the run's own, which features() built and
+                # timed, or one built here into an empty cache and timed, never both (each build is seconds).
+                built = setting == "features" and features_build_seconds is not None
+                with mock.patch.dict(os.environ, {} if built else {trunk_cache.CACHE_ENV: folder}):
+                    start = time.perf_counter()
+                    library = pipeline.library(example)
+                    build = features_build_seconds if built else time.perf_counter() - start
                 loads = []
                 for copy_number in range(3):
                     # A copy under another name, as a later process finds the file (the loader would hand this
                     # process's already loaded library back for the same path).
-                    path = library.path.with_name(f"load-{copy_number}.so")
+                    path = Path(folder) / f"load-{copy_number}.so"
                     shutil.copyfile(library.path, path)
                     start = time.perf_counter()
                     trunk_cache.Library(path, example)
@@ -1082,7 +1096,8 @@ def _run(names: list[str], repeats: int) -> dict:
                 out["profile"]["features"] = features_stage_profile(pipeline, params.features)
                 print(_profile_lines({"profile": {"features": out["profile"]["features"]}})[0], flush=True)
             if pipeline.compiled:
-                entry["library"] = trunk_library(name, params.features, seed, images, repeats)
+                entry["library"] = trunk_library(name, params.features, seed, images, repeats,
+                                                 entry.get("build_seconds"))
                 print(*_library_lines({"features": {name: entry}}), sep="\n", flush=True)
     finally:
         scene.close()

@@ -419,9 +419,13 @@ def test_a_profiled_features_stage_runs_the_stages_own_extraction(paper_params):
                ["time: features stage", "time: cobot_grasp evaluate", "time: guide_pick evaluate"]
 
 
-def test_a_trunk_library_is_timed_against_torch_compile_as_the_features_stage_and_evaluate_run_it():
+def test_a_trunk_library_is_timed_against_torch_compile_as_the_features_stage_and_evaluate_run_it(monkeypatch):
     import numpy as np
     from types import SimpleNamespace
+
+    from pickbench import trunk_cache
+
+    build = trunk_cache.build
 
     settings = SimpleNamespace(layer="stride16", precision="fp32", compile=True, trunk_batch=0)
     images = np.random.default_rng(0).integers(0, 256, (4, 64, 64, 3), np.uint8)
@@ -442,6 +446,16 @@ def test_a_trunk_library_is_timed_against_torch_compile_as_the_features_stage_an
     assert "MAPS DIFFER" not in line
     out["evaluate"]["identical"] = False
     assert bench._library_lines({"features": {"mnasnet1_0": {"library": out}}})[0].endswith("MAPS DIFFER")
+    # make bench's features() builds the features setting's library into the run's cache (here the test session's)
+    # and times it: that one is loaded from there, not built again; the evaluate setting's is built.
+    trunk = bench.features_trunk("mnasnet1_0", "random", settings, 0)
+    trunk.library(trunk.preprocess(images[:trunk.batch]))
+    builds = []
+    monkeypatch.setattr(trunk_cache, "build", lambda *args: builds.append(torch.get_num_threads()) or build(*args))
+    again = bench.trunk_library("mnasnet1_0", settings, 0, images, repeats=1, features_build_seconds=12.5)
+    assert again["features"]["build_seconds"] == 12.5 and again["evaluate"]["build_seconds"] > 0
+    assert builds == [1]  # the evaluate setting's, on one thread
+    assert all(setting["identical"] for setting in again.values())
 
 
 def test_cobot_training_times_the_stages_own_sessions_in_each_precision(paper_params, monkeypatch):
