@@ -927,14 +927,22 @@ def _profile_lines(out: dict) -> list[str]:
 def _library_lines(out: dict) -> list[str]:
     """Each compiled trunk's library kept on disk against torch.compile (runs before 2026-12-21's have none)."""
     lines = []
-    for name, f in sorted(out["features"].items()):
+    for name, f in by_backbone(out["features"]):
         if "library" in f:
             lines.append(f"library: {name} " + "; ".join(
                 f"{setting} (batch {s['batch_size']}, {s['threads']} thread{'s' * (s['threads'] > 1)}) built in "
                 f"{s['build_seconds']:.0f} s, loads in {s['load_seconds'] * 1000:.0f} ms (torch.compile "
                 f"{s['compile_seconds']:.0f} s in every process), {s['ratio_vs_compiled']:.2f}x its speed"
-                + ("" if s["identical"] else ", MAPS DIFFER") for setting, s in f["library"].items()))
+                + ("" if s["identical"] else ", MAPS DIFFER")
+                for setting, s in sorted(f["library"].items(), key=lambda item: item[0] != "features")))
     return lines
+
+
+def by_backbone(entries: dict) -> list[tuple[str, dict]]:
+    """`entries` keyed by backbone in params.yaml's order (guide_pick's paper's three first), where
+    reports/bench.json keeps its keys sorted by name."""
+    order = {name: i for i, name in enumerate(config.CNN_BACKBONES)}
+    return sorted(entries.items(), key=lambda item: (order.get(item[0], len(order)), item[0]))
 
 
 def _table(out: dict) -> str:
@@ -944,7 +952,7 @@ def _table(out: dict) -> str:
     rows = [_peak_line(out), *_swing_lines(out),
             f"{'backbone':<16}{'img/s':>8}{'prec':>6}{'bat':>4}{'GF/img':>8}{'GF/s':>8}{'eff':>6}{'peak':>6}{'fp32b1':>8}{'fp32bat':>8}"
             f"{'bf16bat':>8}{'compfrz':>8}{'vs b1':>7}{'vs best':>8}{'steps/s':>8}{'comp s':>7}"]
-    for name, f in sorted(out["features"].items()):  # by name: reports/bench.json keeps its keys sorted
+    for name, f in by_backbone(out["features"]):
         a = f["anchors"]
         frozen = a.get("bf16_compiled_frozen_images_per_second") or a.get("fp32_compiled_frozen_images_per_second")
         # Runs before the per-trunk peak held eff against the opening peak on the table's first line.
@@ -1122,14 +1130,15 @@ def _run(names: list[str], repeats: int) -> dict:
 
 def record(path, run: dict) -> dict:
     """Put `run` into the bench file under its machine class, keeping the other classes' last runs; returns
-    them all."""
+    them all, read back from the file."""
     path = Path(path)
     runs = store.read_json(path, "bench results") if path.exists() else {}
     if "machine" in runs or not all(isinstance(v, dict) and "machine" in v for v in runs.values()):
         raise DataError(f"{path} is not a bench file of runs keyed by machine class; move it aside")
     runs[run["machine"]["class"]] = run
     store.write_json(path, runs)
-    return runs
+    # As the file holds them (its keys sorted), so that reports/bench.md reads the same whichever run wrote it.
+    return store.read_json(path, "bench results")
 
 
 LEGEND = """img/s: the pipeline's extraction (params.yaml's `features`: on this class, the precision in `prec`,

@@ -271,6 +271,21 @@ def test_the_readme_s_goals_table_is_the_one_make_bench_writes_from_the_committe
         "bench.write_goals_table"
 
 
+def test_reports_bench_md_is_the_one_make_bench_writes_from_the_committed_bench_file(root):
+    from pickbench import store
+
+    assert (root / bench.TABLES).read_text() == bench.tables(store.read_json(root / bench.OUT)), \
+        "reports/bench.md differs from reports/bench.json: rerun make bench, or write it with bench.tables"
+
+
+def test_tables_list_the_backbones_in_params_order():
+    run = _run("avx2", 3.0)
+    run["features"] = {"mnasnet1_0": run["features"]["vgg16"], "vgg16": run["features"]["vgg16"]}
+    run["rollout"]["guide_pick"]["mnasnet1_0"] = run["rollout"]["guide_pick"]["vgg16"]
+    rows = [row.split()[0] for row in bench._table(run).splitlines()]
+    assert rows.index("vgg16") < rows.index("mnasnet1_0")  # guide_pick's paper's trunks first, not by name
+
+
 def test_the_goals_table_holds_each_class_to_each_goal(tmp_path):
     from pickbench.errors import DataError
 
