@@ -70,9 +70,8 @@ class WorkerPool:
     def __init__(self, workers: int, initializer, initargs: tuple, stage: str, workers_key: str):
         self.stage, self.workers, self.workers_key = stage, workers, workers_key
         context = mp.get_context("spawn")
-        self.executor = ProcessPoolExecutor(workers, mp_context=context,
-                                            initializer=_start_worker if initializer else None,
-                                            initargs=(initializer, initargs, context.Value("b", False)))
+        start = (_start_worker, (initializer, initargs, context.Value("b", False))) if initializer else (None, ())
+        self.executor = ProcessPoolExecutor(workers, mp_context=context, initializer=start[0], initargs=start[1])
 
     def __enter__(self) -> Workers:
         return Workers(self.executor)
