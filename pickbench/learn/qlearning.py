@@ -141,8 +141,8 @@ _worker: dict = {}
 
 def _init_worker(demos_dir, features_dir, world: CobotWorld, s, seed: int, progress) -> None:
     # One thread per worker whatever their number, so that every head's arithmetic, and so its weights, are
-    # the same with 1 or 3 workers. Nothing here can fail: a pool respawns a worker whose initializer raised,
-    # forever, so the data is read by the worker's first job, whose errors reach the stage.
+    # the same with 1 or 3 workers. Nothing is read here: the data is read by the worker's first job (_data), so
+    # that a missing or damaged file reaches the stage as that job's error, not as a worker that failed to start.
     torch.set_num_threads(1)
     _worker.update(args=(demos_dir, features_dir), world=world, s=s, seed=seed, progress=progress)
 
