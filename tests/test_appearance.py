@@ -96,9 +96,10 @@ def test_texture_patches_and_light_change_the_image_and_not_the_physics(scene):
     assert np.abs(lit - textured).mean() > 2
 
 
-def test_a_texture_is_written_once_into_the_users_own_folder(tmp_path, monkeypatch):
-    """pybullet loads textures from files: each is a PNG named by its content in this user's temporary folder,
-    the image itself, written once and whole."""
+def test_a_texture_loads_its_own_pixels_through_a_file_removed_once_loaded(tmp_path, monkeypatch):
+    """pybullet loads textures from files: each goes through a file of its own in this user's temporary folder,
+    gone once loaded (a cache of them grew by one per scene); the table shows the texture's pixels, in their
+    colours, as it does loaded from a PNG of them."""
     import os
     import tempfile
 
@@ -106,20 +107,26 @@ def test_a_texture_is_written_once_into_the_users_own_folder(tmp_path, monkeypat
 
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
     texture = _draw(0).texture
-    client = p.connect(p.DIRECT)
-    try:
-        first = appearance._texture_id(client, texture)
-        written = list(tmp_path.glob("pickbench-textures-*/*"))
-        assert len(written) == 1 and written[0].parent.name == f"pickbench-textures-{os.getuid()}"
-        assert written[0].parent.stat().st_mode & 0o077 == 0
-        assert np.array_equal(cv2.cvtColor(cv2.imread(str(written[0])), cv2.COLOR_BGR2RGB), texture)
-        stamp = written[0].stat().st_mtime_ns
-        again = appearance._texture_id(client, texture)  # loaded again, from the same file
-        assert first >= 0 and again >= 0
-        assert list(tmp_path.glob("pickbench-textures-*/*")) == written and written[0].stat().st_mtime_ns == stamp
-        assert not list(tmp_path.glob("pickbench-textures-*/.*"))  # no temporary left
-    finally:
-        p.disconnect(client)
+    png = tmp_path / "texture.png"
+    cv2.imwrite(str(png), cv2.cvtColor(texture, cv2.COLOR_RGB2BGR))
+    views = []
+    for load in (lambda client: p.loadTexture(str(png), physicsClientId=client),
+                 lambda client: appearance._texture_id(client, texture)):
+        client = p.connect(p.DIRECT)
+        try:
+            shape = p.createVisualShape(p.GEOM_BOX, halfExtents=[0.5, 0.5, 0.01], physicsClientId=client)
+            table = p.createMultiBody(0.0, -1, shape, physicsClientId=client)
+            p.changeVisualShape(table, -1, rgbaColor=[1, 1, 1, 1], textureUniqueId=load(client),
+                                physicsClientId=client)
+            view = p.computeViewMatrix([0, 0, 1], [0, 0, 0], [0, 1, 0])
+            projection = p.computeProjectionMatrixFOV(60, 1, 0.1, 3)
+            views.append(np.asarray(p.getCameraImage(96, 96, view, projection, renderer=p.ER_TINY_RENDERER,
+                                                     physicsClientId=client)[2]))
+        finally:
+            p.disconnect(client)
+    folder = tmp_path / f"pickbench-textures-{os.getuid()}"
+    assert folder.is_dir() and folder.stat().st_mode & 0o077 == 0 and not list(folder.iterdir())
+    assert views[0][..., :3].std() > 5 and np.array_equal(views[0], views[1])
 
 
 def test_depth_noise_has_the_stated_spread_and_holes():

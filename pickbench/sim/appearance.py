@@ -18,8 +18,9 @@ The cobot_grasp_hard task draws a look in every scene (CobotScene.reset, when it
 """
 from __future__ import annotations
 
-import hashlib
 import math
+import os
+import tempfile
 from dataclasses import dataclass
 
 import cv2
@@ -152,16 +153,19 @@ def draw(rng: np.random.Generator, settings: LookSettings, area_centre: tuple[fl
 
 
 def _texture_id(client: int, texture: np.ndarray) -> int:
-    """The texture loaded into the client, from a PNG named by its content (pybullet loads textures from
-    files only), in this user's temporary folder of them."""
-    name = f"{hashlib.sha256(texture.tobytes()).hexdigest()[:16]}.png"
-    path = store.user_temp_folder("pickbench-textures") / name
-    if not path.exists():
-        encoded, png = cv2.imencode(".png", cv2.cvtColor(texture, cv2.COLOR_RGB2BGR))
-        if not encoded:  # never an empty file that every later call would trust
-            raise RuntimeError(f"OpenCV could not encode a {texture.shape} {texture.dtype} texture as PNG")
-        store.write_shared_file(path, png.tobytes())
-    return p.loadTexture(str(path), physicsClientId=client)
+    """The texture loaded into the client. pybullet loads textures from files only: it goes through a BMP (no
+    compression to pay for) of this call's own in this user's temporary folder, removed once loaded, since
+    pybullet keeps the pixels. A cache of files would only grow, by one per scene."""
+    encoded, bmp = cv2.imencode(".bmp", cv2.cvtColor(texture, cv2.COLOR_RGB2BGR))
+    if not encoded:
+        raise RuntimeError(f"OpenCV could not encode a {texture.shape} {texture.dtype} texture as BMP")
+    fd, path = tempfile.mkstemp(suffix=".bmp", dir=store.user_temp_folder("pickbench-textures"))
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(bmp.tobytes())
+        return p.loadTexture(path, physicsClientId=client)
+    finally:
+        os.unlink(path)
 
 
 def apply(client: int, table: int, look: Look, table_top: float) -> tuple[list[int], list[int]]:
