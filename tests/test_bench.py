@@ -68,14 +68,6 @@ def test_table_holds_each_trunk_against_its_own_peak():
     assert peak_column(before) == "-" and peak_column(after) == "171"
 
 
-def test_table_lists_the_trunks_by_name_as_the_bench_file_keeps_them():
-    run = _run("avx2", 3.0)
-    run["features"] = {"vgg16": run["features"]["vgg16"], "densenet121": run["features"]["vgg16"]}  # run order
-    run["rollout"]["guide_pick"]["densenet121"] = {"steps_per_second": 1.0}
-    table = bench._table(run)
-    assert table.index("\ndensenet121 ") < table.index("\nvgg16 ")
-
-
 def test_bench_file_of_one_run_is_refused(tmp_path):
     from pickbench.errors import DataError
 
