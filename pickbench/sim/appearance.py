@@ -22,6 +22,7 @@ import math
 import os
 import tempfile
 from dataclasses import dataclass
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -165,7 +166,7 @@ def _texture_id(client: int, texture: np.ndarray) -> int:
             f.write(bmp.tobytes())
         return p.loadTexture(path, physicsClientId=client)
     finally:
-        os.unlink(path)
+        Path(path).unlink(missing_ok=True)  # a cleaner of old temporary files may have been first
 
 
 def apply(client: int, table: int, look: Look, table_top: float) -> tuple[list[int], list[int]]:
