@@ -10,8 +10,9 @@ one entry is measured in one run on one machine, because speeds are only compare
   (GFLOP/s, 2 FLOPs per multiply-add), at the start of the run;
 - `features.<backbone>`: images/s of the pipeline's own extraction path (backbones.Trunk with params.yaml's
   `features`), its FLOPs per image (FlopCounterMode on the eager fp32 trunk: convolutions and matmuls only),
-  the GFLOP/s and the share of the matmul peak that makes, and the same trunk under plain recipes (anchors);
-  `compile_seconds`, what the pipeline's first call costs above a steady one: for a compiled trunk, building
+  the GFLOP/s and the share of the matmul peak that makes, and the same trunk under plain recipes (anchors:
+  fp32 in torch's default memory format, bf16 channels_last);
+  for a compiled trunk `compile_seconds`, what the pipeline's first call costs above a steady one: building
   its library into an empty cache folder (`build_seconds`, that build timed alone; the run's own folder:
   every process after the first loads it, see `library`). The
   pipeline, the anchors and the matmul peaks are timed in interleaved rounds (see rounds), and the ratios
@@ -30,7 +31,8 @@ one entry is measured in one run on one machine, because speeds are only compare
 - `rollout`: closed-loop guide_pick steps/s (render, pipeline trunk at batch 2, drive; no learned head) per
   backbone; whole guide_pick trials/s of the evaluate stage's own pool (rollout's workers, the pipeline's
   trained POOL_BACKBONE model) with 1 and with POOL_WORKERS workers, in interleaved rounds as the renders;
-  cobot_grasp episodes/s (render + one grasp) through the pool;
+  cobot_grasp episodes/s through the pool: a scene rendered, then grasped once per head of the evaluation
+  (SCENE_YAWS), its physics without its trunk and heads (runs before 2026-12-23 grasped once);
 - `train.cobot_grasp`: the cobot_grasp train stage's own sessions (qlearning.run_session) of every head variant,
   timed over a few episodes on random maps of the shallowest and the deepest benchmarked trunk, in fp32 and,
   where the CPU has native bf16, under the bf16 autocast the cobot heads do not yet train in: ms an episode
@@ -47,7 +49,8 @@ one entry is measured in one run on one machine, because speeds are only compare
   and its greedy cell), and how far bf16 moves the heads' outputs against how far they move between images
   (`<task>_output_shift`); needs the pipeline's models;
 - `pipeline`: the floor the last `dvc repro`'s work (the image counts in reports/metrics) would take at this
-  run's rates, and that repro's stage times against it (see pipeline_floor). The stage times only where this
+  run's rates (and at its slowest and fastest rounds' rates, `floor_minutes_spread`), and that repro's stage
+  times against it (see pipeline_floor). The stage times only where this
   checkout holds every output dvc.lock records (lock_outputs_missing), since the committed metrics may come
   from another machine; elsewhere only the floor, which needs nothing but the counts. Among the stage times,
   `cobot_train_seconds`: each cobot_grasp train stage's (a backbone's training session, its head variants
@@ -77,7 +80,7 @@ from torch import nn
 
 from pickbench import config, seeding, store, trunk_cache
 from pickbench.backbones import REGISTRY, STRIDES, Trunk, cpu, cpu_has_bf16, features_trunk
-from pickbench.errors import DataError
+from pickbench.errors import DataError, ParamsError
 from pickbench.pool import WorkerPool
 
 REPEATS = 5  # timed runs (rounds) a figure: with 3, ratios swung 0.77-1.11x round to round here
@@ -106,7 +109,7 @@ PYBULLET_PARTS = {
 }
 PROFILE_BACKBONE = "resnet50"  # whose features stage is profiled
 PROFILE_PAIRS = 128  # random image pairs in the profiled features stage's demo shard: 4 chunks of 32
-PROFILE_YAWS = (0.0, 45.0, 90.0)  # degrees: a profiled cobot scene's three grasps, as the evaluation's three heads
+SCENE_YAWS = (0.0, 45.0, 90.0)  # degrees: a timed or profiled cobot scene's grasps, as the evaluation's three heads
 SWING_NOTE = 1.2  # a run whose matmul peak moved more than this (fastest / slowest) gets a warning in its table
 OUT = "reports/bench.json"
 TABLES = "reports/bench.md"
@@ -295,22 +298,38 @@ def roofline(peak: dict, precision: str) -> float:
     return peak[PEAK_KEYS[precision]]
 
 
-def _plain(trunk: Trunk, module, images: np.ndarray, bf16: bool) -> torch.Tensor:
-    """A plain recipe on the fp32 trunk: its preprocessing (fp32, channels_last), then the module, under
-    autocast to bf16 where asked; float32 out, as Trunk returns."""
+def _plain(trunk: Trunk, module, images: np.ndarray, bf16: bool, channels_last: bool = True) -> torch.Tensor:
+    """A plain recipe on the fp32 trunk: its preprocessing (fp32), channels_last or in torch's default memory
+    format as the module is, then the module, under autocast to bf16 where asked; float32 out, as Trunk
+    returns."""
+    x = trunk.preprocess(images)
+    x = x if channels_last else x.contiguous()
     with torch.inference_mode(), torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
-        return module(trunk.preprocess(images)).float()
+        return module(x).float()
+
+
+def default_format(module: nn.Module) -> nn.Module:
+    """A copy of a (channels_last) trunk module in torch's default memory format: the plain fp32 recipes run the
+    model as a user first would."""
+    import copy
+
+    return copy.deepcopy(module).to(memory_format=torch.contiguous_format)
 
 
 def anchors(plain: Trunk, images: np.ndarray, batch_size: int) -> dict:
-    """The same trunk under plain recipes, {key: (images a call, the call)}. bf16 ones only where the CPU has
-    native bf16 (elsewhere bf16 is emulated and says nothing); otherwise the compiled recipe is fp32."""
+    """The same trunk under plain recipes, {key: (images a call, the call)}: fp32 eager in torch's default
+    memory format, one image a call and batched; bf16 autocast channels_last batched, only where the CPU has
+    native bf16 (elsewhere bf16 is emulated and says nothing); and the channels_last module compiled with
+    frozen weights, in bf16 where native, else in fp32."""
     import torch._inductor.config as inductor
 
     batch = images[:batch_size]
     bf16 = cpu_has_bf16()
-    out = {"fp32_eager_images_per_second": (FEW, lambda: plain(images[:FEW], 1)),
-           "fp32_eager_batched_images_per_second": (batch_size, lambda: plain(batch, batch_size))}
+    fp32 = default_format(plain.module)
+    out = {"fp32_eager_images_per_second": (FEW, lambda: [_plain(plain, fp32, images[i:i + 1], False, False)
+                                                          for i in range(FEW)]),
+           "fp32_eager_batched_images_per_second": (batch_size,
+                                                    lambda: _plain(plain, fp32, batch, False, False))}
     if bf16:
         out["bf16_eager_batched_images_per_second"] = (batch_size, lambda: _plain(plain, plain.module, batch, True))
     # Compiled (at its first call, in the warm-up) for one batch size, with frozen weights as Trunk's library.
@@ -349,8 +368,10 @@ def features(pipeline: Trunk, settings, seed: int, images: np.ndarray, repeats: 
     entry |= derived(entry, {key: count for key, (count, _) in recipes.items()}, times)
     for key in ("bf16_eager_batched_images_per_second", "bf16_compiled_frozen_images_per_second"):
         entry["anchors"].setdefault(key, None)  # no native bf16: not run
-    # The pipeline's first call ran first of all, as in a stage's process, its library built just before it.
-    entry["compile_seconds"] = build + warm["images_per_second"][0] - statistics.median(times["images_per_second"])
+    if pipeline.compiled:
+        # The pipeline's first call ran first of all, as in a stage's process, its library built just before it.
+        entry["compile_seconds"] = (build + warm["images_per_second"][0]
+                                    - statistics.median(times["images_per_second"]))
     return entry
 
 
@@ -508,7 +529,8 @@ def first_images(demos: Path, count: int) -> np.ndarray:
 
 def precision_agreement(name: str, params, pairs: int = PRECISION_PAIRS, root: Path = Path(".")) -> dict | None:
     """Do bf16 features change the trained heads' decisions? The first `pairs` demo pairs of each task (in the
-    checkout at `root`) through the pipeline's trunk in bf16 (autocast) and in fp32, then the pipeline's trained
+    checkout at `root`) through the pipeline's own trunk (features_trunk: the params' `features`, so at the
+    paper profile compiled with frozen weights, kept on disk) in bf16 and in fp32, then the pipeline's trained
     heads: guide_pick's motion (argmax), cobot_grasp's chosen grasp (same wrist angle and within eq. 3's 2 cm
     radius, where a grasp earns its reward) and greedy cell; and how far apart the two precisions' features are
     (mean absolute difference, in the standardised features' units of one spread); per task, the pairs used
@@ -518,6 +540,8 @@ def precision_agreement(name: str, params, pairs: int = PRECISION_PAIRS, root: P
     Q-maps) bf16 against fp32, mean absolute difference, in units of their mean absolute deviation over the
     pairs in fp32 (0: bf16 changes nothing; 1: bf16 moves them as far as another image does). None without
     the pipeline's models (run dvc repro first)."""
+    from dataclasses import replace
+
     from pickbench.features import PairEncoder, load_stats
     from pickbench.heads import SharedPart
     from pickbench import cobot_policy
@@ -537,8 +561,8 @@ def precision_agreement(name: str, params, pairs: int = PRECISION_PAIRS, root: P
         demos = root / "data" / "demos" / task
         images = first_images(demos, pairs)
         out[f"{task}_pairs"] = len(images)
-        maps = {p: PairEncoder(Trunk(name, params.backbones[name].weights, f.layer, p, params.seed), stats,
-                               f.batch_size)(images) for p in ("bf16", "fp32")}
+        maps = {p: PairEncoder(features_trunk(name, params.backbones[name].weights, replace(f, precision=p),
+                                              params.seed), stats, f.batch_size)(images) for p in ("bf16", "fp32")}
         out[f"{task}_feature_difference"] = float((maps["bf16"] - maps["fp32"]).abs().mean())
         with torch.no_grad():
             if task == "guide_pick":
@@ -596,15 +620,21 @@ def guide_pick_rollout(scene, name: str, settings, seed: int, repeats: int) -> d
     return rate("steps_per_second", ROLLOUT_STEPS, timed(run, repeats))
 
 
+def scene_grasps(scene: dict) -> list[tuple[float, float, float]]:
+    """A timed cobot scene's grasps, one per head of the evaluation: at its first object's centre, the wrist at
+    each of SCENE_YAWS."""
+    x, y, _ = scene["centres"][0]
+    return [(float(x), float(y), float(np.radians(yaw))) for yaw in SCENE_YAWS]
+
+
 def cobot_rollout(jobs: list, workers, repeats: int) -> dict:
-    """render_job then grasp_job of every scene through the pool, one fixed action per scene: a grasp at its
-    first object's centre with the wrist at yaw 0 (physics, no trunk and no head)."""
+    """An evaluation's episodes through the pool: render_job of every scene, then grasp_job with its
+    scene_grasps, one per head, each in the scene rebuilt (physics; no trunk and no head)."""
     from pickbench.cobot_scenes import grasp_job, render_job
 
     def run():
         scenes = list(workers.map(render_job, jobs))
-        actions = [[(float(s["centres"][0][0]), float(s["centres"][0][1]), 0.0)] for s in scenes]
-        list(workers.map(grasp_job, list(zip(jobs, actions))))
+        list(workers.map(grasp_job, [(job, scene_grasps(s)) for job, s in zip(jobs, scenes)]))
 
     return {**rate("episodes_per_second", len(jobs), timed(run, repeats)), "workers": POOL_WORKERS,
             "scenes": len(jobs)}
@@ -770,12 +800,11 @@ def features_stage_profile(trunk: Trunk, settings, pairs: int = PROFILE_PAIRS) -
 
 def _profile_cobot_scene(job) -> dict:
     """A cobot_grasp evaluation scene as its workers run it (in a cobot_scenes pool worker): render_job, then
-    grasp_job with len(PROFILE_YAWS) grasps at the first object's centre, one wrist angle each."""
+    grasp_job with its scene_grasps, as cobot_rollout times it."""
     from pickbench.cobot_scenes import grasp_job, render_job
 
     def scene():
-        x, y, _ = render_job(job)["centres"][0]
-        grasp_job((job, [(float(x), float(y), np.radians(yaw)) for yaw in PROFILE_YAWS]))
+        grasp_job((job, scene_grasps(render_job(job))))
 
     return profile_parts(scene)
 
@@ -794,7 +823,7 @@ def _read(folder: Path) -> dict[str, dict]:
 
 
 def pipeline_floor(metrics_dir, image_rates: dict, guide_pick_images_per_second: float,
-                   cobot_images_per_second: float) -> dict | None:
+                   cobot_images_per_second: float, spread_rates: tuple = ()) -> dict | None:
     """The last `dvc repro` (its metrics files) against this run's rates; None where there are no metrics.
 
     paper_repro_minutes = (sum of the top-level "seconds" of every demos, features, train and evaluate
@@ -814,7 +843,10 @@ def pipeline_floor(metrics_dir, image_rates: dict, guide_pick_images_per_second:
                  pair per step and one at the stop);
                + cobot images / cobot_images_per_second, with cobot images = (demos episodes + sum over its
                  evaluate files of trials) * 2.
+    features_images counts the images of the measured features files only, as the floor does.
     The floor leaves out physics, training and the evaluate stage's trunk passes: a lower bound on the work.
+    floor_minutes_spread = the floor at each of `spread_rates`, (image_rates, guide_pick, cobot) rates as the
+    first three arguments (make bench's fastest and slowest rounds: see run_rates), where given.
     """
     root = Path(metrics_dir)
     if not root.is_dir():
@@ -829,13 +861,9 @@ def pipeline_floor(metrics_dir, image_rates: dict, guide_pick_images_per_second:
                 by_stage[stage][task] = by_stage[stage].get(task, 0.0) + float(metrics["seconds"]) / 60
             else:
                 missing.append(f"{stage}/{name}")
-    features_s, unmeasured = 0.0, []
-    for name, metrics in stages["features"].items():
-        backbone = name.split("-", 1)[1]
-        if backbone in image_rates:
-            features_s += 2 * metrics["samples"] / image_rates[backbone]
-        else:
-            unmeasured.append(f"features/{name}")
+    features_images = {name: (name.split("-", 1)[1], 2 * m["samples"]) for name, m in stages["features"].items()
+                       if name.split("-", 1)[1] in image_rates}  # {file: (backbone, images)}, measured only
+    unmeasured = [f"features/{name}" for name in stages["features"] if name not in features_images]
     guide_images = 2 * stages["demos"].get("guide_pick", {}).get("samples", 0)
     cobot_images = 2 * sum(m.get("episodes", 0) for task, m in stages["demos"].items() if task != "guide_pick")
     for name, metrics in stages["evaluate"].items():
@@ -843,7 +871,13 @@ def pipeline_floor(metrics_dir, image_rates: dict, guide_pick_images_per_second:
             guide_images += 2 * metrics["trials"] * (metrics["steps_mean"] + 1)
         else:
             cobot_images += 2 * metrics["trials"]
-    renders_s = guide_images / guide_pick_images_per_second + cobot_images / cobot_images_per_second
+
+    def floor_seconds(rates: dict, guide_rate: float, cobot_rate: float) -> tuple[float, float]:
+        """(features, renders) seconds of the repro's images at these rates."""
+        return (sum(images / rates[backbone] for backbone, images in features_images.values()),
+                guide_images / guide_rate + cobot_images / cobot_rate)
+
+    features_s, renders_s = floor_seconds(image_rates, guide_pick_images_per_second, cobot_images_per_second)
     # What a head-only change (train.<family>) reruns: the train and evaluate stages of every task that reads it
     # (train.cobot_grasp: cobot_grasp's and cobot_grasp_hard's).
     head_change = {family: sum(float(m.get("seconds", 0.0)) for stage in ("train", "evaluate")
@@ -852,13 +886,26 @@ def pipeline_floor(metrics_dir, image_rates: dict, guide_pick_images_per_second:
                    for family in dict.fromkeys(config.FAMILY.values())}
     cobot_train = {name: float(m["seconds"]) for name, m in stages["train"].items()
                    if config.FAMILY.get(name.split("-", 1)[0]) == "cobot_grasp" and "seconds" in m}
+    spread = ({"floor_minutes_spread": [sum(floor_seconds(*rates)) / 60 for rates in spread_rates]}
+              if spread_rates else {})
     return {"paper_repro_minutes": seconds / 60, "stage_minutes": by_stage, "head_change_minutes": head_change,
             "cobot_train_seconds": cobot_train,
             "floor_minutes": (features_s + renders_s) / 60,
             "floor_features_minutes": features_s / 60, "floor_render_minutes": renders_s / 60,
-            "features_images": sum(2 * m["samples"] for m in stages["features"].values()),
+            "features_images": sum(images for _, images in features_images.values()), **spread,
             "guide_pick_render_images": guide_images, "cobot_render_images": cobot_images,
             "missing": missing, "unmeasured": unmeasured, "source": "reports/metrics (the last dvc repro)"}
+
+
+def run_rates(out: dict, which: str) -> tuple[dict, float, float]:
+    """A run's image rates as pipeline_floor takes them: each figure's median (which="median"), or its slowest
+    or fastest round ("slowest", "fastest")."""
+    def pick(entry: dict, key: str) -> float:
+        return entry[key] if which == "median" else entry[f"{key}_spread"][("slowest", "fastest").index(which)]
+
+    return ({n: pick(f, "images_per_second") for n, f in out["features"].items()},
+            pick(out["render"]["guide_pick"], "pool_images_per_second"),
+            pick(out["render"]["cobot_grasp"], "pool_images_per_second"))
 
 
 def lock_outputs_missing(lock) -> list[str]:
@@ -992,7 +1039,9 @@ def _table(out: dict) -> str:
         split = (f"features {p['floor_features_minutes']:.1f} + renders {p['floor_render_minutes']:.1f}; "
                  if "floor_features_minutes" in p else "")
         seconds = f"missing seconds: {', '.join(p['missing']) or 'none'}; " if "missing" in p else ""
-        rows.append(f"pipeline: {repro}floor at these rates {p['floor_minutes']:.1f} min ({split}{seconds}"
+        rounds = (f"{p['floor_minutes_spread'][0]:.1f}-{p['floor_minutes_spread'][1]:.1f} at the fastest and "
+                  f"slowest rounds' rates; " if "floor_minutes_spread" in p else "")
+        rows.append(f"pipeline: {repro}floor at these rates {p['floor_minutes']:.1f} min ({rounds}{split}{seconds}"
                     f"not benchmarked: {', '.join(p['unmeasured']) or 'none'})")
         if "stage_minutes" in p:
             rows.append("pipeline minutes by stage: " + "; ".join(
@@ -1017,9 +1066,9 @@ def main(argv: list[str] | None = None) -> dict:
         config.check_backbone(name)
     if args.repeats < 1:
         parser.error("--repeats must be at least 1")
-    try:  # where the run's table goes: checked before half an hour of timing, not after
-        _readme_parts(README)
-    except DataError as error:
+    try:  # what the run reads and where its results go: checked before half an hour of timing, not after
+        check_inputs()
+    except (DataError, ParamsError) as error:
         sys.exit(f"error: {error}")
     # Each pipeline process compiles its trunk for one batch size (the trunk batch for features, 2 for
     # guide_pick's evaluate); without this, the second size would compile a dynamic-shape graph the pipeline
@@ -1029,6 +1078,24 @@ def main(argv: list[str] | None = None) -> dict:
             mock.patch.dict(os.environ, {trunk_cache.CACHE_ENV: folder}):
         # An empty cache of compiled trunks, as on a fresh machine, whatever this machine's holds.
         return _run(names, args.repeats)
+
+
+def check_inputs() -> None:
+    """Everything a run reads besides the machine, checked at its start: the README's table marks, the bench
+    file it adds to, the last repro's metrics and dvc.lock (where there are metrics), and a precision this CPU
+    can time."""
+    _readme_parts(README)
+    bench_runs(OUT)
+    if Path(METRICS).is_dir():
+        for stage in ("demos", "features", "train", "evaluate"):
+            _read(Path(METRICS) / stage)
+        lock_outputs_missing(LOCK)
+    precision = config.load(["features"]).features.precision
+    if precision == "bf16" and not cpu_has_bf16():
+        raise ParamsError("features.precision is bf16, but this CPU has no native bf16 (AVX-512 BF16 or AMX): "
+                          "torch would emulate it, minutes a matmul, so neither the trunks nor the bf16 peak they "
+                          "are held against can be timed here; bench with features.precision auto (fp32 here) "
+                          "or fp32 (`make params OVERRIDES=features.precision=auto`)")
 
 
 def _run(names: list[str], repeats: int) -> dict:
@@ -1062,7 +1129,7 @@ def _run(names: list[str], repeats: int) -> dict:
             out["rollout"]["cobot_grasp"] = cobot_rollout(jobs, workers, repeats)
             out["profile"]["cobot_grasp"] = profile_summary(
                 list(workers.map(_profile_cobot_scene, jobs)),
-                f"a scene rendered, then rebuilt for each of {len(PROFILE_YAWS)} grasps", "scenes")
+                f"a scene rendered, then rebuilt for each of {len(SCENE_YAWS)} grasps", "scenes")
         for line in _profile_lines(out):
             print(line, flush=True)
         # The cobot heads' cost grows with the maps' depth: the shallowest and the deepest of this run's trunks.
@@ -1111,9 +1178,8 @@ def _run(names: list[str], repeats: int) -> dict:
         scene.close()
     out["swing"] = machine_swing(out["features"])
 
-    pipeline = pipeline_floor(METRICS, {n: f["images_per_second"] for n, f in out["features"].items()},
-                              out["render"]["guide_pick"]["pool_images_per_second"],
-                              out["render"]["cobot_grasp"]["pool_images_per_second"])
+    pipeline = pipeline_floor(METRICS, *run_rates(out, "median"),
+                              spread_rates=(run_rates(out, "fastest"), run_rates(out, "slowest")))
     if pipeline is None:
         out["pipeline_note"] = f"no {METRICS}: run dvc repro first for the pipeline's figures"
     else:
@@ -1128,13 +1194,20 @@ def _run(names: list[str], repeats: int) -> dict:
     return out
 
 
+def bench_runs(path) -> dict:
+    """The runs the bench file at `path` holds, {machine class: run} ({} where there is no file yet)."""
+    path = Path(path)
+    runs = store.read_json(path, "bench results") if path.exists() else {}
+    if (not isinstance(runs, dict) or "machine" in runs
+            or not all(isinstance(v, dict) and "machine" in v for v in runs.values())):
+        raise DataError(f"{path} is not a bench file of runs keyed by machine class; move it aside")
+    return runs
+
+
 def record(path, run: dict) -> dict:
     """Put `run` into the bench file under its machine class, keeping the other classes' last runs; returns
     them all, read back from the file."""
-    path = Path(path)
-    runs = store.read_json(path, "bench results") if path.exists() else {}
-    if "machine" in runs or not all(isinstance(v, dict) and "machine" in v for v in runs.values()):
-        raise DataError(f"{path} is not a bench file of runs keyed by machine class; move it aside")
+    runs = bench_runs(path)
     runs[run["machine"]["class"]] = run
     store.write_json(path, runs)
     # As the file holds them (its keys sorted), so that reports/bench.md reads the same whichever run wrote it.
@@ -1157,7 +1230,10 @@ and load, torch.compile's compile in every process, and its speed against torch.
 A pool's speedup with "rounds" is the median of interleaved rounds' own ratios (one process, then the pool, each
 round); without, the two were timed one after the other. training: the cobot_grasp train stage's own sessions of
 each head variant, timed over a few episodes on random maps of the shallowest and deepest trunk, scaled to a
-stage (runs before 2026-12-22 have none)."""
+stage (runs before 2026-12-22 have none). The plain fp32 recipes run the trunk in torch's default memory format,
+as a user first would (runs before 2026-12-23: channels_last, as the pipeline). rollout cobot_grasp: an
+evaluation scene's physics, a render, then one grasp per head in the scene rebuilt (runs before 2026-12-23: one
+grasp). pipeline: the floor at these rates, with its range at the fastest and slowest rounds' rates where given."""
 
 
 def tables(runs: dict) -> str:
@@ -1215,6 +1291,8 @@ def goals_table(runs: dict) -> str:
         pool = (f"{_verdict(min(pools.values()), GOALS['pool_speedup'])}: "
                 + ", ".join(f"{k} {v:.2f}x" for k, v in pools.items()))
         floor = f"floor {p['floor_minutes']:.1f} min" if "floor_minutes" in p else "no floor"
+        if "floor_minutes_spread" in p:
+            floor += f", {p['floor_minutes_spread'][0]:.1f}-{p['floor_minutes_spread'][1]:.1f} over the rounds"
         if "paper_repro_minutes" in p:
             minutes = p["paper_repro_minutes"]
             repro = (f"{_verdict(minutes, GOALS['amx_repro_minutes'], True)}: {minutes:.1f} min" if amx else

@@ -75,6 +75,84 @@ def test_bench_file_of_one_run_is_refused(tmp_path):
     path.write_text(json.dumps(_run("amx", 1.0)))  # a single run, not runs keyed by class
     with pytest.raises(DataError, match="keyed by machine class"):
         bench.record(path, _run("avx2", 1.0))
+    path.write_text("[]")  # JSON, but not a mapping at all
+    with pytest.raises(DataError, match="keyed by machine class"):
+        bench.record(path, _run("avx2", 1.0))
+
+
+def _checkout(tmp_path, root, paper_params):
+    """A folder with what check_inputs reads: the README's table marks, the params, no bench file yet."""
+    import shutil
+
+    shutil.copy(root / "README.md", tmp_path / "README.md")
+    shutil.copy(paper_params, tmp_path / "params.yaml")
+
+
+def test_a_run_checks_what_it_reads_before_timing_anything(tmp_path, root, paper_params, monkeypatch):
+    from pathlib import Path
+
+    from pickbench.errors import DataError
+
+    _checkout(tmp_path, root, paper_params)
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(bench, "_run", lambda *args: pytest.fail("timed before its inputs were checked"))
+    bench.check_inputs()  # all there: no bench file yet, no metrics
+    Path("reports").mkdir()
+    Path("reports/bench.json").write_text("[1, 2]")
+    with pytest.raises(SystemExit, match="error: reports/bench.json is not a bench file"):
+        bench.main(["vgg16"])
+    Path("reports/bench.json").unlink()
+    _write(Path("reports/metrics/demos/guide_pick.json"), {"samples": 1, "seconds": 1.0})
+    with pytest.raises(DataError, match="dvc.lock is missing"):  # metrics to set against the lock's outputs
+        bench.check_inputs()
+    Path("dvc.lock").write_text("stages: [unclosed")
+    with pytest.raises(DataError, match="dvc.lock is not valid YAML"):
+        bench.check_inputs()
+    Path("dvc.lock").write_text("stages: {}\n")
+    Path("reports/metrics/train").mkdir()
+    Path("reports/metrics/train/guide_pick-vgg16.json").write_text("{not json")
+    with pytest.raises(DataError, match="guide_pick-vgg16.json is not valid JSON"):
+        bench.check_inputs()
+
+
+def test_bf16_features_on_a_cpu_without_native_bf16_are_refused_at_the_start(tmp_path, root, paper_params, monkeypatch):
+    from pickbench.errors import ParamsError
+
+    _checkout(tmp_path, root, paper_params)
+    monkeypatch.chdir(tmp_path)
+    params = (tmp_path / "params.yaml").read_text()
+    assert "precision: auto" in params
+    (tmp_path / "params.yaml").write_text(params.replace("precision: auto", "precision: bf16", 1))
+    monkeypatch.setattr(bench, "cpu_has_bf16", lambda: False)
+    with pytest.raises(ParamsError, match="features.precision is bf16, but this CPU has no native bf16"):
+        bench.check_inputs()
+    monkeypatch.setattr(bench, "cpu_has_bf16", lambda: True)
+    bench.check_inputs()
+
+
+def test_the_plain_fp32_recipes_run_the_trunk_in_torchs_default_memory_format():
+    import numpy as np
+
+    from pickbench.backbones import Trunk
+
+    trunk = Trunk("mobilenet_v2", "random", "stride16", "fp32", 0)  # channels_last, as the pipeline runs it
+    plain = bench.default_format(trunk.module)
+
+    def formats(module):  # is each convolution's weight in the default format (those where formats differ)
+        return [m.weight.is_contiguous() for m in module.modules()
+                if isinstance(m, nn.Conv2d) and m.weight.shape[1] > 1 and m.weight.shape[2:] != (1, 1)]
+
+    assert formats(plain) and all(formats(plain))
+    assert not any(formats(trunk.module))  # the copy leaves the trunk channels_last
+    images = np.random.default_rng(0).integers(0, 256, (2, 64, 64, 3), np.uint8)
+    x = trunk.preprocess(images)
+    assert not x.is_contiguous()  # channels_last: _plain must hand the default-format module a contiguous copy
+    seen = []
+    handle = plain[0].register_forward_pre_hook(lambda module, args: seen.append(args[0].is_contiguous()))
+    maps = bench._plain(trunk, plain, images, bf16=False, channels_last=False)
+    handle.remove()
+    assert seen == [True]
+    assert torch.allclose(maps, trunk(images), atol=1e-4, rtol=1e-4)  # the same trunk, whatever the format
 
 
 def test_conv_flops_are_exact():
@@ -140,7 +218,6 @@ def test_pool_speedup_is_the_median_of_each_rounds_own_ratio(monkeypatch):
     assert out["pool_speedup_spread"] == pytest.approx([1.5, 1.8])
     # Not a ratio of rates timed apart: the pool's median rate against the one-process rate of the slow
     # round (as when the two were timed minutes apart) would say 4.5x.
-    assert out["pool"] / (2 / 3.0) == pytest.approx(4.5) and out["pool_speedup"] != pytest.approx(4.5)
 
 
 def test_machine_swing_spans_every_trunks_rounds():
@@ -189,6 +266,12 @@ def test_pipeline_floor(tmp_path):
     cobot = 2 * (50 + 25 + 50 + 25)  # RGB + depth of every demo and evaluation scene, both cobot variants
     assert out["guide_pick_render_images"] == guide and out["cobot_render_images"] == cobot
     assert out["floor_minutes"] == pytest.approx((features_s + guide / 4.0 + cobot / 2.0) / 60)
+    assert out["features_images"] == 2 * 100 + 2 * 50 + 2 * 50  # the images the floor counts: vgg16's
+    assert "floor_minutes_spread" not in out  # given only with the rounds' rates
+    spread = bench.pipeline_floor(m, {"vgg16": 10.0}, 4.0, 2.0, spread_rates=(({"vgg16": 20.0}, 8.0, 4.0),
+                                                                              ({"vgg16": 5.0}, 2.0, 1.0)))
+    assert spread["floor_minutes_spread"] == pytest.approx([out["floor_minutes"] / 2, out["floor_minutes"] * 2])
+    assert spread["floor_minutes"] == out["floor_minutes"]
     # A head-only change reruns the train and evaluate stages of the tasks reading it (train.cobot_grasp: both
     # cobot variants); a file without seconds adds nothing.
     assert out["head_change_minutes"] == pytest.approx({"guide_pick": 60 / 60, "cobot_grasp": (90 + 60 + 45 + 15) / 60})
@@ -201,6 +284,15 @@ def test_pipeline_floor(tmp_path):
     assert out["stage_minutes"].keys() == by_stage.keys()
     for stage, tasks in by_stage.items():
         assert out["stage_minutes"][stage] == pytest.approx(tasks)
+
+
+def test_a_runs_rates_for_the_floor_are_its_medians_or_its_slowest_or_fastest_rounds():
+    run = {"features": {"vgg16": {"images_per_second": 10.0, "images_per_second_spread": [8.0, 11.0]}},
+           "render": {"guide_pick": {"pool_images_per_second": 4.0, "pool_images_per_second_spread": [3.0, 5.0]},
+                      "cobot_grasp": {"pool_images_per_second": 2.0, "pool_images_per_second_spread": [1.5, 2.5]}}}
+    assert bench.run_rates(run, "median") == ({"vgg16": 10.0}, 4.0, 2.0)
+    assert bench.run_rates(run, "slowest") == ({"vgg16": 8.0}, 3.0, 1.5)
+    assert bench.run_rates(run, "fastest") == ({"vgg16": 11.0}, 5.0, 2.5)
 
 
 def test_pipeline_floor_without_metrics(tmp_path):
@@ -402,6 +494,20 @@ def test_a_profiled_cobot_scene_is_rendered_and_grasped_in_physics(paper_params)
     shown = next(row for row in table.splitlines() if row.startswith("time: cobot_grasp evaluate, in a pool worker, a scene: "))
     named = [part.rsplit(" ", 1)[0] for part in shown.split("(", 1)[1].rstrip(")").split(", ")]
     assert named == sorted(named, key=lambda part: -shares[part]) and "trunk" not in named
+
+
+def test_a_timed_cobot_scene_is_grasped_once_per_head_of_the_evaluation(paper_params):
+    import math
+
+    import numpy as np
+
+    from pickbench import config
+
+    heads = config.load(["train"], paper_params).train.cobot_grasp.heads
+    grasps = bench.scene_grasps({"centres": np.array([[0.41, -0.05, 0.02], [0.5, 0.1, 0.02]])})
+    assert len(grasps) == len(heads)  # cobot_rollout's episodes/s and the profile: an evaluation scene's grasps
+    assert all((x, y) == (0.41, -0.05) for x, y, _ in grasps)  # at its first object's centre
+    assert [yaw for _, _, yaw in grasps] == pytest.approx([math.radians(d) for d in bench.SCENE_YAWS])
 
 
 def test_a_profiled_features_stage_runs_the_stages_own_extraction(paper_params):

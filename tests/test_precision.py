@@ -1,8 +1,9 @@
 """Precision must not change results: the trained heads decide the same on bf16 and on fp32 features.
 
 The tiny copy's heads were trained on the features stage's features; the bench's own check
-(bench.precision_agreement) runs the same trunk over the demo images once in bf16 (autocast, as the pipeline
-runs it where the CPU has native bf16) and once in fp32, and the guiding head's motion and cobot_grasp's
+(bench.precision_agreement) runs the pipeline's own trunk (features_trunk: eager at the tiny profile, under
+autocast in bf16, as the pipeline runs it where the CPU has native bf16; compiled at the paper profile) over
+the demo images once in bf16 and once in fp32, and the guiding head's motion and cobot_grasp's
 chosen grasp (same wrist angle, within eq. 3's 2 cm) must agree on at least AGREEMENT of them. A tiny head may
 decide the same on every pair (CI's machine of 2026-12-17 saw it, and so did the AMX machine's tiny guiding
 head), and agreement then says little; so the heads' outputs themselves (motion logits, Q-maps) must move
