@@ -64,6 +64,7 @@ warm_up), with the spread [slowest, fastest] under `<key>_spread`; the features'
 from __future__ import annotations
 
 import argparse
+import copy
 import cProfile
 import os
 import statistics
@@ -311,8 +312,6 @@ def _plain(trunk: Trunk, module, images: np.ndarray, bf16: bool, channels_last: 
 def default_format(module: nn.Module) -> nn.Module:
     """A copy of a (channels_last) trunk module in torch's default memory format: the plain fp32 recipes run the
     model as a user first would."""
-    import copy
-
     return copy.deepcopy(module).to(memory_format=torch.contiguous_format)
 
 

@@ -216,8 +216,6 @@ def test_pool_speedup_is_the_median_of_each_rounds_own_ratio(monkeypatch):
     assert out["pool"] == pytest.approx(3.0)  # 4 images in the median 1.33 s
     assert out["pool_speedup"] == pytest.approx(1.8)
     assert out["pool_speedup_spread"] == pytest.approx([1.5, 1.8])
-    # Not a ratio of rates timed apart: the pool's median rate against the one-process rate of the slow
-    # round (as when the two were timed minutes apart) would say 4.5x.
 
 
 def test_machine_swing_spans_every_trunks_rounds():
