@@ -104,6 +104,15 @@ cobot_grasp_hard:
     - 0.05
     depth_noise: 0.004
     depth_dropout: 0.02
+cobot_grasp_physics:
+  solver_iterations: 50
+  moves:
+    above: 0.8
+    down: 0.6
+    close: 1.0
+    closed_hold: 0.25
+    lift: 1.0
+    lifted_hold: 1.0
 demos:
   guide_pick:
     episodes: 400

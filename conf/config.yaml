@@ -5,6 +5,7 @@ defaults:
   - guide_pick
   - cobot_grasp
   - cobot_grasp_hard
+  - cobot_grasp_physics
   - demos
   - features
   - train

@@ -1103,8 +1103,8 @@ def _run(names: list[str], repeats: int) -> dict:
     from pickbench.sim import cobot_grasp
     from pickbench.sim.guide_pick import GuidePickScene, world_settings
 
-    params = config.load(["seed", "features", "guide_pick", "cobot_grasp", "train", "backbones"],
-                         backbones=tuple(names))
+    params = config.load(["seed", "features", "guide_pick", "cobot_grasp", "cobot_grasp_physics", "train",
+                          "backbones"], backbones=tuple(names))
     seed = params.seed
     images = np.random.default_rng(0).integers(0, 256, (2 * params.features.batch_size, SIZE, SIZE, 3), np.uint8)
     out = {"machine": machine(), "date": time.strftime("%Y-%m-%d"), "repeats": repeats, "features": {},
@@ -1112,7 +1112,7 @@ def _run(names: list[str], repeats: int) -> dict:
     out["peak"] = peaks(repeats)
     print(_peak_line(out), flush=True)
 
-    world = cobot_grasp.world_settings(params.cobot_grasp)
+    world = cobot_grasp.world_settings(params.cobot_grasp, physics=params.cobot_grasp_physics)
     jobs = [(seed, "bench", i, world.seen) for i in range(SCENES)]
     scene = GuidePickScene(world_settings(params.guide_pick))
     try:

@@ -179,6 +179,26 @@ class CobotGraspHard:
 
 
 @dataclass(frozen=True)
+class GraspMoves:
+    """Seconds of each move of a cobot grasp (sim/cobot_grasp.py), in order."""
+
+    above: float = bounded(0.05, 10.0)  # to 12 cm over the grasp point, gripper open
+    down: float = bounded(0.05, 10.0)  # down to grasp height
+    close: float = bounded(0.05, 10.0)  # the gripper closes
+    closed_hold: float = bounded(0.05, 10.0)  # still, before checking that the fingers touch an object
+    lift: float = bounded(0.05, 10.0)  # up 15 cm
+    lifted_hold: float = bounded(0.25, 10.0)  # still, aloft, before success is judged: a held object stays up
+
+
+@dataclass(frozen=True)
+class CobotGraspPhysics:
+    """How the cobot's grasps are carried out: read by the demos' oracle check and the evaluations only."""
+
+    solver_iterations: int = bounded(10, 1000)  # pybullet's numSolverIterations while grasping
+    moves: GraspMoves = field()
+
+
+@dataclass(frozen=True)
 class CobotGraspDemos:
     episodes: int = bounded(1, 1_000_000)  # scenes, each rendered once and grasped once by the oracle
     shard_size: int = bounded(1, 100_000)
@@ -293,6 +313,7 @@ SECTIONS = {
     "guide_pick": GuidePickWorld,
     "cobot_grasp": CobotGraspWorld,
     "cobot_grasp_hard": CobotGraspHard,
+    "cobot_grasp_physics": CobotGraspPhysics,
     "demos": Demos,
     "features": Features,
     "train": Train,

@@ -20,8 +20,9 @@ def cobot_grasp(task: str) -> dict:
     from pickbench import cobot_scenes
     from pickbench.sim.cobot_grasp import task_world
 
-    params = config.load(["seed", task, "demos"])
-    return cobot_scenes.record(task_world(params, task), params.demos.cobot_grasp, params.seed, f"data/demos/{task}")
+    params = config.load(["seed", task, "cobot_grasp_physics", "demos"])
+    world = task_world(params, task, params.cobot_grasp_physics)  # the oracle grasps every scene once
+    return cobot_scenes.record(world, params.demos.cobot_grasp, params.seed, f"data/demos/{task}")
 
 
 def main(task: str) -> None:

@@ -42,7 +42,7 @@ def cobot_grasp(task: str, backbone: str, params, checkpoint: dict, trunk: Trunk
     from pickbench.features import PairEncoder
     from pickbench.sim.cobot_grasp import task_world
 
-    world = task_world(params, task)
+    world = task_world(params, task, config.load(["cobot_grasp_physics"]).cobot_grasp_physics)
     encoder = PairEncoder(trunk, stats, batch_size=params.features.batch_size)
     trained = cobot_policy.heads_from_checkpoint(checkpoint, world)
     primary = checkpoint["primary"]

@@ -139,8 +139,8 @@ def test_depth_noise_has_the_stated_spread_and_holes():
 
 
 def test_the_hard_variant_keeps_the_plain_scene_s_objects_and_changes_only_what_the_camera_sees(paper_params):
-    params = config.load(["cobot_grasp", "cobot_grasp_hard"], paper_params)
-    scenes = {task: cobot_grasp.CobotScene(cobot_grasp.task_world(params, task))
+    params = config.load(["cobot_grasp", "cobot_grasp_hard", "cobot_grasp_physics"], paper_params)
+    scenes = {task: cobot_grasp.CobotScene(cobot_grasp.task_world(params, task, params.cobot_grasp_physics))
               for task in ("cobot_grasp", "cobot_grasp_hard")}
     hard_scene = scenes["cobot_grasp_hard"]
     try:

@@ -476,7 +476,8 @@ def test_a_profiled_cobot_scene_is_rendered_and_grasped_in_physics(paper_params)
     from pickbench import cobot_scenes, config
     from pickbench.sim import cobot_grasp
 
-    world = cobot_grasp.world_settings(config.load(["cobot_grasp"], paper_params).cobot_grasp)
+    params = config.load(["cobot_grasp", "cobot_grasp_physics"], paper_params)
+    world = cobot_grasp.world_settings(params.cobot_grasp, physics=params.cobot_grasp_physics)
     cobot_scenes._init_worker(world)
     try:
         runs = [bench._profile_cobot_scene((0, "bench", i, world.seen)) for i in range(2)]

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from types import SimpleNamespace
 
 import numpy as np
@@ -19,7 +20,8 @@ from pickbench.sim import cobot_grasp
 
 @pytest.fixture(scope="module")
 def world(paper_params):
-    return cobot_grasp.world_settings(config.load(["cobot_grasp"], paper_params).cobot_grasp)
+    params = config.load(["cobot_grasp", "cobot_grasp_physics"], paper_params)
+    return cobot_grasp.world_settings(params.cobot_grasp, physics=params.cobot_grasp_physics)
 
 
 @pytest.fixture(scope="module")
@@ -99,6 +101,34 @@ def test_a_scene_rebuilt_without_visuals_grasps_bit_for_bit_as_with_them_and_can
     scene.reset(np.random.default_rng(11), ("duck",), visuals=False)
     with pytest.raises(RuntimeError, match="without the arm's visual shapes"):
         scene.observe()
+
+
+def test_a_grasp_runs_on_the_grasp_physics_params_and_the_next_scene_s_picture_does_not(world):
+    """cobot_grasp_physics reaches the grasp (solver iterations and move times), and a scene settled after a
+    grasp on other physics is the picture it is after a grasp on the committed ones, so a change of it leaves
+    the demos' images, the features and the training as they are."""
+    faster = replace(world, physics=replace(world.physics, solver_iterations=25, lift=0.6, lifted_hold=0.5))
+    outcomes, pictures = [], []
+    for settings in (world, faster):
+        scene = cobot_grasp.CobotScene(settings)
+        try:
+            state = _duck_scene(scene, 0)
+            x, y, _ = state["centres"][0]
+            outcomes.append(scene.grasp(x, y, 0.0))
+            scene.reset(np.random.default_rng(7), ("duck", "cube", "cylinder"))
+            pictures.append(scene.observe())
+        finally:
+            scene.close()
+    assert outcomes[0].success and outcomes[1].success and outcomes[0].rise != outcomes[1].rise
+    for committed, other in zip(*pictures):
+        np.testing.assert_array_equal(committed, other)
+    untouched = cobot_grasp.CobotScene(replace(world, physics=None))  # the training stages' world
+    try:
+        state = _duck_scene(untouched, 0)
+        with pytest.raises(RuntimeError, match="cobot_grasp_physics"):
+            untouched.grasp(*state["centres"][0][:2], 0.0)
+    finally:
+        untouched.close()
 
 
 def test_the_unseen_scenes_do_not_move_when_the_seen_count_changes(world):

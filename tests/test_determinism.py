@@ -40,8 +40,9 @@ def test_evaluation_streams_never_repeat_a_demo_stream(paper_params):
 
 
 def test_cobot_demos_are_byte_identical_with_one_or_two_workers(paper_params, tmp_path):
-    world = cobot_grasp.world_settings(config.load(["cobot_grasp"], paper_params).cobot_grasp)
-    settings = config.load(["demos"], paper_params).demos.cobot_grasp
+    params = config.load(["cobot_grasp", "cobot_grasp_physics", "demos"], paper_params)
+    world = cobot_grasp.world_settings(params.cobot_grasp, physics=params.cobot_grasp_physics)
+    settings = params.demos.cobot_grasp
     shards = {}
     for workers in (1, 2):
         small = dataclasses.replace(settings, episodes=4, shard_size=3, workers=workers)
@@ -63,7 +64,8 @@ def test_a_cobot_scene_and_a_heads_grasp_are_bit_identical_after_other_scenes_an
     same to the last bit after the worker ran another scene and after another head grasped the same scene
     first (the evaluation runs every head on each scene). pybullet's restoreState failed this: 5 mm apart on
     the plain scene."""
-    world = cobot_grasp.task_world(config.load(["cobot_grasp", "cobot_grasp_hard"], paper_params), task)
+    params = config.load(["cobot_grasp", "cobot_grasp_hard", "cobot_grasp_physics"], paper_params)
+    world = cobot_grasp.task_world(params, task, params.cobot_grasp_physics)
     job, other_scene = (0, "evaluate", 0, world.seen), (0, "evaluate", 1, world.seen)
     cobot_scenes._init_worker(world)
     try:

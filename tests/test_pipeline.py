@@ -283,3 +283,19 @@ def test_a_drift_sweep_experiment_reruns_only_the_evaluate_stage_it_names(reprod
     text = (reproduced / "reports" / "sweeps" / "README.md").read_text()
     assert "| mobilenet_v2 | 0 |" in text and "drift-0" in text
     assert (reproduced / "reports" / "sweeps" / "drift.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_a_grasp_physics_experiment_reruns_cobot_demos_and_evaluations_but_no_features_or_training(reproduced, env):
+    """After the experiments above: faster grasps (docs/speed.md measured them) for one evaluation. Its demos
+    rerun for their oracle's check and write the same shards, so its features stage does not; no features or
+    train stage is left stale, every cobot demos and evaluate stage is."""
+    out = run(["dvc", "exp", "run", "-n", "grasp-test", "-S", "profile=tiny", "-S", "train.guide_pick.lr=0.002",
+               "-S", "cobot_grasp_physics.solver_iterations=25", "-S", "cobot_grasp_physics.moves.lift=0.6",
+               "evaluate@cobot_grasp-pixels"], reproduced, env)
+    assert set(re.findall(r"Running stage '([^']+)'", out)) == {"demos@cobot_grasp", "evaluate@cobot_grasp-pixels"}
+    assert yaml.safe_load((reproduced / "params.yaml").read_text())["cobot_grasp_physics"]["solver_iterations"] == 25
+    stale = set(re.findall(r"^(\S+):$", run(["dvc", "status"], reproduced, env), re.M))
+    cobot = {f"evaluate@{task}-{backbone}" for task in ("cobot_grasp", "cobot_grasp_hard") for backbone in BACKBONES}
+    expected = cobot - {"evaluate@cobot_grasp-pixels"} | {"demos@cobot_grasp_hard"}
+    # The drift experiment's guide_pick evaluation and the report: params that this experiment left at conf/'s.
+    assert stale - {"evaluate@guide_pick-mobilenet_v2", "report"} == expected, sorted(stale ^ expected)

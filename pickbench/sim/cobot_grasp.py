@@ -30,14 +30,30 @@ HOME_TARGET = (0.12, -0.28, TABLE_TOP + 0.35)
 CELL_HEIGHT = 0.02  # m above the table: where cell centres are projected into the camera (typical object middle)
 PREGRASP_HEIGHT = 0.12
 LIFT_HEIGHT = 0.15
-SUCCESS_RISE = 0.05  # the object must be this much above where it rested, held by both fingers, 1 s later
+# The object must be this much above where it rested, held by both fingers, after the lifted hold.
+SUCCESS_RISE = 0.05
 SETTLE_SECONDS = 0.5
 # pybullet's default, which resetSimulation restores: every cobot_grasp result so far ran at it, not at the 80
-# world.connect sets (found 2026-12-16). Kept, and now stated: GUIDE §8 measured 50-100 to work.
+# world.connect sets (found 2026-12-16). Kept, and now stated: GUIDE §8 measured 50-100 to work. Scenes always
+# settle at it, so that the pictures do not depend on how the grasps are carried out (GraspPhysics).
 SOLVER_ITERATIONS = 50
 # The last three are simulator faults: the arm folded into itself, an object left the table or the floor.
 REASONS = ("success", "closed_on_nothing", "dropped", "on_distractor", "unreachable", "collision", "self_collision",
            "off_table", "through_floor")
+
+
+@dataclass(frozen=True)
+class GraspPhysics:
+    """How a grasp is carried out, from the `cobot_grasp_physics` params section: the solver's iterations while
+    grasping and the seconds of each move (config.GraspMoves says what each is)."""
+
+    solver_iterations: int
+    above: float
+    down: float
+    close: float
+    closed_hold: float
+    lift: float
+    lifted_hold: float
 
 
 @dataclass(frozen=True)
@@ -60,6 +76,8 @@ class CobotWorld:
     depth_near: float
     depth_far: float
     look: appearance.LookSettings | None = None  # None: the plain scene (one table colour, the default light)
+    # None: a world only rendered or learned from (the training stages, which do not read cobot_grasp_physics)
+    physics: GraspPhysics | None = None
 
     @property
     def camera_base(self) -> tuple[tuple[float, float, float], float]:
@@ -195,7 +213,10 @@ class CobotScene:
         paper's robot reads its finger sensors the same way), and one that came down on a distractor box ends
         there too. A failed grasp that left an object off the table or under the floor is named by that fault.
         """
-        outcome = self._execute_grasp(x, y, yaw)
+        if self.world.physics is None:
+            raise RuntimeError("this world was built without its grasp physics (the cobot_grasp_physics params "
+                               "section): pass it to task_world or world_settings to grasp")
+        outcome = self._execute_grasp(x, y, yaw, self.world.physics)
         if not outcome.success:
             for body in self.bodies:
                 fault = objects.fault(self.client, body, TABLE_TOP)
@@ -203,7 +224,7 @@ class CobotScene:
                     return GraspOutcome(fault, outcome.rise)
         return outcome
 
-    def _execute_grasp(self, x: float, y: float, yaw: float) -> GraspOutcome:
+    def _execute_grasp(self, x: float, y: float, yaw: float, physics: GraspPhysics) -> GraspOutcome:
         kin, arm = self.kinematics, self.arm
         orientation = xarm.top_down(yaw)
         z = TABLE_TOP + self.world.grasp_height + xarm.FINGERTIP_DEPTH
@@ -215,19 +236,21 @@ class CobotScene:
         if any(kin.self_collision(angles) for angles in (above, down, lifted)):
             return GraspOutcome("self_collision", 0.0)
         rests = [float(objects.centre(self.client, b)[2]) for b in self.bodies]
-        arm.move(above, xarm.GRIPPER_OPEN, 0.8)
-        arm.move(down, xarm.GRIPPER_OPEN, 0.6)
+        # Until the next reset, which settles the next scene at SOLVER_ITERATIONS again.
+        p.setPhysicsEngineParameter(numSolverIterations=physics.solver_iterations, physicsClientId=self.client)
+        arm.move(above, xarm.GRIPPER_OPEN, physics.above)
+        arm.move(down, xarm.GRIPPER_OPEN, physics.down)
         if any(contact[3] >= xarm.EE_LINK for contact in p.getContactPoints(arm.id, self.table,
                                                                             physicsClientId=self.client)):
             return GraspOutcome("collision", 0.0)  # the gripper hit the table (the arm's base stands on it)
         if any(p.getContactPoints(arm.id, box, physicsClientId=self.client) for box in self.distractors):
             return GraspOutcome("on_distractor", 0.0)
-        arm.move(down, xarm.GRIPPER_CLOSED, 1.0)
-        arm.hold(0.25)
+        arm.move(down, xarm.GRIPPER_CLOSED, physics.close)
+        arm.hold(physics.closed_hold)
         if not any(arm.touching(b) for b in self.bodies):
             return GraspOutcome("closed_on_nothing", 0.0)
-        arm.move(lifted, xarm.GRIPPER_CLOSED, 1.0)
-        arm.hold(1.0)
+        arm.move(lifted, xarm.GRIPPER_CLOSED, physics.lift)
+        arm.hold(physics.lifted_hold)
         rises = [float(objects.centre(self.client, b)[2]) - r for b, r in zip(self.bodies, rests)]
         for body, rise in zip(self.bodies, rises):
             if rise >= SUCCESS_RISE and arm.touching(body) == set(xarm.FINGERS):
@@ -256,17 +279,19 @@ def closing_fits(yaws: np.ndarray, narrow_yaw: float, symmetry: float, tolerance
     return np.abs(off) <= tolerance
 
 
-def task_world(params, task: str) -> CobotWorld:
+def task_world(params, task: str, physics=None) -> CobotWorld:
     """A cobot task's world from its loaded params section: cobot_grasp's plain scenes, or cobot_grasp_hard's
-    (the same world, `cobot_grasp_hard.world`, with its `look`)."""
+    (the same world, `cobot_grasp_hard.world`, with its `look`); `physics`, the loaded cobot_grasp_physics
+    section, for a world to grasp in."""
     if task == "cobot_grasp_hard":
-        return world_settings(params.cobot_grasp_hard.world, params.cobot_grasp_hard.look)
-    return world_settings(params.cobot_grasp)
+        return world_settings(params.cobot_grasp_hard.world, params.cobot_grasp_hard.look, physics)
+    return world_settings(params.cobot_grasp, physics=physics)
 
 
-def world_settings(section, look=None) -> CobotWorld:
+def world_settings(section, look=None, physics=None) -> CobotWorld:
     """The sim's settings from the typed `cobot_grasp` params section (config.CobotGraspWorld) and, for the
-    harder variant, its look section (config.SceneLook)."""
+    harder variant, its look section (config.SceneLook); for a world to grasp in, the grasp's physics from the
+    `cobot_grasp_physics` section (config.CobotGraspPhysics)."""
     cam = section.camera
     pitch = math.radians(cam.pitch_deg)
     # The camera stands `distance` from the work area's centre, pitched down at it, on the side facing the robot.
@@ -283,4 +308,8 @@ def world_settings(section, look=None) -> CobotWorld:
             texture=look.texture, lighting=look.lighting, patches_max=look.patches_max,
             patch_side=tuple(look.patch_side), distractors_max=look.distractors_max,
             distractor_side=tuple(look.distractor_side), distractor_height=tuple(look.distractor_height),
-            depth_noise=look.depth_noise, depth_dropout=look.depth_dropout))
+            depth_noise=look.depth_noise, depth_dropout=look.depth_dropout),
+        physics=None if physics is None else GraspPhysics(
+            solver_iterations=physics.solver_iterations, above=physics.moves.above, down=physics.moves.down,
+            close=physics.moves.close, closed_hold=physics.moves.closed_hold, lift=physics.moves.lift,
+            lifted_hold=physics.moves.lifted_hold))
