@@ -270,6 +270,7 @@ stages:
       - profile
       - report
       - cobot_grasp_hard.look  # the report describes the harder scenes from it
+      - cobot_grasp_physics.moves.lifted_hold  # and how long a lifted object must stay held
     outs:
       - reports/README.md:
           cache: false

@@ -1,9 +1,10 @@
 # How cobot_grasp's grasps are carried out in physics, in both variants: read by demos@cobot_grasp* (the oracle's
-# check grasp of every demo scene) and evaluate@cobot_grasp*, not by training, whose rewards are geometric (eq. 3).
+# check grasp of every demo scene), evaluate@cobot_grasp* and the report (the lifted hold), not by training, whose
+# rewards are geometric (eq. 3).
 # Scenes settle and render at 50 solver iterations whatever this says, so a change here leaves the demo images,
 # the features and the trained heads as they are: `dvc exp run -S cobot_grasp_physics.solver_iterations=25`
-# reruns only the cobot demos (their oracle's check) and evaluate stages, and `dvc metrics diff` shows what it
-# cost in success. These values are every committed result's; faster grasps are measured in docs/speed.md.
+# reruns only the cobot demos (their oracle's check) and evaluate stages and the report, and `dvc metrics diff`
+# shows what it cost in success. These values are every committed result's; faster grasps are measured in docs/speed.md.
 cobot_grasp_physics:
   solver_iterations: 50  # while grasping; pybullet's default, GUIDE §8 measured 50-100 to work
   moves:                 # seconds of each move of the grasp, in order

@@ -187,12 +187,15 @@ class GraspMoves:
     close: float = bounded(0.05, 10.0)  # the gripper closes
     closed_hold: float = bounded(0.05, 10.0)  # still, before checking that the fingers touch an object
     lift: float = bounded(0.05, 10.0)  # up 15 cm
-    lifted_hold: float = bounded(0.25, 10.0)  # still, aloft, before success is judged: a held object stays up
+    # Still, aloft, before success is judged: long enough that an object the fingers do not hold falls clear of
+    # the 5 cm rise.
+    lifted_hold: float = bounded(0.25, 10.0)
 
 
 @dataclass(frozen=True)
 class CobotGraspPhysics:
-    """How the cobot's grasps are carried out: read by the demos' oracle check and the evaluations only."""
+    """How the cobot's grasps are carried out: read by the demos' oracle check, the evaluations, the report (the
+    lifted hold) and make bench, never by training."""
 
     solver_iterations: int = bounded(10, 1000)  # pybullet's numSolverIterations while grasping
     moves: GraspMoves = field()

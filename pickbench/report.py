@@ -285,7 +285,7 @@ def cobot_scenes(look, objects: tuple[int, int]) -> dict[str, str]:
                                 + "; demos of the same seeds in this look, the same training budget and trial seeds"}
 
 
-def cobot_section(task: str, metrics: dict, scenes: str, decimals: int) -> tuple[list[str], list[dict]]:
+def cobot_section(task: str, metrics: dict, scenes: str, held: float, decimals: int) -> tuple[list[str], list[dict]]:
     demos, feats, train, ev = metrics["demos"], metrics["features"], metrics["train"], metrics["evaluate"]
     first = next(iter(ev.values()))
     primary = first["head"]
@@ -294,7 +294,7 @@ def cobot_section(task: str, metrics: dict, scenes: str, decimals: int) -> tuple
     lines += [f"{sets['seen']['trials']} fresh scenes of seen objects and {sets['unseen']['trials']} of unseen "
               f"objects per backbone ({scenes}); the policy sees only the RGB and depth "
               f"images; every grasp is executed in physics and counts only when an object is lifted and still "
-              f"held a second later. Evaluated head: {COBOT_HEADS[primary]}. Brackets: 95 % Wilson interval.", ""]
+              f"held {'a second' if held == 1 else f'{held:g} s'} later. Evaluated head: {COBOT_HEADS[primary]}. Brackets: 95 % Wilson interval.", ""]
     ranked = ranked_by_success(ev)
     lines += ["| backbone | weights | seen | unseen | total | paper 2, real robot: seen / unseen |",
               "|---|---|---|---|---|---|"]
@@ -606,7 +606,9 @@ def task_comparison(root: Path, task: str, evaluate: dict, head_key: str, paper_
     return lines + ranking_lines(ranked, rates, paper_ranking, paper, random_weights), ranked
 
 
-def write(root: Path, settings, profile: str, look) -> None:
+def write(root: Path, settings, profile: str, look, physics) -> None:
+    """The report from the metrics, with the run's cobot_grasp_hard.look and cobot_grasp_physics params, which
+    say how the harder scenes look and how long a lifted object must stay held."""
     root = Path(root)
     figures, plots = root / "reports" / "figures", root / "reports" / "plots" / "report"
     guide = load_metrics(root, "guide_pick", BACKBONES)
@@ -632,7 +634,7 @@ def write(root: Path, settings, profile: str, look) -> None:
     counts = compare.trials(root, "cobot_grasp", BACKBONES[0])["objects"]
     cobot_lines, scenes = [], cobot_scenes(look, (int(counts.min()), int(counts.max())))
     for task, metrics in (("cobot_grasp", cobot), ("cobot_grasp_hard", hard)):
-        lines, rows = cobot_section(task, metrics, scenes[task], settings.decimals)
+        lines, rows = cobot_section(task, metrics, scenes[task], physics.moves.lifted_hold, settings.decimals)
         cobot_sets_figure(task, metrics, figures / f"{task}_seen_unseen.png")
         cobot_curves_figure(root, task, metrics, figures / f"{task}_learning_curves.png")
         store.write_csv(plots / f"{task}_by_object_set.csv", rows)

@@ -42,7 +42,7 @@ def cobot_grasp(task: str, backbone: str, params, checkpoint: dict, trunk: Trunk
     from pickbench.features import PairEncoder
     from pickbench.sim.cobot_grasp import task_world
 
-    world = task_world(params, task, config.load(["cobot_grasp_physics"]).cobot_grasp_physics)
+    world = task_world(params, task, params.cobot_grasp_physics)
     encoder = PairEncoder(trunk, stats, batch_size=params.features.batch_size)
     trained = cobot_policy.heads_from_checkpoint(checkpoint, world)
     primary = checkpoint["primary"]
@@ -54,7 +54,8 @@ def cobot_grasp(task: str, backbone: str, params, checkpoint: dict, trunk: Trunk
 
 
 def main(task: str, backbone: str) -> None:
-    params = config.load(["seed", task, "features", "evaluate", "backbones"], backbones=(backbone,))
+    grasps = ["cobot_grasp_physics"] if config.FAMILY[task] == "cobot_grasp" else []  # how the cobot grasps
+    params = config.load(["seed", task, *grasps, "features", "evaluate", "backbones"], backbones=(backbone,))
     checkpoint = store.load_torch(f"data/models/{task}/{backbone}.pt")
     trunk = _trunk(backbone, params, checkpoint)
     stats = load_stats(f"data/features/{task}/{backbone}", trunk.channels, checkpoint["stats_sha256"])

@@ -107,9 +107,10 @@ def test_a_grasp_runs_on_the_grasp_physics_params_and_the_next_scene_s_picture_d
     """cobot_grasp_physics reaches the grasp (solver iterations and move times), and a scene settled after a
     grasp on other physics is the picture it is after a grasp on the committed ones, so a change of it leaves
     the demos' images, the features and the training as they are."""
+    fewer_iterations = replace(world, physics=replace(world.physics, solver_iterations=25))
     faster = replace(world, physics=replace(world.physics, solver_iterations=25, lift=0.6, lifted_hold=0.5))
     outcomes, pictures = [], []
-    for settings in (world, faster):
+    for settings in (world, fewer_iterations, faster):
         scene = cobot_grasp.CobotScene(settings)
         try:
             state = _duck_scene(scene, 0)
@@ -119,9 +120,10 @@ def test_a_grasp_runs_on_the_grasp_physics_params_and_the_next_scene_s_picture_d
             pictures.append(scene.observe())
         finally:
             scene.close()
-    assert outcomes[0].success and outcomes[1].success and outcomes[0].rise != outcomes[1].rise
-    for committed, other in zip(*pictures):
-        np.testing.assert_array_equal(committed, other)
+    assert all(o.success for o in outcomes) and len({o.rise for o in outcomes}) == 3
+    for committed, *others in zip(*pictures):
+        for other in others:
+            np.testing.assert_array_equal(committed, other)
     untouched = cobot_grasp.CobotScene(replace(world, physics=None))  # the training stages' world
     try:
         state = _duck_scene(untouched, 0)

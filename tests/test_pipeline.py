@@ -288,7 +288,7 @@ def test_a_drift_sweep_experiment_reruns_only_the_evaluate_stage_it_names(reprod
 def test_a_grasp_physics_experiment_reruns_cobot_demos_and_evaluations_but_no_features_or_training(reproduced, env):
     """After the experiments above: faster grasps (docs/speed.md measured them) for one evaluation. Its demos
     rerun for their oracle's check and write the same shards, so its features stage does not; no features or
-    train stage is left stale, every cobot demos and evaluate stage is."""
+    train stage is left stale, every other cobot demos and evaluate stage is."""
     out = run(["dvc", "exp", "run", "-n", "grasp-test", "-S", "profile=tiny", "-S", "train.guide_pick.lr=0.002",
                "-S", "cobot_grasp_physics.solver_iterations=25", "-S", "cobot_grasp_physics.moves.lift=0.6",
                "evaluate@cobot_grasp-pixels"], reproduced, env)
@@ -297,5 +297,6 @@ def test_a_grasp_physics_experiment_reruns_cobot_demos_and_evaluations_but_no_fe
     stale = set(re.findall(r"^(\S+):$", run(["dvc", "status"], reproduced, env), re.M))
     cobot = {f"evaluate@{task}-{backbone}" for task in ("cobot_grasp", "cobot_grasp_hard") for backbone in BACKBONES}
     expected = cobot - {"evaluate@cobot_grasp-pixels"} | {"demos@cobot_grasp_hard"}
-    # The drift experiment's guide_pick evaluation and the report: params that this experiment left at conf/'s.
-    assert stale - {"evaluate@guide_pick-mobilenet_v2", "report"} == expected, sorted(stale ^ expected)
+    # Also stale: the drift experiment's guide_pick evaluation (its params are conf/'s again) and the report.
+    others = {"evaluate@guide_pick-mobilenet_v2", "report"}
+    assert others <= stale and stale - others == expected, sorted((stale - others) ^ expected)
