@@ -291,10 +291,11 @@ def cobot_section(task: str, metrics: dict, scenes: str, held: float, decimals: 
     primary = first["head"]
     sets = first["by_object_set"]
     lines = [f"## {task}: {COBOT_TITLES[task]}", ""]
+    hold = "a second" if held == 1 else f"{held:g} s"
     lines += [f"{sets['seen']['trials']} fresh scenes of seen objects and {sets['unseen']['trials']} of unseen "
               f"objects per backbone ({scenes}); the policy sees only the RGB and depth "
               f"images; every grasp is executed in physics and counts only when an object is lifted and still "
-              f"held {'a second' if held == 1 else f'{held:g} s'} later. Evaluated head: {COBOT_HEADS[primary]}. Brackets: 95 % Wilson interval.", ""]
+              f"held {hold} later. Evaluated head: {COBOT_HEADS[primary]}. Brackets: 95 % Wilson interval.", ""]
     ranked = ranked_by_success(ev)
     lines += ["| backbone | weights | seen | unseen | total | paper 2, real robot: seen / unseen |",
               "|---|---|---|---|---|---|"]

@@ -8,7 +8,8 @@ from pickbench.errors import DataError, ParamsError
 
 def main() -> None:
     params = config.load(["profile", "report", "cobot_grasp_hard", "cobot_grasp_physics"])
-    report.write(Path.cwd(), params.report, params.profile, params.cobot_grasp_hard.look, params.cobot_grasp_physics)
+    report.write(Path.cwd(), params.report, params.profile, params.cobot_grasp_hard.look,
+                 params.cobot_grasp_physics)
     print("report: reports/README.md written")
 
 
