@@ -32,7 +32,8 @@ one entry is measured in one run on one machine, because speeds are only compare
   backbone; whole guide_pick trials/s of the evaluate stage's own pool (rollout's workers, the pipeline's
   trained POOL_BACKBONE model) with 1 and with POOL_WORKERS workers, in interleaved rounds as the renders;
   cobot_grasp episodes/s through the pool: a scene rendered, then grasped once per head of the evaluation
-  (SCENE_YAWS), its physics without its trunk and heads (runs before 2026-12-23 grasped once);
+  (SCENE_YAWS), its physics without its trunk and heads (runs before 2026-12-23 grasped once), with the grasp
+  physics it ran (`grasp_physics`, the cobot_grasp_physics section; runs since 2026-12-24);
 - `train.cobot_grasp`: the cobot_grasp train stage's own sessions (qlearning.run_session) of every head variant,
   timed over a few episodes on random maps of the shallowest and the deepest benchmarked trunk, in fp32 and,
   where the CPU has native bf16, under the bf16 autocast the cobot heads do not yet train in: ms an episode
@@ -54,7 +55,8 @@ one entry is measured in one run on one machine, because speeds are only compare
   checkout holds every output dvc.lock records (lock_outputs_missing), since the committed metrics may come
   from another machine; elsewhere only the floor, which needs nothing but the counts. Among the stage times,
   `cobot_train_seconds`: each cobot_grasp train stage's (a backbone's training session, its head variants
-  side by side).
+  side by side). Since 2026-12-24 also the stage times and the floor of the matrix issue 6 sets its goals for
+  alone (`issue_pairs_*`: its "all 14 pairs", ISSUE_PAIRS), without the pairs added since.
 
 Every rate is the median of `--repeats` timed runs after untimed warm-up runs (which also compile; see
 warm_up), with the spread [slowest, fastest] under `<key>_spread`; the features' ratios likewise.
@@ -65,6 +67,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import dataclasses
 import cProfile
 import os
 import statistics
@@ -118,7 +121,14 @@ METRICS = "reports/metrics"
 MODELS = "data/models"
 LOCK = "dvc.lock"
 # The pipeline figures that come from the last repro's own stage times, not from this run's rates.
-REPRO_KEYS = ("paper_repro_minutes", "stage_minutes", "head_change_minutes", "cobot_train_seconds", "missing")
+REPRO_KEYS = ("paper_repro_minutes", "stage_minutes", "head_change_minutes", "cobot_train_seconds",
+              "issue_pairs_repro_minutes", "missing")
+# Issue 6's "all 14 pairs", whose full repro its 30-minute and floor goals are about: the metrics files of the
+# seven CNN trunks on the two papers' tasks and of those tasks' demos, by stage.
+ISSUE_TASKS = ("guide_pick", "cobot_grasp")
+ISSUE_PAIRS = {"demos": ISSUE_TASKS,
+               **{stage: tuple(f"{task}-{backbone}" for task in ISSUE_TASKS for backbone in config.CNN_BACKBONES)
+                  for stage in ("features", "train", "evaluate")}}
 README = "README.md"
 # The README's lines between these two are goals_table's, rewritten by every run.
 README_MARKS = ("<!-- make bench writes this table from reports/bench.json: do not edit it by hand -->",
@@ -821,6 +831,24 @@ def _read(folder: Path) -> dict[str, dict]:
     return {path.stem: store.read_json(path, "stage metrics") for path in sorted(folder.glob("*.json"))}
 
 
+def _work(stages: dict[str, dict], image_rates: dict) -> dict:
+    """What pipeline_floor sums over the metrics files `stages` ({stage: {name: metrics}}): their stage seconds,
+    the features images of the backbones in image_rates ({file: (backbone, images)}) and the rendered images of
+    each kind (see pipeline_floor)."""
+    guide_images = 2 * stages["demos"].get("guide_pick", {}).get("samples", 0)
+    cobot_images = 2 * sum(m.get("episodes", 0) for task, m in stages["demos"].items() if task != "guide_pick")
+    for name, metrics in stages["evaluate"].items():
+        if name.startswith("guide_pick-"):
+            guide_images += 2 * metrics["trials"] * (metrics["steps_mean"] + 1)
+        else:
+            cobot_images += 2 * metrics["trials"]
+    seconds = sum(float(m["seconds"]) for files in stages.values() for m in files.values() if "seconds" in m)
+    return {"seconds": seconds,
+            "features_images": {name: (name.split("-", 1)[1], 2 * m["samples"])
+                                for name, m in stages["features"].items() if name.split("-", 1)[1] in image_rates},
+            "guide_images": guide_images, "cobot_images": cobot_images}
+
+
 def pipeline_floor(metrics_dir, image_rates: dict, guide_pick_images_per_second: float,
                    cobot_images_per_second: float, spread_rates: tuple = ()) -> dict | None:
     """The last `dvc repro` (its metrics files) against this run's rates; None where there are no metrics.
@@ -831,6 +859,10 @@ def pipeline_floor(metrics_dir, image_rates: dict, guide_pick_images_per_second:
     head_change_minutes = per train section (guide_pick; cobot_grasp, read by both cobot variants), the same sum over
     the train and evaluate files of the tasks that read it: what a head-only change reruns.
     cobot_train_seconds = {task-backbone: seconds} of the cobot_grasp family's train files.
+    issue_pairs_repro_minutes and issue_pairs_floor_minutes = paper_repro_minutes and floor_minutes over the
+    matrix issue 6 sets its goals for, "all 14 pairs" (ISSUE_PAIRS: the seven CNN trunks on guide_pick and
+    cobot_grasp, with those two tasks' demos), without the pairs added since (the pixels control and
+    cobot_grasp_hard).
 
     floor_minutes = (features + renders) / 60, where
       features = sum over features/<task>-<backbone>.json of samples * 2 images / images_per_second of that
@@ -851,30 +883,24 @@ def pipeline_floor(metrics_dir, image_rates: dict, guide_pick_images_per_second:
     if not root.is_dir():
         return None
     stages = {stage: _read(root / stage) for stage in ("demos", "features", "train", "evaluate")}
-    seconds, missing, by_stage = 0.0, [], {stage: {} for stage in stages}
+    missing, by_stage = [], {stage: {} for stage in stages}
     for stage, files in stages.items():
         for name, metrics in files.items():
             if "seconds" in metrics:
-                seconds += float(metrics["seconds"])
                 task = name.split("-", 1)[0]
                 by_stage[stage][task] = by_stage[stage].get(task, 0.0) + float(metrics["seconds"]) / 60
             else:
                 missing.append(f"{stage}/{name}")
-    features_images = {name: (name.split("-", 1)[1], 2 * m["samples"]) for name, m in stages["features"].items()
-                       if name.split("-", 1)[1] in image_rates}  # {file: (backbone, images)}, measured only
-    unmeasured = [f"features/{name}" for name in stages["features"] if name not in features_images]
-    guide_images = 2 * stages["demos"].get("guide_pick", {}).get("samples", 0)
-    cobot_images = 2 * sum(m.get("episodes", 0) for task, m in stages["demos"].items() if task != "guide_pick")
-    for name, metrics in stages["evaluate"].items():
-        if name.startswith("guide_pick-"):
-            guide_images += 2 * metrics["trials"] * (metrics["steps_mean"] + 1)
-        else:
-            cobot_images += 2 * metrics["trials"]
+    everything = _work(stages, image_rates)
+    issue = _work({stage: {name: m for name, m in files.items() if name in ISSUE_PAIRS[stage]}
+                   for stage, files in stages.items()}, image_rates)
+    unmeasured = [f"features/{name}" for name in stages["features"] if name not in everything["features_images"]]
 
-    def floor_seconds(rates: dict, guide_rate: float, cobot_rate: float) -> tuple[float, float]:
-        """(features, renders) seconds of the repro's images at these rates."""
-        return (sum(images / rates[backbone] for backbone, images in features_images.values()),
-                guide_images / guide_rate + cobot_images / cobot_rate)
+    def floor_seconds(rates: dict, guide_rate: float, cobot_rate: float, work: dict = everything
+                      ) -> tuple[float, float]:
+        """(features, renders) seconds of the work's images at these rates."""
+        return (sum(images / rates[backbone] for backbone, images in work["features_images"].values()),
+                work["guide_images"] / guide_rate + work["cobot_images"] / cobot_rate)
 
     features_s, renders_s = floor_seconds(image_rates, guide_pick_images_per_second, cobot_images_per_second)
     # What a head-only change (train.<family>) reruns: the train and evaluate stages of every task that reads it
@@ -887,12 +913,14 @@ def pipeline_floor(metrics_dir, image_rates: dict, guide_pick_images_per_second:
                    if config.FAMILY.get(name.split("-", 1)[0]) == "cobot_grasp" and "seconds" in m}
     spread = ({"floor_minutes_spread": [sum(floor_seconds(*rates)) / 60 for rates in spread_rates]}
               if spread_rates else {})
-    return {"paper_repro_minutes": seconds / 60, "stage_minutes": by_stage, "head_change_minutes": head_change,
-            "cobot_train_seconds": cobot_train,
+    issue_floor = sum(floor_seconds(image_rates, guide_pick_images_per_second, cobot_images_per_second, issue))
+    return {"paper_repro_minutes": everything["seconds"] / 60, "stage_minutes": by_stage,
+            "head_change_minutes": head_change, "cobot_train_seconds": cobot_train,
+            "issue_pairs_repro_minutes": issue["seconds"] / 60, "issue_pairs_floor_minutes": issue_floor / 60,
             "floor_minutes": (features_s + renders_s) / 60,
             "floor_features_minutes": features_s / 60, "floor_render_minutes": renders_s / 60,
-            "features_images": sum(images for _, images in features_images.values()), **spread,
-            "guide_pick_render_images": guide_images, "cobot_render_images": cobot_images,
+            "features_images": sum(images for _, images in everything["features_images"].values()), **spread,
+            "guide_pick_render_images": everything["guide_images"], "cobot_render_images": everything["cobot_images"],
             "missing": missing, "unmeasured": unmeasured, "source": "reports/metrics (the last dvc repro)"}
 
 
@@ -1016,7 +1044,11 @@ def _table(out: dict) -> str:
                 f"{r['guide_pick']['pool_images_per_second']:.1f} ({_speedup(r['guide_pick'])}); cobot_grasp "
                 f"{r['cobot_grasp']['images_per_second']:.1f} images/s, pool of {POOL_WORKERS} "
                 f"{r['cobot_grasp']['pool_images_per_second']:.1f} ({_speedup(r['cobot_grasp'])})")
-    rows.append(f"rollout: cobot_grasp {out['rollout']['cobot_grasp']['episodes_per_second']:.2f} episodes/s")
+    c = out["rollout"]["cobot_grasp"]
+    physics = c.get("grasp_physics")  # runs since 2026-12-24
+    rows.append(f"rollout: cobot_grasp {c['episodes_per_second']:.2f} episodes/s" + (
+        f" (grasps at {physics['solver_iterations']} solver iterations, moves of "
+        + ", ".join(f"{k} {physics[k]:g}" for k in physics if k != "solver_iterations") + " s)" if physics else ""))
     g = out["rollout"].get("guide_pick_pool")
     if g:
         rows.append(f"rollout: guide_pick evaluate ({g['backbone']}) {g['trials_per_second']:.2f} trials/s in 1 worker, "
@@ -1042,6 +1074,11 @@ def _table(out: dict) -> str:
                   f"slowest rounds' rates; " if "floor_minutes_spread" in p else "")
         rows.append(f"pipeline: {repro}floor at these rates {p['floor_minutes']:.1f} min ({rounds}{split}{seconds}"
                     f"not benchmarked: {', '.join(p['unmeasured']) or 'none'})")
+        if "issue_pairs_floor_minutes" in p:
+            repro = (f"last repro {p['issue_pairs_repro_minutes']:.1f} min, " if "issue_pairs_repro_minutes" in p
+                     else "")
+            rows.append(f"pipeline, the issue's 14 pairs (the seven CNN trunks on guide_pick and cobot_grasp, with "
+                        f"their demos): {repro}floor {p['issue_pairs_floor_minutes']:.1f} min")
         if "stage_minutes" in p:
             rows.append("pipeline minutes by stage: " + "; ".join(
                 f"{stage} {sum(tasks.values()):.1f} (" + ", ".join(f"{t} {m:.1f}" for t, m in tasks.items()) + ")"
@@ -1125,7 +1162,9 @@ def _run(names: list[str], repeats: int) -> dict:
             out["rollout"]["guide_pick_pool"], out["profile"]["guide_pick"] = evaluate_pool
         with cobot_scenes.pool(world, POOL_WORKERS, "bench", "POOL_WORKERS (bench.py)") as workers:
             out["render"]["cobot_grasp"] = cobot_render(world, jobs, workers, repeats)
-            out["rollout"]["cobot_grasp"] = cobot_rollout(jobs, workers, repeats)
+            # With the grasp physics it ran (cobot_grasp_physics), which sets most of an episode's time.
+            out["rollout"]["cobot_grasp"] = cobot_rollout(jobs, workers, repeats) | {
+                "grasp_physics": dataclasses.asdict(world.physics)}
             out["profile"]["cobot_grasp"] = profile_summary(
                 list(workers.map(_profile_cobot_scene, jobs)),
                 f"a scene rendered, then rebuilt for each of {len(SCENE_YAWS)} grasps", "scenes")
@@ -1292,14 +1331,25 @@ def goals_table(runs: dict) -> str:
         floor = f"floor {p['floor_minutes']:.1f} min" if "floor_minutes" in p else "no floor"
         if "floor_minutes_spread" in p:
             floor += f", {p['floor_minutes_spread'][0]:.1f}-{p['floor_minutes_spread'][1]:.1f} over the rounds"
+        # The issue's 14 pairs beside the whole matrix, in runs since 2026-12-24.
+        issue_floor = (f"; the issue's 14 pairs' floor {p['issue_pairs_floor_minutes']:.1f} min"
+                       if "issue_pairs_floor_minutes" in p else "")
         if "paper_repro_minutes" in p:
             minutes = p["paper_repro_minutes"]
             repro = (f"{_verdict(minutes, GOALS['amx_repro_minutes'], True)}: {minutes:.1f} min" if amx else
                      f"{minutes:.1f} min (not a goal on this class)")
             to_floor = (f"{_verdict(minutes / p['floor_minutes'], GOALS['floor_ratio'], True)}: "
                         f"{minutes / p['floor_minutes']:.2f}x ({floor})")
+            if "issue_pairs_repro_minutes" in p:
+                issue = p["issue_pairs_repro_minutes"]
+                repro += (f"; the issue's 14 pairs {_verdict(issue, GOALS['amx_repro_minutes'], True)}: "
+                          if amx else "; the issue's 14 pairs ") + f"{issue:.1f} min"
+                issue_ratio = issue / p["issue_pairs_floor_minutes"]
+                to_floor += (f"; the issue's 14 pairs {_verdict(issue_ratio, GOALS['floor_ratio'], True)}: "
+                             f"{issue_ratio:.2f}x "
+                             f"(floor {p['issue_pairs_floor_minutes']:.1f} min)")
         else:
-            repro, to_floor = "-", f"- ({floor})"
+            repro, to_floor = "-", f"- ({floor}{issue_floor})"
         heads = p.get("head_change_minutes")
         head = (f"{_verdict(max(heads.values()), GOALS['head_change_minutes'], True)}: "
                 + ", ".join(f"train.{k} {v:.1f} min" for k, v in heads.items())) if heads else "-"

@@ -54,6 +54,13 @@ def test_bench_file_keeps_each_machine_class(tmp_path):
     assert text.index("## amx: cpu amx") < text.index("## avx2: cpu avx2")
     assert "vgg16" in text and "pipeline: 3 of the outputs in dvc.lock are not in this checkout." in text and "Note: timed eager" in text
     assert "bf16 1 GFLOP/s" in text and "no native bf16" in text  # avx2 has no bf16 peak
+    assert "rollout: cobot_grasp 1.00 episodes/s\n" in text  # a run from before the grasp physics was recorded
+    physics = {"solver_iterations": 50, "above": 0.8, "down": 0.6, "close": 1.0, "closed_hold": 0.25, "lift": 1.0,
+               "lifted_hold": 1.0}
+    run = _run("avx2", 3.0)
+    run["rollout"]["cobot_grasp"]["grasp_physics"] = physics
+    assert ("rollout: cobot_grasp 1.00 episodes/s (grasps at 50 solver iterations, moves of above 0.8, down 0.6, "
+            "close 1, closed_hold 0.25, lift 1, lifted_hold 1 s)") in bench._table(run)
 
 
 def test_table_holds_each_trunk_against_its_own_peak():
@@ -255,12 +262,14 @@ def test_pipeline_floor(tmp_path):
     _write(m / "features/cobot_grasp_hard-vgg16.json", {"samples": 50, "seconds": 30.0})
     _write(m / "train/cobot_grasp_hard-vgg16.json", {"seconds": 45.0})
     _write(m / "evaluate/cobot_grasp_hard-vgg16.json", {"trials": 25, "seconds": 15.0})
+    _write(m / "evaluate/guide_pick-pixels.json", {"trials": 5, "steps_mean": 1.0, "seconds": 20.0})  # the control
     out = bench.pipeline_floor(m, {"vgg16": 10.0}, guide_pick_images_per_second=4.0, cobot_images_per_second=2.0)
-    assert out["paper_repro_minutes"] == pytest.approx((60 + 30 + 120 + 30 + 30 + 90 + 60 + 60 + 30 + 30 + 45 + 15) / 60)
+    assert out["paper_repro_minutes"] == pytest.approx((60 + 30 + 120 + 30 + 30 + 90 + 60 + 60 + 30 + 30 + 45 + 15
+                                                        + 20) / 60)
     assert out["missing"] == ["train/guide_pick-vgg16"]
     assert out["unmeasured"] == ["features/cobot_grasp-resnet50"]
     features_s = (2 * 100 + 2 * 50 + 2 * 50) / 10.0  # vgg16's files only
-    guide = 2 * 100 + 2 * 5 * (3 + 1)  # demos pairs, then a pair per step and one at the stop
+    guide = 2 * 100 + 2 * 5 * (3 + 1) + 2 * 5 * (1 + 1)  # demos pairs, then a pair per step and one at the stop
     cobot = 2 * (50 + 25 + 50 + 25)  # RGB + depth of every demo and evaluation scene, both cobot variants
     assert out["guide_pick_render_images"] == guide and out["cobot_render_images"] == cobot
     assert out["floor_minutes"] == pytest.approx((features_s + guide / 4.0 + cobot / 2.0) / 60)
@@ -272,16 +281,23 @@ def test_pipeline_floor(tmp_path):
     assert spread["floor_minutes"] == out["floor_minutes"]
     # A head-only change reruns the train and evaluate stages of the tasks reading it (train.cobot_grasp: both
     # cobot variants); a file without seconds adds nothing.
-    assert out["head_change_minutes"] == pytest.approx({"guide_pick": 60 / 60, "cobot_grasp": (90 + 60 + 45 + 15) / 60})
+    assert out["head_change_minutes"] == pytest.approx({"guide_pick": (60 + 20) / 60,
+                                                        "cobot_grasp": (90 + 60 + 45 + 15) / 60})
     assert out["cobot_train_seconds"] == {"cobot_grasp-vgg16": 90.0, "cobot_grasp_hard-vgg16": 45.0}  # a session each
     assert out["source"] == "reports/metrics (the last dvc repro)"
     by_stage = {"demos": {"guide_pick": 1.0, "cobot_grasp": 0.5, "cobot_grasp_hard": 0.5},  # the same, by stage and task
                 "features": {"guide_pick": 2.0, "cobot_grasp": 1.0, "cobot_grasp_hard": 0.5},
                 "train": {"cobot_grasp": 1.5, "cobot_grasp_hard": 0.75},
-                "evaluate": {"guide_pick": 1.0, "cobot_grasp": 1.0, "cobot_grasp_hard": 0.25}}
+                "evaluate": {"guide_pick": (60 + 20) / 60, "cobot_grasp": 1.0, "cobot_grasp_hard": 0.25}}
     assert out["stage_minutes"].keys() == by_stage.keys()
     for stage, tasks in by_stage.items():
         assert out["stage_minutes"][stage] == pytest.approx(tasks)
+    # Issue 6's 14 pairs: the CNN trunks on guide_pick and cobot_grasp with those tasks' demos, without
+    # cobot_grasp_hard and the pixels control.
+    assert out["issue_pairs_repro_minutes"] == pytest.approx((60 + 30 + 120 + 30 + 30 + 90 + 60 + 60) / 60)
+    issue_features = (2 * 100 + 2 * 50) / 10.0  # guide_pick-vgg16 and cobot_grasp-vgg16 (resnet50's unmeasured)
+    issue_renders = (2 * 100 + 2 * 5 * (3 + 1)) / 4.0 + 2 * (50 + 25) / 2.0
+    assert out["issue_pairs_floor_minutes"] == pytest.approx((issue_features + issue_renders) / 60)
 
 
 def test_a_runs_rates_for_the_floor_are_its_medians_or_its_slowest_or_fastest_rounds():
@@ -400,6 +416,23 @@ def test_the_goals_table_holds_each_class_to_each_goal(tmp_path):
     repro, to_floor = [cells for goal, cells in rows.items() if goal.startswith("`paper_repro_minutes`")]
     assert repro == ["not met: 40.0 min", "25.0 min (not a goal on this class) |"]
     assert to_floor == ["not met: 2.00x (floor 20.0 min)", "met: 1.25x (floor 20.0 min) |"]
+    # Runs since 2026-12-24 also give the issue's 14 pairs (the CNN trunks on the papers' tasks) on their own.
+    slow["pipeline"] |= {"issue_pairs_repro_minutes": 28.0, "issue_pairs_floor_minutes": 16.0}
+    fast["pipeline"] |= {"issue_pairs_repro_minutes": 22.0, "issue_pairs_floor_minutes": 16.0}
+    issue_rows = {row.split(" | ")[0][2:]: row.split(" | ")[1:]
+                  for row in bench.goals_table({"avx2": fast, "amx": slow}).splitlines()[2:]}
+    repro, to_floor = [cells for goal, cells in issue_rows.items() if goal.startswith("`paper_repro_minutes`")]
+    assert repro == ["not met: 40.0 min; the issue's 14 pairs met: 28.0 min",
+                     "25.0 min (not a goal on this class); the issue's 14 pairs 22.0 min |"]
+    assert to_floor == ["not met: 2.00x (floor 20.0 min); the issue's 14 pairs not met: 1.75x (floor 16.0 min)",
+                        "met: 1.25x (floor 20.0 min); the issue's 14 pairs not met: 1.38x (floor 16.0 min) |"]
+    without_repro = {k: v for k, v in fast["pipeline"].items() if k in ("floor_minutes", "issue_pairs_floor_minutes")}
+    assert bench.goals_table({"avx2": fast | {"pipeline": without_repro}}).splitlines()[-3] == (
+        "| `paper_repro_minutes` at most 1.3x `floor_minutes` | - (floor 20.0 min; the issue's 14 pairs' floor "
+        "16.0 min) |")
+    assert "pipeline, the issue's 14 pairs (the seven CNN trunks on guide_pick and cobot_grasp, with their demos): " \
+           "last repro 28.0 min, floor 16.0 min" in bench._table(
+        _run("amx", 3.0) | {"pipeline": slow["pipeline"] | {"unmeasured": []}})
     assert row["head_change_minutes"] == ["not met: train.guide_pick 1.5 min, train.cobot_grasp 3.0 min",
                                           "met: train.guide_pick 1.5 min |"]
     assert row["cobot_train_seconds"] == ["not met: 50-70 s (highest b)", "met: 50-50 s (highest a) |"]
