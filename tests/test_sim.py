@@ -273,8 +273,61 @@ def test_a_pick_ends_as_it_would_in_a_fresh_process_whatever_was_picked_before(w
 
 def test_a_trial_rebuilt_without_visuals_picks_bit_for_bit_as_with_them_and_cannot_be_observed(scene):
     """rollout.rebuild drives and picks in scenes without the arm's visual shapes: the physics must not notice."""
+    scene.arm_seen = True  # the observed scene with the arm's visual shapes, which the cameras do not need here
     for grasp in (TRIAL_100_PAPER, TRIAL_100_PROJECTION):
         with_visuals = _trial_100_pick(scene, grasp)
         assert _same(_trial_100_pick(scene, grasp, visuals=False), with_visuals)
     with pytest.raises(RuntimeError, match="without the arm's visual shapes"):
         scene.observe()
+
+
+def _arm_draws_its_visual_meshes(scene) -> bool:
+    """Whether the arm is drawn with its visual meshes; without them pybullet draws its collision shapes."""
+    import pybullet as p
+
+    return any(b"/visual/" in shape[4] for shape in p.getVisualShapeData(scene.robot.arm.id,
+                                                                         physicsClientId=scene.client))
+
+
+def test_the_tucked_arm_is_out_of_view_so_the_robot_observes_without_its_visual_shapes_to_the_same_bits(world):
+    """An observing robot loads its arm without the visual shapes when arm_seen_tucked finds the tucked arm out
+    of both cameras' widened view: every stereo pair is the one the full arm gives, at its start, after driving
+    (the motors hold the tuck) and placed off a stop pose as the demos' extra views are."""
+    from pickbench.sim.guide_pick import GuidePickScene
+
+    lean, full = GuidePickScene(world), GuidePickScene(world)
+    full.arm_seen = True  # as if the arm could be seen: the arm's visual shapes loaded
+    try:
+        assert not lean.arm_seen
+        for index, distance in enumerate((0.5, 1.0, 1.5)):
+            rngs = [seeding.rng(0, "test", "guide_pick", 40 + index) for _ in range(2)]
+            for scene, rng in zip((lean, full), rngs):
+                scene.reset(rng, distance, 10.0)
+            assert not _arm_draws_its_visual_meshes(lean) and _arm_draws_its_visual_meshes(full)
+            for motion in ("forward", "turn_left", "left", None):
+                assert np.array_equal(lean.observe(), full.observe()), (distance, motion)
+                for scene, rng in zip((lean, full), rngs):
+                    if motion is None:
+                        scene.robot.place(scene.robot.xy + [0.03, -0.02], scene.robot.yaw + 0.05)
+                    else:
+                        scene.drive(motion, rng)
+            assert np.array_equal(lean.observe(), full.observe())
+    finally:
+        lean.close()
+        full.close()
+
+
+def test_a_camera_that_sees_the_tucked_arm_keeps_its_visual_shapes(world):
+    from dataclasses import replace
+
+    from pickbench.sim.camera import StereoCamera
+    from pickbench.sim.guide_pick import GuidePickScene
+
+    behind = replace(world, camera=StereoCamera((-0.4, 0.0, 0.5), 0.12, 5.0, 60.0, 64))  # behind the arm, ahead
+    scene = GuidePickScene(behind)
+    try:
+        assert scene.arm_seen
+        scene.reset(seeding.rng(0, "test", "guide_pick", 50), 1.0, 10.0)
+        assert _arm_draws_its_visual_meshes(scene)
+    finally:
+        scene.close()

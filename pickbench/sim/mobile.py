@@ -5,14 +5,15 @@ error under 5e-5 rad, GUIDE §8); the arm, the gripper and the objects are simul
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 import pybullet as p
 
 from pickbench.sim import xarm
-from pickbench.sim.camera import StereoCamera
-from pickbench.sim.world import eased_fractions
+from pickbench.sim.camera import Pinhole, StereoCamera
+from pickbench.sim.world import connect, disconnect, eased_fractions
 
 MOTIONS = ("forward", "backward", "left", "right", "turn_left", "turn_right", "stop")
 # Unit displacement of each motion in the base frame: (forward, left, turn).
@@ -29,11 +30,42 @@ REACH_X = (0.36, 0.78)
 REACH_Y = 0.20
 # The arm folded up and back while driving, clear of the camera's view (solved once by IK, see tuck_angles).
 TUCK_TARGET = (0.02, 0.0, 0.62)
+# How far (degrees of field of view) beyond the cameras' view the tucked arm must stay for a robot to observe
+# without the arm's visual shapes (arm_seen_tucked): the motors hold the tuck to within millimetres while driving.
+ARM_VIEW_MARGIN_DEG = 10.0
 
 
 def tuck_angles(kinematics: xarm.Kinematics) -> np.ndarray:
     """The arm's driving pose: folded up and back, out of the camera's view."""
     return kinematics.inverse(TUCK_TARGET, xarm.top_down(0.0), seed=np.zeros(6)).angles
+
+
+@functools.lru_cache(maxsize=None)
+def _arm_seen_tucked(camera: StereoCamera, tuck: tuple[float, ...]) -> bool:
+    client = connect()
+    try:
+        robot = MobileManipulator(client, camera, np.array(tuck))  # the arm with its visual shapes
+        robot.place((0.0, 0.0), 0.0)
+        for pinhole in (camera.left, camera.right):
+            wide = Pinhole(pinhole.eye, pinhole.pitch_deg, min(pinhole.fov_deg + ARM_VIEW_MARGIN_DEG, 179.0),
+                           2 * pinhole.size)
+            segmentation = p.getCameraImage(
+                wide.size, wide.size, viewMatrix=wide.view((0.0, 0.0, 0.0), 0.0).flatten(order="F").tolist(),
+                projectionMatrix=wide.projection().flatten(order="F").tolist(), renderer=p.ER_TINY_RENDERER,
+                physicsClientId=client)[4]
+            if np.any(np.asarray(segmentation).reshape(-1) == robot.arm.id):
+                return True
+        return False
+    finally:
+        disconnect(client)
+
+
+def arm_seen_tucked(camera: StereoCamera, tuck: np.ndarray) -> bool:
+    """Whether any of the tucked arm's visual shapes could show in either camera's image: rendered once per
+    camera and tuck (cached), each camera's field of view widened by ARM_VIEW_MARGIN_DEG and at twice its
+    resolution, the arm looked for in the render's segmentation mask. The arm is tucked whenever the robot
+    observes (place tucks it; driving holds it), so where this is False its visual shapes never reach a pixel."""
+    return _arm_seen_tucked(camera, tuple(float(a) for a in tuck))
 
 
 def to_world(base_xy, base_yaw: float, local) -> np.ndarray:
@@ -52,9 +84,12 @@ def to_base(base_xy, base_yaw: float, point) -> np.ndarray:
 
 
 class MobileManipulator:
-    def __init__(self, client: int, camera: StereoCamera, tuck: np.ndarray, visuals: bool = True):
+    def __init__(self, client: int, camera: StereoCamera, tuck: np.ndarray, visuals: bool = True,
+                 arm_visuals: bool | None = None):
         """tuck: the arm's driving pose (tuck_angles, solved once by whoever builds robots again and again).
-        visuals=False: the arm without its visual shapes (xarm.load), a robot that cannot observe."""
+        visuals=False: a robot that cannot observe, its arm without its visual shapes (xarm.load). arm_visuals:
+        whether an observing robot's arm has them (default: as visuals); False only where the tucked arm is out
+        of both cameras' view (arm_seen_tucked), where they change no pixel and cost most of a render."""
         self.client = client
         self.camera = camera
         shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=BASE_HALF_EXTENTS, physicsClientId=client)
@@ -68,7 +103,9 @@ class MobileManipulator:
         self._pose_yaw = 0.0
         self.touched: set[int] = set()  # bodies the base touched while driving (checked every physics step)
         self.watch: tuple[int, ...] = ()
-        self.arm = xarm.Arm(client, xarm.load(client, list(ARM_MOUNT), visuals=visuals), on_step=self._place_bodies)
+        arm_visuals = visuals if arm_visuals is None else visuals and arm_visuals
+        self.arm = xarm.Arm(client, xarm.load(client, list(ARM_MOUNT), visuals=arm_visuals),
+                            on_step=self._place_bodies)
         self.visuals = visuals
         self.tuck = tuck
 
