@@ -44,8 +44,12 @@ def tuck_angles(kinematics: xarm.Kinematics) -> np.ndarray:
 def _arm_seen_tucked(camera: StereoCamera, tuck: tuple[float, ...]) -> bool:
     client = connect()
     try:
-        robot = MobileManipulator(client, camera, np.array(tuck))  # the arm with its visual shapes
-        robot.place((0.0, 0.0), 0.0)
+        # Both arms in one world, at one pose: drawn with their visual meshes, and as pybullet draws an arm
+        # loaded without them (its collision hulls, which reach elsewhere).
+        robots = [MobileManipulator(client, camera, np.array(tuck), arm_visuals=meshes) for meshes in (True, False)]
+        for robot in robots:
+            robot.place((0.0, 0.0), 0.0)
+        arms = [robot.arm.id for robot in robots]
         for pinhole in (camera.left, camera.right):
             wide = Pinhole(pinhole.eye, pinhole.pitch_deg, min(pinhole.fov_deg + ARM_VIEW_MARGIN_DEG, 179.0),
                            2 * pinhole.size)
@@ -53,7 +57,7 @@ def _arm_seen_tucked(camera: StereoCamera, tuck: tuple[float, ...]) -> bool:
                 wide.size, wide.size, viewMatrix=wide.view((0.0, 0.0, 0.0), 0.0).flatten(order="F").tolist(),
                 projectionMatrix=wide.projection().flatten(order="F").tolist(), renderer=p.ER_TINY_RENDERER,
                 physicsClientId=client)[4]
-            if np.any(np.asarray(segmentation).reshape(-1) == robot.arm.id):
+            if np.isin(np.asarray(segmentation), arms).any():
                 return True
         return False
     finally:
@@ -61,10 +65,12 @@ def _arm_seen_tucked(camera: StereoCamera, tuck: tuple[float, ...]) -> bool:
 
 
 def arm_seen_tucked(camera: StereoCamera, tuck: np.ndarray) -> bool:
-    """Whether any of the tucked arm's visual shapes could show in either camera's image: rendered once per
-    camera and tuck (cached), each camera's field of view widened by ARM_VIEW_MARGIN_DEG and at twice its
-    resolution, the arm looked for in the render's segmentation mask. The arm is tucked whenever the robot
-    observes (place tucks it; driving holds it), so where this is False its visual shapes never reach a pixel."""
+    """Whether any part of the tucked arm could show in either camera's image, drawn with its visual meshes or
+    without them: rendered once per camera and tuck (cached), each camera's field of view widened by
+    ARM_VIEW_MARGIN_DEG and at twice its resolution, the arm looked for in the render's segmentation mask.
+    The arm is tucked whenever the robot observes (place tucks it; driving holds it), and the cameras render in
+    TinyRenderer's default light, which casts no shadows, so where this is False the arm never reaches a pixel
+    and its visual meshes can be left out."""
     return _arm_seen_tucked(camera, tuple(float(a) for a in tuck))
 
 
