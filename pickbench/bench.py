@@ -67,8 +67,8 @@ from __future__ import annotations
 
 import argparse
 import copy
-import dataclasses
 import cProfile
+import dataclasses
 import os
 import statistics
 import sys

@@ -48,6 +48,18 @@ class Pinhole:
         pixels[clip[:, 3] <= 0] = np.nan
         return pixels
 
+    def _image_call(self, client: int, base_position, base_yaw: float) -> dict:
+        """getCameraImage's arguments for this camera's image from a robot pose, in TinyRenderer."""
+        return {"width": self.size, "height": self.size,
+                "viewMatrix": self.view(base_position, base_yaw).flatten(order="F").tolist(),
+                "projectionMatrix": self.projection().flatten(order="F").tolist(),
+                "renderer": p.ER_TINY_RENDERER, "physicsClientId": client}
+
+    def segmentation(self, client: int, base_position, base_yaw: float) -> np.ndarray:
+        """The body unique id seen at each pixel, -1 where none, int (size, size)."""
+        mask = p.getCameraImage(**self._image_call(client, base_position, base_yaw))[4]
+        return np.asarray(mask).reshape(self.size, self.size)
+
     def render(self, client: int, base_position, base_yaw: float) -> np.ndarray:
         """An RGB image, uint8 (size, size, 3)."""
         return self.render_rgbd(client, base_position, base_yaw)[0]
@@ -57,11 +69,8 @@ class Pinhole:
         """An RGB image, uint8 (size, size, 3), and the depth along the optical axis in metres, float32
         (size, size), from the same pose and field of view (one render call). `light`: TinyRenderer's light
         keywords (appearance.light); none keeps the renderer's default light."""
-        _, _, rgba, buffer, _ = p.getCameraImage(
-            self.size, self.size,
-            viewMatrix=self.view(base_position, base_yaw).flatten(order="F").tolist(),
-            projectionMatrix=self.projection().flatten(order="F").tolist(),
-            renderer=p.ER_TINY_RENDERER, flags=p.ER_NO_SEGMENTATION_MASK, physicsClientId=client, **(light or {}))
+        _, _, rgba, buffer, _ = p.getCameraImage(**self._image_call(client, base_position, base_yaw),
+                                                 flags=p.ER_NO_SEGMENTATION_MASK, **(light or {}))
         rgb = np.asarray(rgba, dtype=np.uint8).reshape(self.size, self.size, 4)[:, :, :3]
         # The depth buffer is OpenGL's non-linear z in [0, 1]; this turns it into metres.
         z = np.asarray(buffer, dtype=np.float64).reshape(self.size, self.size)

@@ -53,11 +53,7 @@ def _arm_seen_tucked(camera: StereoCamera, tuck: tuple[float, ...]) -> bool:
         for pinhole in (camera.left, camera.right):
             wide = Pinhole(pinhole.eye, pinhole.pitch_deg, min(pinhole.fov_deg + ARM_VIEW_MARGIN_DEG, 179.0),
                            2 * pinhole.size)
-            segmentation = p.getCameraImage(
-                wide.size, wide.size, viewMatrix=wide.view((0.0, 0.0, 0.0), 0.0).flatten(order="F").tolist(),
-                projectionMatrix=wide.projection().flatten(order="F").tolist(), renderer=p.ER_TINY_RENDERER,
-                physicsClientId=client)[4]
-            if np.isin(np.asarray(segmentation), arms).any():
+            if np.isin(wide.segmentation(client, (0.0, 0.0, 0.0), 0.0), arms).any():
                 return True
         return False
     finally:
@@ -91,10 +87,10 @@ def to_base(base_xy, base_yaw: float, point) -> np.ndarray:
 
 class MobileManipulator:
     def __init__(self, client: int, camera: StereoCamera, tuck: np.ndarray, visuals: bool = True,
-                 arm_visuals: bool | None = None):
+                 arm_visuals: bool = True):
         """tuck: the arm's driving pose (tuck_angles, solved once by whoever builds robots again and again).
         visuals=False: a robot that cannot observe, its arm without its visual shapes (xarm.load). arm_visuals:
-        whether an observing robot's arm has them (default: as visuals); False only where the tucked arm is out
+        whether an observing robot's arm has them; False only where the tucked arm is out
         of both cameras' view (arm_seen_tucked), where they change no pixel and cost most of a render."""
         self.client = client
         self.camera = camera
@@ -109,8 +105,7 @@ class MobileManipulator:
         self._pose_yaw = 0.0
         self.touched: set[int] = set()  # bodies the base touched while driving (checked every physics step)
         self.watch: tuple[int, ...] = ()
-        arm_visuals = visuals if arm_visuals is None else visuals and arm_visuals
-        self.arm = xarm.Arm(client, xarm.load(client, list(ARM_MOUNT), visuals=arm_visuals),
+        self.arm = xarm.Arm(client, xarm.load(client, list(ARM_MOUNT), visuals=visuals and arm_visuals),
                             on_step=self._place_bodies)
         self.visuals = visuals
         self.tuck = tuck
