@@ -15,7 +15,7 @@ from pickbench.cobot_rollout import scene_jobs
 from pickbench.errors import ParamsError
 from pickbench.heads import QMapHead
 from pickbench.learn import qlearning
-from pickbench.sim import cobot_grasp
+from pickbench.sim import appearance, cobot_grasp
 
 
 @pytest.fixture(scope="module")
@@ -101,6 +101,39 @@ def test_a_scene_rebuilt_without_visuals_grasps_bit_for_bit_as_with_them_and_can
     scene.reset(np.random.default_rng(11), ("duck",), visuals=False)
     with pytest.raises(RuntimeError, match="without the arm's visual shapes"):
         scene.observe()
+
+
+def _links_with_visual_meshes(scene) -> set[int]:
+    """The arm's links drawn with their visual meshes; the others are drawn as their collision shapes."""
+    import pybullet as p
+
+    shapes = p.getVisualShapeData(scene.arm.id, physicsClientId=scene.client)
+    return {shape[1] for shape in shapes if b"/collision/" not in shape[4] and not shape[4].endswith(b"_hull.stl")}
+
+
+def test_a_scene_renders_with_the_visual_meshes_of_the_links_in_view_only_to_the_same_bits(world, scene):
+    """At the home pose the camera sees the arm's base alone, so a scene to observe loads the other links
+    without their visual meshes (drawn as their collision shapes, out of view): the same pictures as with
+    every mesh. A camera that sees more of the arm keeps more; a look that lights the scene keeps them all
+    (an out-of-view link's shadow falls into view)."""
+    full = cobot_grasp.CobotScene(world)
+    full.arm_visuals = True  # as if every link could show
+    try:
+        assert scene.arm_visuals == frozenset({"link_base"})
+        for index in range(3):
+            for s in (scene, full):
+                s.reset(np.random.default_rng(100 + index), world.seen)
+            assert _links_with_visual_meshes(scene) == {0} and _links_with_visual_meshes(full) == set(range(14))
+            for lean_image, full_image in zip(scene.observe(), full.observe()):
+                assert np.array_equal(lean_image, full_image), index
+    finally:
+        full.close()
+    wide = replace(world, camera=replace(world.camera, fov_deg=80.0))
+    assert {"link_base", "xarm_gripper_base_link", "left_finger"} <= cobot_grasp.rendered_arm_visuals(wide, scene.home)
+    look = appearance.LookSettings()
+    assert look.lighting and cobot_grasp.rendered_arm_visuals(replace(world, look=look), scene.home) is True
+    unlit = replace(world, look=replace(look, lighting=False))
+    assert cobot_grasp.rendered_arm_visuals(unlit, scene.home) == frozenset({"link_base"})
 
 
 def test_a_grasp_runs_on_the_grasp_physics_params_and_the_next_scene_s_picture_does_not(world):

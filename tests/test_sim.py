@@ -181,6 +181,25 @@ def test_processes_share_one_folder_of_xarm_hulls_and_leave_nothing_else(tmp_pat
     assert hulls[0].read_bytes() == kept
 
 
+def test_an_arm_loaded_with_some_links_visual_shapes_draws_the_others_as_their_collision_shapes():
+    import pybullet as p
+
+    client = p.connect(p.DIRECT)
+    try:
+        arm = xarm.load(client, [0, 0, 0], visuals=frozenset({"link_base", "left_finger"}))
+        names = tuple(p.getJointInfo(arm, j, physicsClientId=client)[12].decode()
+                      for j in range(p.getNumJoints(arm, physicsClientId=client)))
+        assert names == xarm.LINKS
+        files = {shape[1]: shape[4] for shape in p.getVisualShapeData(arm, physicsClientId=client)}
+        assert files[0].endswith(b"/visual/base.stl") and files[9].endswith(b"/meshes/left_finger.STL")
+        assert all(b"/collision/" in name or name.endswith(b"_hull.stl") for link, name in files.items()
+                   if link not in (0, 9))
+    finally:
+        p.disconnect(client)
+    with pytest.raises(ValueError, match="unknown xArm links .'gripper'.; valid: link_base, link1"):
+        xarm.urdf_path(frozenset({"gripper"}))
+
+
 def test_a_hull_taken_while_a_process_runs_is_written_again_before_its_next_load(tmp_path, monkeypatch):
     """A cleaner of old temporary files may take a hull during a long stage: the next load writes it again,
     where a new physics client would refuse the arm ("Cannot load URDF file") and stop the stage."""
@@ -273,7 +292,7 @@ def test_a_pick_ends_as_it_would_in_a_fresh_process_whatever_was_picked_before(w
 
 def test_a_trial_rebuilt_without_visuals_picks_bit_for_bit_as_with_them_and_cannot_be_observed(scene):
     """rollout.rebuild drives and picks in scenes without the arm's visual shapes: the physics must not notice."""
-    scene.arm_seen = True  # the observed scene with the arm's visual shapes, which the cameras do not need here
+    scene.arm_visuals = True  # the observed scene with the arm's visual shapes, which the cameras do not need here
     for grasp in (TRIAL_100_PAPER, TRIAL_100_PROJECTION):
         with_visuals = _trial_100_pick(scene, grasp)
         assert _same(_trial_100_pick(scene, grasp, visuals=False), with_visuals)
@@ -290,15 +309,15 @@ def _arm_draws_its_visual_meshes(scene) -> bool:
 
 
 def test_the_tucked_arm_is_out_of_view_so_the_robot_observes_without_its_visual_shapes_to_the_same_bits(world):
-    """An observing robot loads its arm without the visual shapes when arm_seen_tucked finds the tucked arm out
-    of both cameras' widened view: every stereo pair is the one the full arm gives, at its start, after driving
+    """An observing robot loads its arm without the visual shapes when tucked_arm_links_in_view finds no link
+    of the tucked arm in either camera's widened view: every stereo pair is the one the full arm gives, at its start, after driving
     (the motors hold the tuck) and placed off a stop pose as the demos' extra views are."""
     from pickbench.sim.guide_pick import GuidePickScene
 
     lean, full = GuidePickScene(world), GuidePickScene(world)
-    full.arm_seen = True  # as if the arm could be seen: the arm's visual shapes loaded
+    full.arm_visuals = True  # as if the arm could be seen: all of its visual shapes loaded
     try:
-        assert not lean.arm_seen
+        assert lean.arm_visuals == frozenset()
         for index, distance in enumerate((0.5, 1.0, 1.5)):
             rngs = [seeding.rng(0, "test", "guide_pick", 40 + index) for _ in range(2)]
             for scene, rng in zip((lean, full), rngs):
@@ -326,7 +345,7 @@ def test_a_camera_that_sees_the_tucked_arm_keeps_its_visual_shapes(world):
     behind = replace(world, camera=StereoCamera((-0.4, 0.0, 0.5), 0.12, 5.0, 60.0, 64))  # behind the arm, ahead
     scene = GuidePickScene(behind)
     try:
-        assert scene.arm_seen
+        assert scene.arm_visuals
         scene.reset(seeding.rng(0, "test", "guide_pick", 50), 1.0, 10.0)
         assert _arm_draws_its_visual_meshes(scene)
     finally:

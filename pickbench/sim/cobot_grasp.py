@@ -11,6 +11,7 @@ beside flat patches and solid distractor boxes (too wide to grasp, clear of the 
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -121,6 +122,26 @@ class GraspOutcome:
         return self.reason == "success"
 
 
+@functools.lru_cache(maxsize=None)
+def _home_arm_links_in_view(camera: Pinhole, camera_base, home: tuple[float, ...]) -> frozenset[str]:
+    def place(client: int, visuals: bool) -> int:
+        arm = xarm.Arm(client, xarm.load(client, list(ARM_BASE), visuals=visuals))
+        arm.reset_arm(np.array(home))
+        return arm.id
+
+    return xarm.links_in_view(place, [(camera, *camera_base)])
+
+
+def rendered_arm_visuals(world: CobotWorld, home: np.ndarray) -> bool | frozenset[str]:
+    """Which of the arm's links a scene to be rendered loads with their visual shapes (xarm.urdf_path): those
+    that can show from the camera at the home pose, where the arm is whenever the scene is observed (found
+    once per camera and pose, cached: link_base alone with the paper's camera), or all of them where the
+    world's look lights the scene (appearance.light), whose shadows fall from links out of view."""
+    if world.look is not None and world.look.lighting:
+        return True
+    return _home_arm_links_in_view(world.camera, world.camera_base, tuple(float(a) for a in home))
+
+
 class CobotScene:
     """One physics client; `reset` rebuilds the world from scratch for every episode."""
 
@@ -129,6 +150,9 @@ class CobotScene:
         self.client = connect()
         self.kinematics = xarm.Kinematics(ARM_BASE)
         self.home = self.kinematics.inverse(HOME_TARGET, xarm.top_down(0.0), seed=np.zeros(6)).angles
+        # Without the visual shapes of the links out of view a scene resets and renders in about half the time,
+        # to the same bits (tests/test_cobot.py).
+        self.arm_visuals = rendered_arm_visuals(world, self.home)
         self.bodies: list[int] = []
         self.names: list[str] = []
         self.distractors: list[int] = []  # the hard scene's solid distractor boxes
@@ -146,7 +170,8 @@ class CobotScene:
         objects, so the objects stay those of the plain scene of the same generator). Returns what was drawn
         (the simulator's state, for rewards and for naming failures; never for the policy). visuals=False
         rebuilds a scene only to grasp in it: the arm without its visual shapes, which take no part in the
-        physics but most of its load (xarm.urdf_path); such a scene cannot be observed."""
+        physics but most of its load (xarm.urdf_path); such a scene cannot be observed. A scene to observe loads
+        them only for the links that can show (rendered_arm_visuals)."""
         w, c = self.world, self.client
         # Every scene from resetSimulation, so that none depends on the scenes before it in this client. Keeping
         # the arm loaded (90 ms of a 107 ms reset, before xarm.urdf_path's hulls) settled a scene 3e-5 m apart
@@ -159,7 +184,7 @@ class CobotScene:
         p.loadURDF(data_path("plane.urdf"), physicsClientId=c)
         self.table = p.loadURDF(data_path("table/table.urdf"), TABLE_POSITION, physicsClientId=c)
         p.changeVisualShape(self.table, -1, rgbaColor=[*rng.uniform(0.1, 0.9, 3), 1.0], physicsClientId=c)
-        self.arm = xarm.Arm(c, xarm.load(c, list(ARM_BASE), visuals=visuals))
+        self.arm = xarm.Arm(c, xarm.load(c, list(ARM_BASE), visuals=self.arm_visuals if visuals else False))
         self.visuals = visuals
         self.arm.reset_arm(self.home)
         count = int(rng.integers(w.objects_min, w.objects_max + 1))

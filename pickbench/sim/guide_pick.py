@@ -10,8 +10,8 @@ import pybullet as p
 from pickbench.errors import ParamsError
 from pickbench.sim import experts, objects, xarm
 from pickbench.sim.camera import StereoCamera
-from pickbench.sim.mobile import (ARM_MOUNT, REACH_X, REACH_Y, MobileManipulator, arm_seen_tucked, to_base,
-                                  tuck_angles)
+from pickbench.sim.mobile import (ARM_MOUNT, REACH_X, REACH_Y, MobileManipulator, to_base, tuck_angles,
+                                  tucked_arm_links_in_view)
 from pickbench.sim.world import connect, data_path, disconnect
 
 LIFT_HEIGHT = 0.15  # how far the gripper rises after closing
@@ -53,9 +53,9 @@ class GuidePickScene:
         self.settings = settings
         self.kinematics = xarm.Kinematics(ARM_MOUNT)
         self.tuck = tuck_angles(self.kinematics)
-        # Whether an observed world needs the arm's visual shapes: not while the tucked arm is out of view, and
-        # without them a stereo pair renders in under half the time, to the same bits (tests/test_sim.py).
-        self.arm_seen = arm_seen_tucked(settings.camera, self.tuck)
+        # The arm's links whose visual shapes an observed world needs: none while the tucked arm is out of view,
+        # and without them a stereo pair renders in under half the time, to the same bits (tests/test_sim.py).
+        self.arm_visuals = tucked_arm_links_in_view(settings.camera, self.tuck)
         self.client = None
         self.robot = None
         self.object = None
@@ -71,7 +71,7 @@ class GuidePickScene:
             disconnect(self.client)
         self.client = connect()
         p.loadURDF(data_path("plane.urdf"), physicsClientId=self.client)
-        self.robot = MobileManipulator(self.client, self.settings.camera, self.tuck, visuals, self.arm_seen)
+        self.robot = MobileManipulator(self.client, self.settings.camera, self.tuck, visuals, self.arm_visuals)
 
     # episode set-up ------------------------------------------------------------------------------------------
     def reset(self, rng: np.random.Generator, distance: float, max_bearing_deg: float, visuals: bool = True) -> dict:

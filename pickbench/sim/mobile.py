@@ -12,8 +12,8 @@ import numpy as np
 import pybullet as p
 
 from pickbench.sim import xarm
-from pickbench.sim.camera import Pinhole, StereoCamera
-from pickbench.sim.world import connect, disconnect, eased_fractions
+from pickbench.sim.camera import StereoCamera
+from pickbench.sim.world import eased_fractions
 
 MOTIONS = ("forward", "backward", "left", "right", "turn_left", "turn_right", "stop")
 # Unit displacement of each motion in the base frame: (forward, left, turn).
@@ -30,9 +30,6 @@ REACH_X = (0.36, 0.78)
 REACH_Y = 0.20
 # The arm folded up and back while driving, clear of the camera's view (solved once by IK, see tuck_angles).
 TUCK_TARGET = (0.02, 0.0, 0.62)
-# How far (degrees of field of view) beyond the cameras' view the tucked arm must stay for a robot to observe
-# without the arm's visual shapes (arm_seen_tucked): the motors hold the tuck to within millimetres while driving.
-ARM_VIEW_MARGIN_DEG = 10.0
 
 
 def tuck_angles(kinematics: xarm.Kinematics) -> np.ndarray:
@@ -41,33 +38,21 @@ def tuck_angles(kinematics: xarm.Kinematics) -> np.ndarray:
 
 
 @functools.lru_cache(maxsize=None)
-def _arm_seen_tucked(camera: StereoCamera, tuck: tuple[float, ...]) -> bool:
-    client = connect()
-    try:
-        # Both arms in one world, at one pose: drawn with their visual meshes, and as pybullet draws an arm
-        # loaded without them (its collision hulls, which reach elsewhere).
-        robots = [MobileManipulator(client, camera, np.array(tuck), arm_visuals=meshes) for meshes in (True, False)]
-        for robot in robots:
-            robot.place((0.0, 0.0), 0.0)
-        arms = [robot.arm.id for robot in robots]
-        for pinhole in (camera.left, camera.right):
-            wide = Pinhole(pinhole.eye, pinhole.pitch_deg, min(pinhole.fov_deg + ARM_VIEW_MARGIN_DEG, 179.0),
-                           2 * pinhole.size)
-            if np.isin(wide.segmentation(client, (0.0, 0.0, 0.0), 0.0), arms).any():
-                return True
-        return False
-    finally:
-        disconnect(client)
+def _tucked_arm_links_in_view(camera: StereoCamera, tuck: tuple[float, ...]) -> frozenset[str]:
+    def place(client: int, visuals: bool) -> int:
+        robot = MobileManipulator(client, camera, np.array(tuck), arm_visuals=visuals)
+        robot.place((0.0, 0.0), 0.0)
+        return robot.arm.id
+
+    return xarm.links_in_view(place, [(pinhole, (0.0, 0.0, 0.0), 0.0) for pinhole in (camera.left, camera.right)])
 
 
-def arm_seen_tucked(camera: StereoCamera, tuck: np.ndarray) -> bool:
-    """Whether any part of the tucked arm could show in either camera's image, drawn with its visual meshes or
-    without them: rendered once per camera and tuck (cached), each camera's field of view widened by
-    ARM_VIEW_MARGIN_DEG and at twice its resolution, the arm looked for in the render's segmentation mask.
-    The arm is tucked whenever the robot observes (place tucks it; driving holds it), and the cameras render in
-    TinyRenderer's default light, which casts no shadows, so where this is False the arm never reaches a pixel
-    and its visual meshes can be left out."""
-    return _arm_seen_tucked(camera, tuple(float(a) for a in tuck))
+def tucked_arm_links_in_view(camera: StereoCamera, tuck: np.ndarray) -> frozenset[str]:
+    """The links of the tucked arm that can show in either camera's image (xarm.links_in_view), found once per
+    camera and tuck (cached): the paper's camera sees none. The arm is tucked whenever the robot observes
+    (place tucks it; driving holds it, to within millimetres), and the cameras render in TinyRenderer's default
+    light, which casts no shadows, so the other links' visual meshes change no pixel and can be left out."""
+    return _tucked_arm_links_in_view(camera, tuple(float(a) for a in tuck))
 
 
 def to_world(base_xy, base_yaw: float, local) -> np.ndarray:
@@ -87,11 +72,11 @@ def to_base(base_xy, base_yaw: float, point) -> np.ndarray:
 
 class MobileManipulator:
     def __init__(self, client: int, camera: StereoCamera, tuck: np.ndarray, visuals: bool = True,
-                 arm_visuals: bool = True):
+                 arm_visuals: bool | frozenset[str] = True):
         """tuck: the arm's driving pose (tuck_angles, solved once by whoever builds robots again and again).
         visuals=False: a robot that cannot observe, its arm without its visual shapes (xarm.load). arm_visuals:
-        whether an observing robot's arm has them; False only where the tucked arm is out
-        of both cameras' view (arm_seen_tucked), where they change no pixel and cost most of a render."""
+        which of an observing robot's arm links have them (xarm.urdf_path): all, or those that can show
+        (tucked_arm_links_in_view); the others change no pixel and cost most of a render."""
         self.client = client
         self.camera = camera
         shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=BASE_HALF_EXTENTS, physicsClientId=client)
@@ -105,7 +90,7 @@ class MobileManipulator:
         self._pose_yaw = 0.0
         self.touched: set[int] = set()  # bodies the base touched while driving (checked every physics step)
         self.watch: tuple[int, ...] = ()
-        self.arm = xarm.Arm(client, xarm.load(client, list(ARM_MOUNT), visuals=visuals and arm_visuals),
+        self.arm = xarm.Arm(client, xarm.load(client, list(ARM_MOUNT), visuals=arm_visuals if visuals else False),
                             on_step=self._place_bodies)
         self.visuals = visuals
         self.tuck = tuck

@@ -19,7 +19,8 @@ import numpy as np
 import pybullet as p
 
 from pickbench import store
-from pickbench.sim.world import data_path, eased_fractions, seconds_to_steps
+from pickbench.sim.camera import Pinhole
+from pickbench.sim.world import connect, data_path, disconnect, eased_fractions, seconds_to_steps
 
 URDF = "xarm/xarm6_with_gripper.urdf"
 PACKAGES = {"package://xarm_description/": "xarm/xarm_description/", "package://xarm_gripper/": "xarm/xarm_gripper/"}
@@ -40,6 +41,12 @@ IK_POSITION_TOLERANCE = 0.005
 IK_ANGLE_TOLERANCE = math.radians(2.0)
 SELF_OVERLAP = 0.002  # m: links overlapping more than this are in self-collision
 TOP_DOWN_ROLL = math.pi  # euler (pi, 0, yaw): the gripper points down, fingers close along yaw + 90 deg
+LINKS = ("link_base", "link1", "link2", "link3", "link4", "link5", "link6", "xarm_gripper_base_link",
+         "left_outer_knuckle", "left_finger", "left_inner_knuckle", "right_outer_knuckle", "right_finger",
+         "right_inner_knuckle")  # link i is the child of joint i
+# links_in_view widens each camera's field of view by this much: an arm held at a pose strays from it by
+# millimetres (its motors hold it), and the widened view keeps a wide margin beyond that.
+VIEW_MARGIN_DEG = 10.0
 
 
 def top_down(yaw: float) -> tuple[float, float, float, float]:
@@ -95,50 +102,107 @@ def _with_hulls(folder: Path) -> tuple[str, dict[str, str]]:
     return in_data(urdf), hulls
 
 
-def _urdf_name(visuals: bool) -> str:
-    return f"xarm6_with_gripper_hulls{'' if visuals else '_no_visuals'}.urdf"
+def _kept_visuals(visuals: bool | frozenset[str]) -> frozenset[str]:
+    """The links that keep their visual shapes: all (True), none (False), or those named."""
+    kept = frozenset(LINKS if visuals is True else visuals or ())
+    if kept - set(LINKS):
+        raise ValueError(f"unknown xArm links {sorted(kept - set(LINKS))}; valid: {', '.join(LINKS)}")
+    return kept
+
+
+def _urdf_name(kept: frozenset[str]) -> str:
+    if kept == frozenset(LINKS):
+        return "xarm6_with_gripper_hulls.urdf"
+    if not kept:
+        return "xarm6_with_gripper_hulls_no_visuals.urdf"
+    return f"xarm6_with_gripper_hulls_visuals_{'-'.join(sorted(kept))}.urdf"
 
 
 @cache
-def _files(folder: Path) -> tuple[dict[str, str], dict[str, bytes]]:
-    """The folder's files: {hull file name: the mesh it is made from}, {URDF file name: its bytes}."""
+def _files(folder: Path, kept: frozenset[str]) -> tuple[dict[str, str], str, bytes]:
+    """The folder's files for one variant: {hull file name: the mesh it is made from}, the URDF's file name
+    and its bytes, with the visual shapes of the links in `kept` only."""
     urdf, hulls = _with_hulls(folder)
-    texts = {_urdf_name(True): urdf, _urdf_name(False): re.sub(r"<visual>.*?</visual>", "", urdf, flags=re.S)}
-    return hulls, {name: text.encode() for name, text in texts.items()}
+
+    def link(match) -> str:
+        block = match.group(0)
+        return block if match.group(1) in kept else re.sub(r"<visual>.*?</visual>", "", block, flags=re.S)
+
+    urdf = re.sub(r'<link name="([^"]+)">.*?</link>', link, urdf, flags=re.S)
+    return hulls, _urdf_name(kept), urdf.encode()
 
 
-def urdf_path(visuals: bool = True) -> str:
+def urdf_path(visuals: bool | frozenset[str] = True) -> str:
     """pybullet_data's xArm URDF with each STL collision mesh replaced by its convex hull; without its visual
-    shapes too where `visuals` is False, for a scene that is never rendered. The first process to need a file
-    writes it into _hull_folder, for every later one.
+    shapes too where `visuals` is False, for a scene that is never rendered, or with those of the links it
+    names only (a set of LINKS: those links_in_view finds, for a camera that sees only part of the arm). The
+    first process to need a file writes it into _hull_folder, for every later one.
 
     pybullet collides with a moving link's mesh as its convex hull, and builds that hull from the whole mesh on
     every load: the gripper base's 24,000 triangles alone took 44 ms, about half the xArm's load, paid at every
     scene rebuild. The hull of the hull is the same shape to within 0.02 mm (pybullet's hull rounds its
     vertices to a grid). Of the 44 ms a load then takes, parsing the visual meshes for the renderer is 37:
-    a scene rebuilt only to be grasped skips them (no visual shape takes part in the physics)."""
+    a scene rebuilt only to be grasped skips them (no visual shape takes part in the physics), and a scene
+    rendered loads only those of the links that can show: a link without them is drawn as its collision hull,
+    so a link is left out only where neither shows."""
     folder = _hull_folder()
     client = None
     # Checked at every call (0.1 ms against a load's 30 ms or more): a file missing (never written, or
     # taken by a cleaner of old temporary files while a long stage runs) is written again before the load.
     # Writers racing write the same bytes.
-    hulls, urdfs = _files(folder)
+    hulls, name, urdf = _files(folder, _kept_visuals(visuals))
     try:
-        for name, mesh in hulls.items():
-            if not (folder / name).exists():
+        for hull, mesh in hulls.items():
+            if not (folder / hull).exists():
                 client = p.connect(p.DIRECT) if client is None else client
-                store.write_shared_file(folder / name, _hull_stl(client, mesh))
-        for name, data in urdfs.items():
-            store.write_shared_file(folder / name, data)
+                store.write_shared_file(folder / hull, _hull_stl(client, mesh))
+        store.write_shared_file(folder / name, urdf)
     finally:
         if client is not None:
             p.disconnect(client)
-    return str(folder / _urdf_name(visuals))
+    return str(folder / name)
 
 
-def load(client: int, position, orientation=(0, 0, 0, 1), visuals: bool = True) -> int:
-    """Load the arm on a fixed base, with the gripper set up as measured to grasp (without its visual shapes
-    where `visuals` is False: see urdf_path)."""
+def links_in_view(place_arm, views) -> frozenset[str]:
+    """The names of the arm's links any part of which lies in one of `views` ((Pinhole, base position, base yaw)
+    each, the frame Pinhole.view takes), drawn with its visual meshes or without them (as its collision hull),
+    hidden behind something or not. `place_arm(client, visuals)` builds the world of one such drawing in a new
+    client and returns the arm's body id.
+
+    Each view is rendered with its field of view widened by VIEW_MARGIN_DEG, at twice its resolution, and
+    whatever shows is made transparent and the view rendered again, until nothing shows: a link that stays
+    out of every view draws no pixel in it whatever else is drawn, so its visual meshes can be left out of a
+    scene rendered from those views at that pose, in a light that casts no shadows (TinyRenderer's default:
+    an out-of-view link casts its shadow into view)."""
+    seen: set[str] = set()
+    for visuals in (True, False):
+        for camera, base_position, base_yaw in views:
+            wide = Pinhole(camera.eye, camera.pitch_deg, min(camera.fov_deg + VIEW_MARGIN_DEG, 179.0), 2 * camera.size)
+            client = connect()  # a world a view: what one view made transparent shows in the next
+            try:
+                arm = place_arm(client, visuals)
+                hidden: set[tuple[int, int]] = set()
+                while True:
+                    bodies, links = wide.segmentation(client, base_position, base_yaw)
+                    shown = set(zip(bodies[bodies >= 0].tolist(), links[bodies >= 0].tolist()))
+                    if not shown:
+                        break
+                    if shown <= hidden:
+                        raise RuntimeError(f"pybullet still draws the (body, link) pairs {sorted(shown)} made "
+                                           f"transparent, so the xArm's links in view cannot be told")
+                    seen.update(p.getJointInfo(arm, link, physicsClientId=client)[12].decode()
+                                for body, link in shown if body == arm and link >= 0)
+                    for body, link in shown:
+                        p.changeVisualShape(body, link, rgbaColor=(1, 1, 1, 0), physicsClientId=client)
+                    hidden |= shown
+            finally:
+                disconnect(client)
+    return frozenset(seen)
+
+
+def load(client: int, position, orientation=(0, 0, 0, 1), visuals: bool | frozenset[str] = True) -> int:
+    """Load the arm on a fixed base, with the gripper set up as measured to grasp (with the visual shapes that
+    `visuals` asks for: see urdf_path)."""
     arm = p.loadURDF(urdf_path(visuals), position, orientation, useFixedBase=True,
                      flags=p.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT, physicsClientId=client)
     for link in KNUCKLES:
