@@ -310,8 +310,8 @@ def _arm_draws_its_visual_meshes(scene) -> bool:
 
 def test_the_tucked_arm_is_out_of_view_so_the_robot_observes_without_its_visual_shapes_to_the_same_bits(world):
     """An observing robot loads its arm without the visual shapes when tucked_arm_links_in_view finds no link
-    of the tucked arm in either camera's widened view: every stereo pair is the one the full arm gives, at its start, after driving
-    (the motors hold the tuck) and placed off a stop pose as the demos' extra views are."""
+    of the tucked arm in either camera's widened view: every stereo pair is the one the full arm gives, at its
+    start, after driving (the motors hold the tuck) and placed off a stop pose as the demos' extra views are."""
     from pickbench.sim.guide_pick import GuidePickScene
 
     lean, full = GuidePickScene(world), GuidePickScene(world)

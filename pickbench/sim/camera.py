@@ -58,8 +58,9 @@ class Pinhole:
     def segmentation(self, client: int, base_position, base_yaw: float) -> tuple[np.ndarray, np.ndarray]:
         """The body unique id and the link index seen at each pixel (-1 for a body's base), int (size, size)
         each; -1 and -1 where no body shows."""
-        mask = np.asarray(p.getCameraImage(**self._image_call(client, base_position, base_yaw),
-                                           flags=p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX)[4]).reshape(self.size, self.size)
+        mask = p.getCameraImage(**self._image_call(client, base_position, base_yaw),
+                                flags=p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX)[4]
+        mask = np.asarray(mask).reshape(self.size, self.size)
         # pybullet packs a pixel's body and link into one int: body + ((link + 1) << 24).
         return np.where(mask >= 0, mask & ((1 << 24) - 1), -1), np.where(mask >= 0, (mask >> 24) - 1, -1)
 
