@@ -44,7 +44,7 @@ vars:
 stages:
   check_params:  # every param checked first; its output never changes, so it reruns nothing downstream
     cmd: python -m stages.check_params
-    deps: [stages/check_params.py, pickbench/core, pickbench/tasks/__init__.py]
+    deps: [stages/check_params.py, stages/_main.py, pickbench/core, pickbench/tasks/__init__.py]
     params: [seed, profile, guide_pick, cobot_grasp, cobot_grasp_hard, cobot_grasp_physics, demos, features,
              train, evaluate, report, backbones]
     outs: [data/params_checked.txt]
@@ -111,7 +111,7 @@ stages:
   report:
     cmd: python -m stages.report
     # and every pair's metrics, learning curves, per-trial outcomes (a folder dep follows all writing in it)
-    deps: [data/params_checked.txt, stages/report.py, pickbench/core, pickbench/results,
+    deps: [data/params_checked.txt, stages/report.py, stages/_main.py, pickbench/core, pickbench/results,
            pickbench/tasks/__init__.py, reports/metrics/demos, reports/metrics/features, reports/metrics/train,
            reports/metrics/evaluate, reports/plots/train, reports/plots/evaluate, data/strips]
     params:

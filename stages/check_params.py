@@ -4,10 +4,8 @@ Every stage depends on that file, so `dvc repro` runs this stage first: a misspe
 stops the pipeline in seconds, with what would be valid, not after the upstream stages. The file's text never
 changes, so a params change reruns no stage through it.
 """
-import sys
-
 from pickbench.core import config, store
-from pickbench.core.errors import ParamsError
+from stages._main import run
 
 OUT = "data/params_checked.txt"
 
@@ -19,9 +17,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 1:
-        sys.exit("usage: python -m stages.check_params")
-    try:
-        main()
-    except ParamsError as error:
-        sys.exit(f"error: {error}")
+    run(main, "python -m stages.check_params")

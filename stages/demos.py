@@ -16,4 +16,4 @@ def main(task: str) -> None:
 
 
 if __name__ == "__main__":
-    run(main, "python -m stages.demos <task>", with_backbone=False)
+    run(main, "python -m stages.demos <task>", args=("task",))

@@ -42,4 +42,4 @@ def main(task: str, backbone: str) -> None:
 
 
 if __name__ == "__main__":
-    run(main, "python -m stages.evaluate <task> <backbone>", with_backbone=True)
+    run(main, "python -m stages.evaluate <task> <backbone>", args=("task", "backbone"))

@@ -20,4 +20,4 @@ def main(task: str, backbone: str) -> None:
 
 
 if __name__ == "__main__":
-    run(main, "python -m stages.features <task> <backbone>", with_backbone=True)
+    run(main, "python -m stages.features <task> <backbone>", args=("task", "backbone"))

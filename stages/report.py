@@ -1,10 +1,9 @@
 """report: reports/README.md, figures and summary tables from the metrics alone."""
-import sys
 from pathlib import Path
 
 from pickbench.core import config
-from pickbench.core.errors import DataError, ParamsError
 from pickbench.results import report
+from stages._main import run
 
 
 def main() -> None:
@@ -15,9 +14,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 1:
-        sys.exit("usage: python -m stages.report")
-    try:
-        main()
-    except (ParamsError, DataError) as error:
-        sys.exit(f"error: {error}")
+    run(main, "python -m stages.report")

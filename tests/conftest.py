@@ -5,6 +5,7 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -105,34 +106,107 @@ def untimed(value):
     return value
 
 
-def stage_result(repo: Path, stage: str) -> dict:
-    """What a stage produced, from dvc.lock: data outputs by hash, metrics JSON without timings."""
-    import json
-
+def lock_stages(repo: Path) -> dict:
+    """dvc.lock's stages. CSafeLoader where PyYAML has it: the tiny lock took half a second a read without."""
     import yaml
 
+    return yaml.load((repo / "dvc.lock").read_text(), Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))["stages"]
+
+
+def stage_result(repo: Path, stage: str, stages: dict | None = None) -> dict:
+    """What a stage produced, from dvc.lock (or its `stages`, read once by lock_stages): data outputs by hash,
+    metrics JSON without timings."""
+    import json
+
     out = {}
-    for entry in yaml.safe_load((repo / "dvc.lock").read_text())["stages"][stage]["outs"]:
+    for entry in (stages or lock_stages(repo))[stage]["outs"]:
         path = entry["path"]
         out[path] = untimed(json.loads((repo / path).read_text())) if path.endswith(".json") else entry["md5"]
     return out
 
 
 @pytest.fixture(scope="session")
-def repo(root, tmp_path_factory) -> Path:
-    return fresh_copy(root, tmp_path_factory.mktemp("clone") / "pickbench")
-
-
-@pytest.fixture(scope="session")
 def env():
-    """The pipeline's environment: this venv first on PATH, and two worker processes a pool whatever the machine
-    (test_determinism reruns with one)."""
+    """The pipeline's environment: this venv first on PATH, and one worker, so that a pool's jobs run in the
+    stage's own process (pickbench/core/pool.py) while the other test processes use the other cores. The
+    second fresh copy (test_determinism) and the interruption tests run pools of two worker processes."""
     from pickbench.core.pool import WORKERS_ENV
 
-    return {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}", WORKERS_ENV: "2"}
+    return {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}", WORKERS_ENV: "1"}
+
+
+def copy_repo(source: Path, dest: Path) -> Path:
+    """A whole checkout (its git history and DVC cache included) at dest, to run DVC in without touching the
+    source. DVC hashes the copied files once more (its state is keyed by inode); the tiny copy takes a second."""
+    shutil.copytree(source, dest, symlinks=True)
+    return dest
+
+
+def _shared_folder(tmp_path_factory) -> Path:
+    """A folder all the test processes of this run share: the run's base folder under pytest-xdist (each worker
+    has its own below it), else this process's own."""
+    base = tmp_path_factory.getbasetemp()
+    return base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+
+
+USES_THE_TINY_RUN = "tiny_run"
+TINY_RUN_MINUTES = 60  # how long a test waits for it at most (it takes minutes; a stuck run fails, not hangs)
+
+
+@pytest.fixture(scope="session", autouse=True)
+def tiny_run_started(request, root, env, tmp_path_factory):
+    """The tiny pipeline, started in the background as the test session starts where any test of it will need
+    it, by the one test process that creates its folder: the others wait for it (tiny_run), and meanwhile every
+    process runs the tests that do not. At the end of that process's session it waits for the run to finish,
+    unless the session is stopping early."""
+    if not any(USES_THE_TINY_RUN in getattr(item, "fixturenames", ()) for item in request.session.items):
+        yield
+        return
+    folder = _shared_folder(tmp_path_factory) / "tiny"
+    try:
+        folder.mkdir()
+    except FileExistsError:  # another process started it
+        yield
+        return
+    repo = fresh_copy(root, folder / "pickbench")
+    with open(folder / "log.txt", "w") as log:
+        build = subprocess.Popen(["sh", "-c", "dvc repro && touch ../done || touch ../failed"], cwd=repo, env=env,
+                                 stdout=log, stderr=subprocess.STDOUT)
+    yield
+    if request.session.shouldfail or request.session.shouldstop:
+        build.terminate()
+    build.wait()
 
 
 @pytest.fixture(scope="session")
-def reproduced(repo, env) -> Path:
-    run(["dvc", "repro"], repo, env)
-    return repo
+def tiny_run(tmp_path_factory) -> Path:
+    """The reproduced tiny pipeline (tiny_run_started), once it has finished; a failure is reported to each
+    test that needs it. Tests never use it in place: `reproduced` and `reproduced_copy` are copies of it."""
+    folder = _shared_folder(tmp_path_factory) / "tiny"
+    deadline = time.monotonic() + TINY_RUN_MINUTES * 60
+    while not (folder / "done").exists():
+        if (folder / "failed").exists():
+            pytest.fail(f"the tiny pipeline failed: `dvc repro` said\n{(folder / 'log.txt').read_text()[-4000:]}")
+        if time.monotonic() > deadline:
+            pytest.fail(f"the tiny pipeline did not finish in {TINY_RUN_MINUTES} minutes: {folder / 'log.txt'}")
+        time.sleep(0.5)
+    return folder / "pickbench"
+
+
+@pytest.fixture(scope="session")
+def reproduced(tiny_run, tmp_path_factory) -> Path:
+    """This test process's own copy of the reproduced tiny pipeline, for the tests that read it. DVC commands in
+    it are this process's alone (DVC locks a checkout per command)."""
+    return copy_repo(tiny_run, tmp_path_factory.mktemp("reproduced") / "pickbench")
+
+
+@pytest.fixture()
+def reproduced_copy(tiny_run, tmp_path) -> Path:
+    """A test's private copy of the reproduced tiny pipeline, for a test that reruns or changes it."""
+    return copy_repo(tiny_run, tmp_path / "pickbench")
+
+
+def pytest_collection_modifyitems(items):
+    """The tests that need the tiny pipeline after the others, which run while it is reproduced (pytest-xdist
+    hands the tests out in this order)."""
+    items.sort(key=lambda item: USES_THE_TINY_RUN in getattr(item, "fixturenames", ()))  # stable: order kept

@@ -12,7 +12,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-import yaml
 
 from pickbench.core import config, machine, seeding, store
 from pickbench.core.pool import WORKERS_ENV
@@ -21,7 +20,7 @@ from pickbench.tasks.cobot_grasp import world as cobot_grasp
 from pickbench.tasks.guide_pick import demos
 from pickbench.tasks.guide_pick import evaluate as rollout
 
-from conftest import copy_paths, fresh_copy, run, stage_result
+from conftest import copy_paths, fresh_copy, lock_stages, run, stage_result
 
 
 def test_demos_do_not_depend_on_the_number_of_workers(paper_params, world, tmp_path, monkeypatch):
@@ -174,21 +173,23 @@ def test_no_stage_draws_from_a_global_generator(stage, task, backbone, inputs, r
         main(task, backbone)
 
 
-# One branch of each task. This file runs before test_interrupt.py and test_pipeline.py (pytest's file order),
-# which rerun or change stages of the reproduced copy.
+# One branch of each task.
 BRANCHES = ["demos@guide_pick", "features@guide_pick-mobilenet_v2", "train@guide_pick-mobilenet_v2",
             "evaluate@guide_pick-mobilenet_v2", "demos@cobot_grasp", "features@cobot_grasp-mnasnet1_0",
             "train@cobot_grasp-mnasnet1_0", "evaluate@cobot_grasp-mnasnet1_0"]
 
 
-def test_a_second_fresh_copy_with_one_worker_gives_the_same_results(reproduced, root, env, tmp_path):
-    """The tiny pipeline again, in another fresh copy, with one worker process where the first had two: every
-    output byte-identical and every metric equal, timings aside."""
+def test_a_second_fresh_copy_with_two_workers_gives_the_same_results(request, root, env, tmp_path):
+    """The tiny pipeline again, in another fresh copy, with pools of two worker processes where the first ran
+    each pool's jobs in the stage's own process: every output byte-identical and every metric equal, timings
+    aside. It runs while the first is reproduced, and waits for it only to compare."""
     second = fresh_copy(root, tmp_path / "pickbench")
     run(["dvc", "repro", "evaluate@guide_pick-mobilenet_v2", "evaluate@cobot_grasp-mnasnet1_0"], second,
-        {**env, WORKERS_ENV: "1"})
+        {**env, WORKERS_ENV: "2"})
+    reproduced = request.getfixturevalue("reproduced")
+    ours, theirs = lock_stages(second), lock_stages(reproduced)
     for stage in BRANCHES:
-        assert stage_result(second, stage) == stage_result(reproduced, stage), f"{stage} differs"
+        assert stage_result(second, stage, ours) == stage_result(reproduced, stage, theirs), f"{stage} differs"
 
 
 # The tiny pipeline's outputs by stage, as recorded (tests/tiny_outputs.json), per machine class. The report's are
@@ -201,10 +202,10 @@ SAME_ON_EVERY_CPU = "demos@"  # the scripted demos; bf16 features, and so traini
 
 def output_digests(repo: Path) -> dict[str, dict[str, str]]:
     """{stage: {output: digest}}: a data output's md5 from dvc.lock, a metrics file's sha256 without timings."""
-    stages = yaml.safe_load((repo / "dvc.lock").read_text())["stages"]
+    stages = lock_stages(repo)
     return {stage: {path: value if isinstance(value, str) else
                     hashlib.sha256(json.dumps(value, sort_keys=True).encode()).hexdigest()
-                    for path, value in stage_result(repo, stage).items()}
+                    for path, value in stage_result(repo, stage, stages).items()}
             for stage in sorted(stages) if stage not in UNRECORDED}
 
 

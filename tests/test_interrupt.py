@@ -1,9 +1,9 @@
 """A stage killed mid-run (Ctrl-C, or SIGKILL as from the OOM killer) leaves no output that looks finished,
 `dvc status` shows it as to be rerun, and the rerun gives the same result as the uninterrupted run.
 
-Runs in the tiny profile's reproduced copy (conftest). The stage holds at a seeded share of its progress bar
-(pickbench/core/progress.py's PICKBENCH_HOLD) and the signal lands while it is held, so it always interrupts real
-work, however fast the machine runs the stage.
+Each runs in its own copy of the reproduced tiny pipeline (conftest), with pools of two worker processes. The
+stage holds at a seeded share of its progress bar (pickbench/core/progress.py's PICKBENCH_HOLD) and the signal
+lands while it is held, so it always interrupts real work, however fast the machine runs the stage.
 """
 from __future__ import annotations
 
@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from pickbench.core import store
+from pickbench.core.pool import WORKERS_ENV
 from pickbench.core.progress import HOLD_ENV
 
 from conftest import run, stage_result, untimed
@@ -48,7 +49,8 @@ def _interrupt(repo, env, stage: str, bar: str, sig: int, share: float, log) -> 
 
 @pytest.mark.parametrize("stage,bar", STAGES)
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["SIGINT", "SIGKILL"])
-def test_an_interrupted_stage_is_rerun_and_gives_the_same_result(reproduced, env, stage, bar, sig, tmp_path):
+def test_an_interrupted_stage_is_rerun_and_gives_the_same_result(reproduced_copy, env, stage, bar, sig, tmp_path):
+    reproduced, env = reproduced_copy, {**env, WORKERS_ENV: "2"}
     before = stage_result(reproduced, stage)
     share = round(float(np.random.default_rng([int(sig), len(stage)]).uniform(0.05, 1.0)), 3)
     _interrupt(reproduced, env, stage, bar, sig, share, tmp_path / "log")

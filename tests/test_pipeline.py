@@ -1,4 +1,6 @@
-"""The whole pipeline on the tiny profile, by `dvc repro`, in a temporary copy of the repository."""
+"""The whole pipeline on the tiny profile, by `dvc repro`, in a temporary copy of the repository. The
+experiments at the end run one after another in a copy of their own (pytest-xdist keeps their group in one
+test process)."""
 from __future__ import annotations
 
 import json
@@ -19,9 +21,18 @@ from pickbench.tasks.cobot_grasp import world as cobot_grasp
 from pickbench.tasks.guide_pick.train import PROJECTION_PRECISION
 from tools import sweeps
 
-from conftest import run
+from conftest import copy_repo, run
 
 COBOT_TASKS = [task for task in TASKS if task.startswith("cobot_grasp")]
+
+
+EXPERIMENTS = pytest.mark.xdist_group("experiments")
+
+
+@pytest.fixture(scope="module")
+def experiments(tiny_run, tmp_path_factory):
+    """The copy of the reproduced tiny pipeline that the experiment tests below change, in their order."""
+    return copy_repo(tiny_run, tmp_path_factory.mktemp("experiments") / "pickbench")
 
 
 def _metrics(repo, stage, name):
@@ -158,17 +169,18 @@ def test_the_summary_holds_each_pair_s_headline_results(reproduced):
                          by: {k: v["success_rate"] for k, v in e[by].items()}}
 
 
-def test_a_rerun_with_the_same_results_leaves_dvc_metrics_diff_silent(reproduced, env):
+@EXPERIMENTS
+def test_a_rerun_with_the_same_results_leaves_dvc_metrics_diff_silent(experiments, env):
     """Timings and memory are in the stages' own files, outputs rather than metrics: a rerun that changes only
     them shows no metrics difference. The copy's state is committed first, as a user's results would be."""
     git = ["git", "-c", "user.email=test@pickbench", "-c", "user.name=test"]
-    run(git + ["add", "-A"], reproduced, env)
-    run(git + ["commit", "-q", "-m", "the tiny results"], reproduced, env)
-    before = _metrics(reproduced, "evaluate", "guide_pick-pixels")["seconds"]
-    run(["dvc", "repro", "-f", "-s", "evaluate@guide_pick-pixels"], reproduced, env)
-    run(["dvc", "repro", "-f", "-s", "report"], reproduced, env)
-    assert _metrics(reproduced, "evaluate", "guide_pick-pixels")["seconds"] != before  # it did run again
-    assert run(["dvc", "metrics", "diff"], reproduced, env).strip() == ""
+    run(git + ["add", "-A"], experiments, env)
+    run(git + ["commit", "-q", "-m", "the tiny results"], experiments, env)
+    before = _metrics(experiments, "evaluate", "guide_pick-pixels")["seconds"]
+    run(["dvc", "repro", "-f", "-s", "evaluate@guide_pick-pixels"], experiments, env)
+    run(["dvc", "repro", "-f", "-s", "report"], experiments, env)
+    assert _metrics(experiments, "evaluate", "guide_pick-pixels")["seconds"] != before  # it did run again
+    assert run(["dvc", "metrics", "diff"], experiments, env).strip() == ""
 
 
 def test_report_shows_every_backbone_beside_the_paper(reproduced):
@@ -278,59 +290,62 @@ def test_dvc_plots_show_the_comparison_and_every_stage_s_plots_with_the_fields_t
             assert any(p.startswith(f"reports/plots/train/{task}-{backbone}/") for p in plotted)
 
 
-def test_repro_is_then_up_to_date_and_a_head_change_reruns_only_its_branch(reproduced, env):
-    """Last in this file: it changes the copy's params through an experiment, as a user would."""
-    assert "up to date" in run(["dvc", "status"], reproduced, env)
+@EXPERIMENTS
+def test_repro_is_then_up_to_date_and_a_head_change_reruns_only_its_branch(experiments, env):
+    """A params change through an experiment, as a user would make it."""
+    assert "up to date" in run(["dvc", "status"], experiments, env)
     out = run(["dvc", "exp", "run", "-n", "lr-test", "-S", "profile=tiny", "-S", "train.guide_pick.lr=0.002"],
-               reproduced, env)
+               experiments, env)
     ran = set(re.findall(r"Running stage '([^']+)'", out))
     # check_params checks the changed params first; its unchanged output reruns nothing
     expected = {f"{stage}@guide_pick-{backbone}" for stage in ("train", "evaluate") for backbone in BACKBONES}
     expected |= {"check_params", "report"}
     assert ran == expected, f"unexpected stages ran: {sorted(ran ^ expected)}"
-    assert yaml.safe_load((reproduced / "params.yaml").read_text())["train"]["guide_pick"]["lr"] == 0.002
-    shown = run(["dvc", "exp", "show", "--md", "--no-pager"], reproduced, env)
+    assert yaml.safe_load((experiments / "params.yaml").read_text())["train"]["guide_pick"]["lr"] == 0.002
+    shown = run(["dvc", "exp", "show", "--md", "--no-pager"], experiments, env)
     assert "lr-test" in shown
     # The README's short selection: each pair's success rate, an experiment a row.
     short = run(["dvc", "exp", "show", "--md", "--no-pager", "--drop", ".*", "--keep", r"Experiment|.*\.success_rate$"],
-                reproduced, env)
+                experiments, env)
     header = [c.strip() for c in short.splitlines()[0].strip("|").split("|")]
     assert header[0] == "Experiment" and len(header) == 1 + len(TASKS) * len(BACKBONES) <= 60, header
     assert "lr-test" in short
 
 
-def test_a_drift_sweep_experiment_reruns_only_the_evaluate_stage_it_names(reproduced, env):
+@EXPERIMENTS
+def test_a_drift_sweep_experiment_reruns_only_the_evaluate_stage_it_names(experiments, env):
     """After the head-change experiment above (its lr kept): one sweep experiment, then the sweeps table."""
     (command,) = sweeps.queue_commands([0.0], ["guide_pick-mobilenet_v2"], [0.5, 1.0, 1.5, 2.0],
                                        ["profile=tiny", "train.guide_pick.lr=0.002"])
     command.remove("--queue")  # run at once, in the workspace: the queue runs the same command in a copy
-    out = run(command, reproduced, env)
+    out = run(command, experiments, env)
     assert set(re.findall(r"Running stage '([^']+)'", out)) == {"check_params", "evaluate@guide_pick-mobilenet_v2"}
-    swept = _metrics(reproduced, "evaluate", "guide_pick-mobilenet_v2")
+    swept = _metrics(experiments, "evaluate", "guide_pick-mobilenet_v2")
     assert swept["drift_scale"] == 0.0 and list(swept["by_distance"]) == ["0.5", "1.0", "1.5", "2.0"]
-    run([sys.executable, "-m", "tools.sweeps", "table"], reproduced, env)
-    table = pd.read_csv(reproduced / "reports" / "sweeps" / "sweeps.csv")
+    run([sys.executable, "-m", "tools.sweeps", "table"], experiments, env)
+    table = pd.read_csv(experiments / "reports" / "sweeps" / "sweeps.csv")
     assert set(zip(table["backbone"], table["drift_scale"])) == {("mobilenet_v2", 0.0)} | {
         (b, 1.0) for b in BACKBONES}  # the other pairs at 1.0 from the head-change experiment
     at = table.set_index(["backbone", "drift_scale"])
     assert re.fullmatch(r"[01]/1", at.loc[("mobilenet_v2", 0.0), "2.0 m"])
     assert pd.isna(at.loc[("mobilenet_v2", 1.0), "2.0 m"])  # the head-change experiment did not go to 2.0 m
-    text = (reproduced / "reports" / "sweeps" / "README.md").read_text()
+    text = (experiments / "reports" / "sweeps" / "README.md").read_text()
     assert "| mobilenet_v2 | 0 |" in text and "drift-0" in text
-    assert (reproduced / "reports" / "sweeps" / "drift.png").read_bytes()[:4] == b"\x89PNG"
+    assert (experiments / "reports" / "sweeps" / "drift.png").read_bytes()[:4] == b"\x89PNG"
 
 
-def test_a_grasp_physics_experiment_reruns_cobot_demos_and_evaluations_but_no_features_or_training(reproduced, env):
+@EXPERIMENTS
+def test_a_grasp_physics_experiment_reruns_cobot_demos_and_evaluations_but_no_features_or_training(experiments, env):
     """After the experiments above: faster grasps (docs/speed.md measured them) for one evaluation. Its demos
     rerun for their oracle's check and write the same shards, so its features stage does not; no features or
     train stage is left stale, every other cobot demos and evaluate stage is."""
     out = run(["dvc", "exp", "run", "-n", "grasp-test", "-S", "profile=tiny", "-S", "train.guide_pick.lr=0.002",
                "-S", "cobot_grasp_physics.solver_iterations=25", "-S", "cobot_grasp_physics.moves.lift=0.6",
-               "evaluate@cobot_grasp-pixels"], reproduced, env)
+               "evaluate@cobot_grasp-pixels"], experiments, env)
     assert set(re.findall(r"Running stage '([^']+)'", out)) == {"check_params", "demos@cobot_grasp",
                                                                 "evaluate@cobot_grasp-pixels"}
-    assert yaml.safe_load((reproduced / "params.yaml").read_text())["cobot_grasp_physics"]["solver_iterations"] == 25
-    stale = set(re.findall(r"^(\S+):$", run(["dvc", "status"], reproduced, env), re.M))
+    assert yaml.safe_load((experiments / "params.yaml").read_text())["cobot_grasp_physics"]["solver_iterations"] == 25
+    stale = set(re.findall(r"^(\S+):$", run(["dvc", "status"], experiments, env), re.M))
     cobot = {f"evaluate@{task}-{backbone}" for task in ("cobot_grasp", "cobot_grasp_hard") for backbone in BACKBONES}
     expected = cobot - {"evaluate@cobot_grasp-pixels"} | {"demos@cobot_grasp_hard"}
     # Also stale: the drift experiment's guide_pick evaluation (its params are conf/'s again) and the report.

@@ -1,5 +1,5 @@
 """The one way the stages run worker processes: spawned (pybullet and torch threads do not survive a fork), and
-a worker that dies stops the stage with a message.
+a worker that dies stops the stage with a message. A pool of one worker runs its jobs in the stage's process.
 
 multiprocessing.Pool replaces a worker killed from outside (the out-of-memory killer, a stray `kill`) with a
 fresh one, but the job it held never completes, so the stage waited forever. concurrent.futures marks the
@@ -10,10 +10,12 @@ the stage prints it, not as a traceback.)
 """
 from __future__ import annotations
 
+import atexit
 import multiprocessing as mp
 import os
+import pickle
 import sys
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 
 from pickbench.core.errors import DataError, ParamsError, WorkerError
@@ -26,11 +28,21 @@ WORKERS_ENV = "PICKBENCH_WORKERS"
 MANAGER_JOIN_SECONDS = 30
 
 
+def _end_now() -> None:
+    """A worker's last step once the pool has stopped it: out at once, as stages/_main.end_now, without the
+    interpreter's teardown (1-2 s with torch imported, which the stage waited for). It runs first of the atexit
+    callbacks, after multiprocessing's own clean-up and flush, which end the worker's run before exit."""
+    os._exit(0)
+
+
 def _start_worker(initializer, initargs: tuple, reported) -> None:
     """A worker's initializer, its plain-message errors printed as stages print them (stages/_main.py), by the
     first worker to fail only (`reported`, shared by the pool's workers: they start alike and fail alike); the
     worker then ends, and WorkerPool's WorkerError names the stage. os._exit: the pool logs the traceback of
     anything raised out of an initializer, SystemExit included."""
+    atexit.register(_end_now)
+    if initializer is None:
+        return
     try:
         initializer(*initargs)
     except (ParamsError, DataError) as error:
@@ -77,22 +89,70 @@ class Workers:
         return results()
 
 
+def _as_sent(result):
+    """The result as a worker process's reaches the stage: pickled and unpickled."""
+    return pickle.loads(pickle.dumps(result, pickle.HIGHEST_PROTOCOL))
+
+
+class InProcess:
+    """Workers for a pool of one: the initializer and the jobs run in the stage's own process, as one worker
+    process would run them, without starting one (its imports took seconds, most of a tiny stage). `map` runs
+    each job as its result is asked for; `submit` runs it at once. A result comes through pickle, as from a
+    worker: objects it shares with the stage become its own copies, so what the stage saves from it (a
+    checkpoint's pickle) is byte for byte what it saves from a worker's. torch's thread count, which
+    initializers set to one, is the stage's own again when the pool ends."""
+
+    def __init__(self, initializer, initargs: tuple):
+        torch = sys.modules.get("torch")  # imported by the initializer's module if it uses torch at all
+        self.restore = (torch.set_num_threads, torch.get_num_threads()) if torch else None
+        if initializer is not None:
+            initializer(*initargs)
+
+    def submit(self, fn, /, *args) -> Future:
+        future = Future()
+        try:
+            future.set_result(_as_sent(fn(*args)))
+        except Exception as error:  # noqa: BLE001 (raised again by result(), as a worker's error is)
+            future.set_exception(error)
+        return future
+
+    def map(self, fn, jobs):
+        return (_as_sent(fn(job)) for job in jobs)
+
+    def close(self) -> None:
+        if self.restore:
+            set_threads, threads = self.restore
+            set_threads(threads)
+
+
 class WorkerPool:
-    """`with WorkerPool(...) as workers:` gives Workers (`workers.map` yields in job order, `workers.submit`).
-    Leaving the block on an error stops the workers at once, running jobs included."""
+    """`with WorkerPool(...) as workers:` gives Workers (`workers.map` yields in job order, `workers.submit`),
+    or InProcess where the pool has one worker. Leaving the block on an error stops the workers at once,
+    running jobs included."""
 
     def __init__(self, initializer, initargs: tuple, stage: str, most: int | None = None):
         """worker_count() processes, or `most` where that is fewer (a pool of jobs that are fewer than cores)."""
         self.stage = stage
         self.workers = worker_count() if most is None else min(worker_count(), most)
+        self.in_process = None
+        if self.workers == 1:
+            self.start = (initializer, initargs)
+            return
         context = mp.get_context("spawn")
-        start = (_start_worker, (initializer, initargs, context.Value("b", False))) if initializer else (None, ())
-        self.executor = ProcessPoolExecutor(self.workers, mp_context=context, initializer=start[0], initargs=start[1])
+        self.executor = ProcessPoolExecutor(self.workers, mp_context=context, initializer=_start_worker,
+                                            initargs=(initializer, initargs, context.Value("b", False)))
 
-    def __enter__(self) -> Workers:
+    def __enter__(self) -> Workers | InProcess:
+        if self.workers == 1:
+            self.in_process = InProcess(*self.start)
+            return self.in_process
         return Workers(self.executor)
 
     def __exit__(self, kind, error, traceback) -> bool:
+        if self.workers == 1:
+            if self.in_process is not None:
+                self.in_process.close()
+            return False
         if error is None:
             self.executor.shutdown(wait=True)
             return False
