@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import time
 
 import pytest
 import torch
@@ -431,7 +432,7 @@ def test_the_goals_table_holds_each_class_to_each_goal(tmp_path):
     assert to_floor == ["not met: 2.00x (floor 20.0 min); the issue's 14 pairs not met: 1.75x (floor 16.0 min)",
                         "met: 1.25x (floor 20.0 min); the issue's 14 pairs not met: 1.38x (floor 16.0 min) |"]
     without_repro = {k: v for k, v in fast["pipeline"].items() if k in ("floor_minutes", "issue_pairs_floor_minutes")}
-    assert tables.goals_table({"avx2": fast | {"pipeline": without_repro}}).splitlines()[-3] == (
+    assert tables.goals_table({"avx2": fast | {"pipeline": without_repro}}).splitlines()[-4] == (
         "| `paper_repro_minutes` at most 1.3x `floor_minutes` | - (floor 20.0 min; the issue's 14 pairs' floor "
         "16.0 min) |")
     assert "pipeline, the issue's 14 pairs (the seven CNN trunks on guide_pick and cobot_grasp, with their demos): " \
@@ -450,9 +451,12 @@ def test_the_goals_table_holds_each_class_to_each_goal(tmp_path):
     del slow["pipeline"]["cobot_train_seconds"]
     assert goals(slow)["cobot_train_seconds"].startswith("- (this run's timed sessions: fp32 90-120 s")
     del fast["pipeline"]  # a run without the repro's figures: each says it lacks them
-    assert tables.goals_table({"avx2": fast}).splitlines()[-3:] == [
+    assert tables.goals_table({"avx2": fast}).splitlines()[-4:] == [
         "| `paper_repro_minutes` at most 1.3x `floor_minutes` | - (no floor) |",
-        "| `head_change_minutes` at most 2 | - |", "| `cobot_train_seconds` at most 60 a backbone | - |"]
+        "| `head_change_minutes` at most 2 | - |", "| `cobot_train_seconds` at most 60 a backbone | - |",
+        "| `make test` at most 12 minutes | - |"]  # no whole make test recorded before this run
+    fast["tests"] = {"minutes": 12.5, "tests": 275, "date": "2026-12-24"}
+    assert goals(fast)["make test"] == "not met: 12.5 min, 275 tests, 2026-12-24"
 
     # It replaces only what lies between its marks, and a README without them stops the bench before it runs.
     readme = tmp_path / "README.md"
@@ -697,3 +701,19 @@ def test_cobot_training_scales_each_round_to_the_stage_as_its_workers_share_the_
     out = training.cobot_training(world, settings, {"a": 4}, 14, repeats=2)
     line = training.training_lines({"train": {"cobot_grasp": out}})[0]
     assert line.startswith("training: cobot_grasp in fp32, ") and "a (4 channels) 105 s a stage (" in line
+
+
+def test_make_bench_takes_the_last_whole_make_test_of_this_machine_class(tmp_path):
+    from pickbench.core import machine
+    from pickbench.core.errors import DataError
+    from tools.bench.pipeline import last_make_test, write_make_test
+
+    record = tmp_path / "make_test.json"
+    assert last_make_test("avx2", record) is None  # no whole make test has passed here
+    write_make_test(record, 11.734, 275)
+    here = machine.machine_class(machine.cpu()[1])
+    assert last_make_test(here, record) == {"minutes": 11.73, "tests": 275, "date": time.strftime("%Y-%m-%d")}
+    assert last_make_test("another class", record) is None  # a checkout copied from another machine
+    record.write_text('{"minutes": 11.7}')
+    with pytest.raises(DataError, match="not the record of a make test .* run make test again"):
+        last_make_test(here, record)

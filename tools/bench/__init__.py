@@ -100,6 +100,8 @@ TABLES = "reports/bench.md"
 METRICS = "reports/metrics"
 MODELS = "data/models"
 LOCK = "dvc.lock"
+# The last whole `make test` that passed here: its minutes, tests and machine class (tests/conftest.py writes it).
+TESTS_RUN = ".pytest_cache/d/pickbench/make_test.json"
 # The pipeline figures that come from the last repro's own stage times, not from this run's rates.
 REPRO_KEYS = ("paper_repro_minutes", "stage_minutes", "head_change_minutes", "cobot_train_seconds",
               "issue_pairs_repro_minutes", "missing")
@@ -116,4 +118,5 @@ README_MARKS = ("<!-- make bench writes this table from reports/bench.json: do n
 # Issue 6's goals (a figure at least this, or, for times, at most this), which goals_table holds each class against.
 DENSE_TRUNKS = ("resnet50", "resnext50_32x4d", "vgg16", "vgg19")
 GOALS = {"ratio_vs_best_anchor": 1.0, "efficiency": 0.85, "amx_resnet50_speedup": 15.0, "pool_speedup": 1.8,
-         "amx_repro_minutes": 30.0, "floor_ratio": 1.3, "head_change_minutes": 2.0, "cobot_train_seconds": 60.0}
+         "amx_repro_minutes": 30.0, "floor_ratio": 1.3, "head_change_minutes": 2.0, "cobot_train_seconds": 60.0,
+         "tests_minutes": 12.0}  # the last: issue 44's, on the developer's machine

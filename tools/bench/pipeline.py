@@ -1,6 +1,7 @@
 """The last repro's stage times against the floor its work would take at this run's rates."""
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import yaml
@@ -8,7 +9,7 @@ import yaml
 from pickbench.core import store
 from pickbench.core.errors import DataError
 from pickbench.tasks import FAMILY
-from tools.bench import ISSUE_PAIRS, METRICS, REPRO_KEYS
+from tools.bench import ISSUE_PAIRS, METRICS, REPRO_KEYS, TESTS_RUN
 
 
 def read_metrics(folder: Path) -> dict[str, dict]:
@@ -145,3 +146,30 @@ def pipeline_entry(pipeline: dict, lock) -> tuple[dict, str | None]:
             f"{len(missing)} of the outputs in {lock} are not in this checkout ({missing[0]} among them): the "
             f"stage times in {METRICS} come from whichever machine ran the last repro, so only the floor is "
             f"given, that repro's image counts at this run's rates")
+
+
+def write_make_test(path, minutes: float, tests: int) -> None:
+    """The record of a whole make test that passed on this machine, which last_make_test reads."""
+    import time
+
+    from pickbench.core import machine
+
+    record = {"minutes": round(minutes, 2), "tests": tests, "date": time.strftime("%Y-%m-%d"),
+              "class": machine.machine_class(machine.cpu()[1])}
+    store.atomic_write_bytes(path, (json.dumps(record) + "\n").encode())
+
+
+def last_make_test(machine_class: str, path=TESTS_RUN) -> dict | None:
+    """{minutes, tests, date} of the last whole make test that passed on this checkout (tests/conftest.py
+    records it), where it ran on a machine of this class; None where there is none."""
+    path = Path(path)
+    if not path.exists():
+        return None
+    try:
+        record = json.loads(path.read_text())
+        entry = {key: record[key] for key in ("minutes", "tests", "date")}
+        same_class = record["class"] == machine_class
+    except (ValueError, KeyError, TypeError):
+        raise DataError(f"{path} is not the record of a make test that tests/conftest.py writes; delete it, or "
+                        f"run make test again to write it") from None
+    return entry if same_class else None

@@ -20,7 +20,8 @@ from pickbench.vision import trunk_cache
 from pickbench.vision.backbones import REGISTRY, STRIDES, features_trunk
 from tools.bench import (LOCK, METRICS, OUT, POOL_BACKBONE, POOL_WORKERS, PROFILE_BACKBONE, README, REPEATS, SCENE_YAWS,
                          SCENES, SIZE, TABLES)
-from tools.bench.pipeline import lock_outputs_missing, pipeline_entry, pipeline_floor, read_metrics, run_rates
+from tools.bench.pipeline import (last_make_test, lock_outputs_missing, pipeline_entry, pipeline_floor, read_metrics,
+                                  run_rates)
 from tools.bench.profiles import features_stage_profile, profile_cobot_scene, profile_summary
 from tools.bench.rollouts import (cobot_render, cobot_rollout, guide_pick_evaluate_pool, guide_pick_render,
                                   guide_pick_rollout, precision_agreement)
@@ -57,10 +58,11 @@ def main(argv: list[str] | None = None) -> dict:
 
 def check_inputs() -> None:
     """Everything a run reads besides the machine, checked at its start: the README's table marks, the bench
-    file it adds to, the last repro's metrics and dvc.lock (where there are metrics), and a precision this CPU
-    can time."""
+    file it adds to, the last make test's record, the last repro's metrics and dvc.lock (where there are metrics),
+    and a precision this CPU can time."""
     readme_parts(README)
     bench_runs(OUT)
+    last_make_test("")  # read and checked; its entry is taken at the end, for the machine class timed
     if Path(METRICS).is_dir():
         for stage in ("demos", "features", "train", "evaluate"):
             read_metrics(Path(METRICS) / stage)
@@ -170,6 +172,9 @@ def _run(names: list[str], repeats: int) -> dict:
         out["pipeline"], note = pipeline_entry(pipeline, LOCK)
         if note:
             out["pipeline_note"] = note
+    tests = last_make_test(out["machine"]["class"])
+    if tests:
+        out["tests"] = tests
     runs = record(OUT, out)
     store.atomic_write_bytes(TABLES, tables(runs).encode())
     write_goals_table(README, runs)

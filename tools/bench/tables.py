@@ -264,15 +264,19 @@ def goal_cells(run: dict) -> list[str]:
         train += " (this run's timed sessions: " + ", ".join(
             ("fp32" if precision == "fp32" else f"{precision} autocast, not yet the stage's recipe,")
             + f" {_range(stages, ' s', 0, 'highest')}" for precision, stages in by_precision.items()) + ")"
+    tests = run.get("tests")
+    make_test = (f"{_verdict(tests['minutes'], GOALS['tests_minutes'], True)}: {tests['minutes']:.1f} min, "
+                 f"{tests['tests']} tests, {tests['date']}") if tests else "-"
     return [f"{m['cpu']}, {run.get('date', 'undated')}", swing, ratio, efficiency, resnet, pool, repro,
-            to_floor, head, train]
+            to_floor, head, train, make_test]
 
 
 def goals_table(runs: dict) -> str:
-    """The README's table: each machine class's last run (reports/bench.json) against issue 6's goals (GOALS),
-    every cell from that run's entry; "-" where the entry lacks the figure (a run from before the bench
-    recorded it, or the last repro's stage times where they are another machine's: pipeline_entry), beside
-    which the cobot training cell gives what the run's timed sessions put a stage at (cobot_training)."""
+    """The README's table: each machine class's last run (reports/bench.json) against issue 6's goals and issue
+    44's make test (GOALS), every cell from that run's entry; "-" where the entry lacks the figure (a run from
+    before the bench recorded it, or the last repro's stage times where they are another machine's:
+    pipeline_entry), beside which the cobot training cell gives what the run's timed sessions put a stage at
+    (cobot_training)."""
     goals = ["machine, date",
              f"the matmul peak's swing over the trunks' rounds (past {SWING_NOTE}x, a figure near its goal cannot "
              f"be called from the run)",
@@ -283,7 +287,8 @@ def goals_table(runs: dict) -> str:
              f"`paper_repro_minutes` at most {GOALS['amx_repro_minutes']:.0f} (AMX)",
              f"`paper_repro_minutes` at most {GOALS['floor_ratio']}x `floor_minutes`",
              f"`head_change_minutes` at most {GOALS['head_change_minutes']:.0f}",
-             f"`cobot_train_seconds` at most {GOALS['cobot_train_seconds']:.0f} a backbone"]
+             f"`cobot_train_seconds` at most {GOALS['cobot_train_seconds']:.0f} a backbone",
+             f"`make test` at most {GOALS['tests_minutes']:.0f} minutes"]
     names = sorted(runs)
     columns = [goal_cells(runs[name]) for name in names]
     lines = ["| goal | " + " | ".join(f"`{name}`" for name in names) + " |", "|---" * (len(names) + 1) + "|"]
