@@ -93,10 +93,9 @@ def test_bench_file_of_one_run_is_refused(tmp_path):
 
 
 def _checkout(tmp_path, root, paper_params):
-    """A folder with what check_inputs reads: the README's table marks, the params, no bench file yet."""
+    """A folder with what check_inputs reads: the params, no bench file yet, no make test's record."""
     import shutil
 
-    shutil.copy(root / "README.md", tmp_path / "README.md")
     shutil.copy(paper_params, tmp_path / "params.yaml")
 
 
@@ -124,6 +123,11 @@ def test_a_run_checks_what_it_reads_before_timing_anything(tmp_path, root, paper
     Path("reports/metrics/train").mkdir()
     Path("reports/metrics/train/guide_pick-vgg16.json").write_text("{not json")
     with pytest.raises(DataError, match="guide_pick-vgg16.json is not valid JSON"):
+        bench_run.check_inputs()
+    Path("reports/metrics/train/guide_pick-vgg16.json").unlink()
+    Path(bench.TESTS_RUN).parent.mkdir(parents=True)
+    Path(bench.TESTS_RUN).write_text("{not json")  # a damaged record of the last make test
+    with pytest.raises(DataError, match="make_test.json is not the record of a make test"):
         bench_run.check_inputs()
 
 
@@ -364,16 +368,6 @@ def test_table_prints_the_floor_alone_where_the_stage_times_are_another_machines
     assert "cobot_grasp training: 80-95 s (highest x-b) a backbone (its head variants side by side)" in trained
 
 
-def test_the_readme_s_goals_table_is_the_one_make_bench_writes_from_the_committed_bench_file(root):
-    from pickbench.core import store
-
-    runs = store.read_json(root / bench.OUT)
-    before, after = tables.readme_parts(root / bench.README)
-    assert (root / bench.README).read_text() == before + tables.goals_table(runs) + after, \
-        "README.md's Speed table differs from reports/bench.json: rerun make bench, or write it with " \
-        "tables.write_goals_table"
-
-
 def test_reports_bench_md_is_the_one_make_bench_writes_from_the_committed_bench_file(root):
     from pickbench.core import store
 
@@ -389,9 +383,7 @@ def test_tables_list_the_backbones_in_params_order():
     assert rows.index("vgg16") < rows.index("mnasnet1_0")  # guide_pick's paper's trunks first, not by name
 
 
-def test_the_goals_table_holds_each_class_to_each_goal(tmp_path):
-    from pickbench.core.errors import DataError
-
+def test_the_goals_table_holds_each_class_to_each_goal():
     slow, fast = _run("amx", 10.0), _run("avx2", 3.0)
     fast["features"]["vgg16"] |= {"efficiency": 0.9, "ratio_vs_best_anchor": 1.2}
     slow["features"]["resnet50"] = slow["features"]["vgg16"] | {"ratio_vs_best_anchor": 0.8,
@@ -457,21 +449,6 @@ def test_the_goals_table_holds_each_class_to_each_goal(tmp_path):
         "| `make test` at most 12 minutes | - |"]  # no whole make test recorded before this run
     fast["tests"] = {"minutes": 12.5, "tests": 275, "date": "2026-12-24"}
     assert goals(fast)["make test"] == "not met: 12.5 min, 275 tests, 2026-12-24"
-
-    # It replaces only what lies between its marks, and a README without them stops the bench before it runs.
-    readme = tmp_path / "README.md"
-    start, end = bench.README_MARKS
-    readme.write_text(f"# title\n\n{start}\nold table\n{end}\n\nafter\n")
-    tables.write_goals_table(readme, {"amx": slow})
-    assert readme.read_text() == f"# title\n\n{start}\n{tables.goals_table({'amx': slow})}\n{end}\n\nafter\n"
-    readme.write_text(f"# title\n{end}\n{start}\n")
-    with pytest.raises(DataError, match="lacks the lines that mark make bench's table"):
-        tables.write_goals_table(readme, {"amx": slow})
-    with pytest.raises(SystemExit):  # main checks the README first: no half hour of timing for nothing
-        with pytest.MonkeyPatch.context() as patch:
-            patch.setattr(bench_run, "README", str(readme))
-            patch.setattr(bench_run, "_run", lambda *a: pytest.fail("ran the bench with nowhere to put its table"))
-            bench_run.main(["vgg16"])
 
 
 def test_warm_up_runs_until_calls_stop_getting_faster(monkeypatch):

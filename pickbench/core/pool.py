@@ -30,8 +30,8 @@ MANAGER_JOIN_SECONDS = 30
 
 def _end_now() -> None:
     """A worker's last step once the pool has stopped it: out at once, as stages/_main.end_now, without the
-    interpreter's teardown (1-2 s with torch imported, which the stage waited for). It runs first of the atexit
-    callbacks, after multiprocessing's own clean-up and flush, which end the worker's run before exit."""
+    interpreter's teardown (1-2 s with torch imported, which the stage waited for). An atexit callback: it runs
+    after multiprocessing has cleaned up and flushed the worker's streams, which it does before exiting."""
     os._exit(0)
 
 
@@ -112,7 +112,7 @@ class InProcess:
         future = Future()
         try:
             future.set_result(_as_sent(fn(*args)))
-        except Exception as error:  # noqa: BLE001 (raised again by result(), as a worker's error is)
+        except Exception as error:  # raised again by result(), as a worker's error is
             future.set_exception(error)
         return future
 

@@ -1,6 +1,6 @@
-"""`make bench`: speed figures of this machine, into reports/bench.json under this machine's class, the
-tables of every class recorded there into reports/bench.md, and each class's last run against issue 6's goals
-into the README's Speed section (goals_table).
+"""`make bench`: speed figures of this machine, into reports/bench.json under this machine's class, and into
+reports/bench.md the tables of every class recorded there, after each class's last run against the goals
+(goals_table).
 
 The best recipe differs between CPUs (AMX, AVX-512 BF16, plain AVX2), so reports/bench.json keeps the last run
 of each machine class (machine_class) side by side; a run replaces only its own class's entry. Everything in
@@ -111,10 +111,6 @@ ISSUE_TASKS = ("guide_pick", "cobot_grasp")
 ISSUE_PAIRS = {"demos": ISSUE_TASKS,
                **{stage: tuple(f"{task}-{backbone}" for task in ISSUE_TASKS for backbone in schema.CNN_BACKBONES)
                   for stage in ("features", "train", "evaluate")}}
-README = "README.md"
-# The README's lines between these two are goals_table's, rewritten by every run.
-README_MARKS = ("<!-- make bench writes this table from reports/bench.json: do not edit it by hand -->",
-                "<!-- end of make bench's table -->")
 # Issue 6's goals (a figure at least this, or, for times, at most this), which goals_table holds each class against.
 DENSE_TRUNKS = ("resnet50", "resnext50_32x4d", "vgg16", "vgg19")
 GOALS = {"ratio_vs_best_anchor": 1.0, "efficiency": 0.85, "amx_resnet50_speedup": 15.0, "pool_speedup": 1.8,

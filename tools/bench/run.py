@@ -18,15 +18,14 @@ from pickbench.core.errors import DataError, ParamsError
 from pickbench.core.machine import cpu_has_bf16
 from pickbench.vision import trunk_cache
 from pickbench.vision.backbones import REGISTRY, STRIDES, features_trunk
-from tools.bench import (LOCK, METRICS, OUT, POOL_BACKBONE, POOL_WORKERS, PROFILE_BACKBONE, README, REPEATS, SCENE_YAWS,
+from tools.bench import (LOCK, METRICS, OUT, POOL_BACKBONE, POOL_WORKERS, PROFILE_BACKBONE, REPEATS, SCENE_YAWS,
                          SCENES, SIZE, TABLES)
 from tools.bench.pipeline import (last_make_test, lock_outputs_missing, pipeline_entry, pipeline_floor, read_metrics,
                                   run_rates)
 from tools.bench.profiles import features_stage_profile, profile_cobot_scene, profile_summary
 from tools.bench.rollouts import (cobot_render, cobot_rollout, guide_pick_evaluate_pool, guide_pick_render,
                                   guide_pick_rollout, precision_agreement)
-from tools.bench.tables import (bench_runs, library_lines, profile_lines, readme_parts, record, run_table, tables,
-                                write_goals_table)
+from tools.bench.tables import bench_runs, library_lines, profile_lines, record, run_table, tables
 from tools.bench.timing import machine, machine_swing, peak_line, peaks
 from tools.bench.training import cobot_training, training_lines
 from tools.bench.trunks import features, roofline, trunk_library
@@ -57,10 +56,9 @@ def main(argv: list[str] | None = None) -> dict:
 
 
 def check_inputs() -> None:
-    """Everything a run reads besides the machine, checked at its start: the README's table marks, the bench
-    file it adds to, the last make test's record, the last repro's metrics and dvc.lock (where there are metrics),
-    and a precision this CPU can time."""
-    readme_parts(README)
+    """Everything a run reads besides the machine, checked at its start: the bench file it adds to, the last
+    make test's record, the last repro's metrics and dvc.lock (where there are metrics), and a precision this
+    CPU can time."""
     bench_runs(OUT)
     last_make_test("")  # read and checked; its entry is taken at the end, for the machine class timed
     if Path(METRICS).is_dir():
@@ -177,7 +175,6 @@ def _run(names: list[str], repeats: int) -> dict:
         out["tests"] = tests
     runs = record(OUT, out)
     store.atomic_write_bytes(TABLES, tables(runs).encode())
-    write_goals_table(README, runs)
     print(run_table(out))
-    print(f"{OUT} ({out['machine']['class']}), {TABLES} and the table in {README}'s Speed section written")
+    print(f"{OUT} ({out['machine']['class']}) and {TABLES} written")
     return out

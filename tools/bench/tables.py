@@ -1,11 +1,11 @@
-"""reports/bench.json, reports/bench.md and the README's goals table, from the runs of every machine class."""
+"""reports/bench.json and reports/bench.md (its goals table first), from the runs of every machine class."""
 from __future__ import annotations
 
 from pathlib import Path
 
 from pickbench.core import schema, store
 from pickbench.core.errors import DataError
-from tools.bench import DENSE_TRUNKS, GOALS, POOL_WORKERS, README_MARKS, SWING_NOTE
+from tools.bench import DENSE_TRUNKS, GOALS, POOL_WORKERS, SWING_NOTE
 from tools.bench.timing import peak_line
 from tools.bench.training import training_lines
 from tools.bench.trunks import roofline
@@ -179,10 +179,12 @@ grasp). pipeline: the floor at these rates, with its range at the fastest and sl
 
 
 def tables(runs: dict) -> str:
-    """reports/bench.md: each machine class's last run as the table `make bench` prints."""
+    """reports/bench.md: each machine class's last run against the goals (goals_table), then as the table
+    `make bench` prints."""
     lines = ["# Speed, by machine class", "",
              "Written by `make bench` (tools/bench/) from reports/bench.json: the last run on each class of CPU. "
-             "Speeds compare only within one run.", ""]
+             "Speeds compare only within one run.", "", "## Against the goals", "",
+             '"-": not measured in that run.', "", goals_table(runs), ""]
     for name, run in sorted(runs.items()):
         m = run["machine"]
         lines += [f"## {name}: {m['cpu']}, {m['threads']} threads, torch {m['torch']}, {run.get('date', 'undated')}",
@@ -272,7 +274,7 @@ def goal_cells(run: dict) -> list[str]:
 
 
 def goals_table(runs: dict) -> str:
-    """The README's table: each machine class's last run (reports/bench.json) against issue 6's goals and issue
+    """bench.md's first table: each machine class's last run (reports/bench.json) against issue 6's goals and issue
     44's make test (GOALS), every cell from that run's entry; "-" where the entry lacks the figure (a run from
     before the bench recorded it, or the last repro's stage times where they are another machine's:
     pipeline_entry), beside which the cobot training cell gives what the run's timed sessions put a stage at
@@ -294,21 +296,3 @@ def goals_table(runs: dict) -> str:
     lines = ["| goal | " + " | ".join(f"`{name}`" for name in names) + " |", "|---" * (len(names) + 1) + "|"]
     lines += ["| " + " | ".join([goal, *(column[i] for column in columns)]) + " |" for i, goal in enumerate(goals)]
     return "\n".join(lines)
-
-
-def readme_parts(readme) -> tuple[str, str]:
-    """The README's text before and after make bench's table (README_MARKS included)."""
-    path = Path(readme)
-    text = path.read_text() if path.exists() else ""
-    start, end = README_MARKS
-    if text.count(start) != 1 or text.count(end) != 1 or text.index(start) > text.index(end):
-        raise DataError(f"{path} lacks the lines that mark make bench's table ({start} ... {end}) once each, in "
-                        f"that order; put them back in its Speed section (git log -p {path} shows them)")
-    before, rest = text.split(start)
-    return before + start + "\n", "\n" + end + rest.split(end)[1]
-
-
-def write_goals_table(readme, runs: dict) -> None:
-    """Put goals_table(runs) between the README's README_MARKS (atomically), replacing what was there."""
-    before, after = readme_parts(readme)
-    store.atomic_write_bytes(readme, (before + goals_table(runs) + after).encode())
