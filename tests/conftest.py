@@ -155,10 +155,10 @@ TINY_RUN_MINUTES = 60  # how long a test waits for it at most (it takes minutes;
 
 @pytest.fixture(scope="session", autouse=True)
 def tiny_run_started(request, root, env, tmp_path_factory):
-    """The tiny pipeline, started in the background as the test session starts where any test of it will need
-    it, by the one test process that creates its folder: the others wait for it (tiny_run), and meanwhile every
-    process runs the tests that do not. At the end of that process's session it waits for the run to finish,
-    unless the session is stopping early."""
+    """The tiny pipeline, started in the background as the test session starts if a test of the session needs
+    it, by the one test process that creates its folder. Tests that need it wait for it (tiny_run); meanwhile
+    every test process runs the tests that do not. The process that started it waits for it at the end of its
+    session, or stops it if the session is stopping early."""
     if not any(USES_THE_TINY_RUN in getattr(item, "fixturenames", ()) for item in request.session.items):
         yield
         return
