@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 import multiprocessing as mp
-import queue
+import threading
 import time
 
 import numpy as np
@@ -188,6 +188,12 @@ def _train_variant(variant: str) -> dict:
             "val_scenes": len(d["val_idx"])}
 
 
+def _follow(progress, bar: Progress) -> None:
+    """Move the bar by each count of episodes the queue brings, until it brings None."""
+    for episodes in iter(progress.get, None):
+        bar.update(episodes)
+
+
 def train(demos_dir, features_dir, world: CobotWorld, s, seed: int, meta: dict) -> tuple[dict, dict]:
     """Sessions 1 and 2 for every head variant of s.heads (mapping-action), the variants in worker
     processes (they share nothing but the data); returns (checkpoint, metrics)."""
@@ -200,13 +206,14 @@ def train(demos_dir, features_dir, world: CobotWorld, s, seed: int, meta: dict) 
                     most=len(s.heads)) as workers, \
             Progress(total=len(s.heads) * (s.session1_episodes + s.session2_episodes), desc=f"train {TASK}",
                  unit="episode") as bar:
+        # The bar follows the queue in a thread of its own, so that it moves whether the variants train in worker
+        # processes or, in a pool of one, here as they are submitted (pickbench/core/pool.py's InProcess).
+        follower = threading.Thread(target=_follow, args=(progress, bar), daemon=True)
+        follower.start()
         pending = [workers.submit(_train_variant, head) for head in s.heads]
-        while not all(p.done() for p in pending):
-            try:
-                bar.update(progress.get(timeout=0.5))
-            except queue.Empty:
-                pass
         done = {r["variant"]: r for r in (p.result() for p in pending)}  # a worker's error is raised here
+        progress.put(None)
+        follower.join()
         bar.update(bar.total - bar.n)
     p = done[primary]["metrics"]
     metrics = {
