@@ -301,6 +301,8 @@ def test_pipeline_floor(tmp_path):
     assert out["stage_minutes"].keys() == by_stage.keys()
     for stage, tasks in by_stage.items():
         assert out["stage_minutes"][stage] == pytest.approx(tasks)
+    assert out["stage_minutes_total"] == pytest.approx(sum(sum(tasks.values()) for tasks in by_stage.values()))
+    assert out["stage_minutes_total"] == pytest.approx(out["paper_repro_minutes"])  # the same sum, until timed
     # Issue 6's 14 pairs: the CNN trunks on guide_pick and cobot_grasp with those tasks' demos, without
     # cobot_grasp_hard and the pixels control.
     assert out["issue_pairs_repro_minutes"] == pytest.approx((60 + 30 + 120 + 30 + 30 + 90 + 60 + 60) / 60)

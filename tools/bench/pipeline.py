@@ -40,7 +40,8 @@ def pipeline_floor(metrics_dir, image_rates: dict, guide_pick_images_per_second:
 
     paper_repro_minutes = (sum of the top-level "seconds" of every demos, features, train and evaluate
     metrics file) / 60; files without "seconds" are listed under `missing` (they add nothing).
-    stage_minutes = the same sum by stage and task ({stage: {task: minutes}}): where the time goes.
+    stage_minutes = the same sum by stage and task ({stage: {task: minutes}}): where the time goes;
+    stage_minutes_total its sum (paper_repro_minutes too, until a repro is timed end to end: issue 44).
     head_change_minutes = per train section (guide_pick; cobot_grasp, read by both cobot variants), the same sum over
     the train and evaluate files of the tasks that read it: what a head-only change reruns.
     cobot_train_seconds = {task-backbone: seconds} of the cobot_grasp family's train files.
@@ -100,6 +101,7 @@ def pipeline_floor(metrics_dir, image_rates: dict, guide_pick_images_per_second:
               if spread_rates else {})
     issue_floor = sum(floor_seconds(image_rates, guide_pick_images_per_second, cobot_images_per_second, issue))
     return {"paper_repro_minutes": everything["seconds"] / 60, "stage_minutes": by_stage,
+            "stage_minutes_total": sum(sum(tasks.values()) for tasks in by_stage.values()),
             "head_change_minutes": head_change, "cobot_train_seconds": cobot_train,
             "issue_pairs_repro_minutes": issue["seconds"] / 60, "issue_pairs_floor_minutes": issue_floor / 60,
             "floor_minutes": (features_s + renders_s) / 60,
