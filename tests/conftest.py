@@ -221,16 +221,16 @@ def pytest_sessionstart(session):
 
 def pytest_sessionfinish(session, exitstatus):
     """After a whole test run that passed (every test under tests/, none left out by -k or -m), its minutes,
-    tests and machine class in pytest's cache folder, where make bench takes them into reports/bench.json
-    (tools/bench/__init__.py's TESTS_RUN). Only pytest-xdist's controlling process (or a run without it)."""
+    tests and machine class at tools/bench's TESTS_RUN (in pytest's cache folder), where make bench takes them
+    into reports/bench.json. Only pytest-xdist's controlling process (or a run without it)."""
     config = session.config
     whole = (config.args_source == pytest.Config.ArgsSource.TESTPATHS and not config.option.keyword
              and not config.option.markexpr and not os.environ.get("PYTEST_XDIST_WORKER"))
     reporter = config.pluginmanager.get_plugin("terminalreporter")
-    if (exitstatus != 0 or not whole or reporter is None or reporter.stats.get("deselected")
-            or getattr(config, "cache", None) is None):
+    if exitstatus != 0 or not whole or reporter is None or reporter.stats.get("deselected"):
         return
+    from tools.bench import TESTS_RUN
     from tools.bench.pipeline import write_make_test
 
-    write_make_test(config.cache.mkdir("pickbench") / "make_test.json",
-                    (time.monotonic() - config.stash[STARTED]) / 60, len(reporter.stats.get("passed", [])))
+    write_make_test(config.rootpath / TESTS_RUN, (time.monotonic() - config.stash[STARTED]) / 60,
+                    len(reporter.stats.get("passed", [])))

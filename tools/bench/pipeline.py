@@ -158,7 +158,7 @@ def write_make_test(path, minutes: float, tests: int) -> None:
 
     record = {"minutes": round(minutes, 2), "tests": tests, "date": time.strftime("%Y-%m-%d"),
               "class": machine.machine_class(machine.cpu()[1])}
-    store.atomic_write_bytes(path, (json.dumps(record) + "\n").encode())
+    store.write_json(path, record)
 
 
 def last_make_test(machine_class: str, path=TESTS_RUN) -> dict | None:
