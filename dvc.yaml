@@ -2,7 +2,8 @@
 # A stage depends on its entry point, the shared folders it imports and its task family's folder under
 # pickbench/tasks/ (tests/test_dvc_deps.py checks that these cover every module it imports), and on only the
 # params it reads, so that a change reruns only its branch. A pair is a task and a backbone: adding a backbone
-# to a task is one line in `pairs`. Per family: `grasp` is the params section of how the demos' and the
+# to a task is one line in `pairs`. A pair's train and evaluate stages handle all of its training seeds
+# (train.seeds), each seed's heads on trials of their own. Per family: `grasp` is the params section of how the demos' and the
 # evaluations' grasps are carried out; x, y are the learning curves' columns; trial_x, trial_y the per-trial
 # plot's (the committed primary head's outcomes: vars cannot read params.yaml).
 vars:
@@ -78,9 +79,9 @@ stages:
       deps: [data/params_checked.txt, stages/train.py, stages/_main.py, pickbench/core, pickbench/sim,
              pickbench/tasks/__init__.py, "pickbench/tasks/${item.family}", "data/demos/${item.task}",
              "data/features/${item.task}/${item.backbone}"]
-      params: [seed, "${item.task}", "train.${item.family}"]
+      params: [seed, "${item.task}", train.seeds, "train.${item.family}"]
       outs:
-      - data/models/${item.task}/${item.backbone}.pt
+      - data/models/${item.task}/${item.backbone}
       - reports/metrics/train/${key}.json: {cache: false}
       plots:
       - reports/plots/train/${key}:
@@ -95,7 +96,7 @@ stages:
       deps: [data/params_checked.txt, stages/evaluate.py, stages/_main.py, pickbench/core, pickbench/vision,
              pickbench/sim, pickbench/tasks/__init__.py, "pickbench/tasks/${item.family}",
              "data/features/${item.task}/${item.backbone}/channel_stats.npy",
-             "data/models/${item.task}/${item.backbone}.pt"]
+             "data/models/${item.task}/${item.backbone}"]
       params: [seed, "${item.task}", features, "backbones.${item.backbone}", evaluate.seed,
                "evaluate.${item.family}", "${item.grasp}"]
       outs:

@@ -133,6 +133,7 @@ features:
   compile: true
   trunk_batch: 0
 train:
+  seeds: 3
   guide_pick:
     pick_head: projection
     target_range: train
@@ -175,12 +176,12 @@ evaluate:
     - 0.5
     - 1.0
     - 1.5
-    trials_per_distance: 50
+    trials_per_distance: 17
     bearing_deg: 25.0
     drift_scale: 1.0
   cobot_grasp:
-    seen_episodes: 200
-    unseen_episodes: 100
+    seen_episodes: 67
+    unseen_episodes: 34
 report:
   decimals: 1
 backbones:

@@ -1,4 +1,5 @@
 train:
+  seeds: 3                 # trainings per pair (a count: seeds 0, 1, 2; or a list); each seed's head has trials of its own
   guide_pick:
     pick_head: projection  # paper: joint angles by FC + sigmoid; projection: floor-cell map through the calibrated cameras, then IK
     target_range: train    # eq. 1's A_min / A_max: the training targets' range (train) or the joint limits

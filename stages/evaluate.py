@@ -1,5 +1,6 @@
-"""evaluate@<task>-<backbone>: trials in pybullet with fresh seeds, judged by physics -> reports/metrics/evaluate/,
-the per-trial rows, and the observation strips of a success and a failure (data/strips/).
+"""evaluate@<task>-<backbone>: trials in pybullet with fresh seeds, judged by physics, each training seed's heads on
+trials of their own -> reports/metrics/evaluate/ (pooled over the seeds, and each seed's), the per-trial rows, and
+the observation strips of a success and a failure (data/strips/).
 
 The checks common to every task are here; the task's family runs the trials (pickbench/tasks/<family>/evaluate.py,
 found through the task registry).
@@ -29,16 +30,18 @@ def _trunk(backbone: str, params, checkpoint: dict) -> Trunk:
 def main(task: str, backbone: str) -> None:
     family = stage_module(task, "evaluate")
     params = config.load(family.stage_sections(task), backbones=(backbone,))
-    checkpoint = store.load_torch(f"data/models/{task}/{backbone}.pt")
-    trunk = _trunk(backbone, params, checkpoint)
-    stats = load_stats(f"data/features/{task}/{backbone}", trunk.channels, checkpoint["stats_sha256"])
+    checkpoints = store.load_seed_checkpoints(f"data/models/{task}/{backbone}")
+    first = next(iter(checkpoints.values()))  # every seed's heads were trained on the same features
+    trunk = _trunk(backbone, params, first)
+    stats = load_stats(f"data/features/{task}/{backbone}", trunk.channels, first["stats_sha256"])
     name = f"{task}-{backbone}"
-    metrics, rows, observed, by = family.stage(task, backbone, params, checkpoint, trunk, stats)
+    metrics, rows, observed, by = family.stage(task, backbone, params, checkpoints, trunk, stats)
     metrics["weights"] = trunk.weights_used
     store.write_metrics(f"reports/metrics/evaluate/{name}.json", metrics)
     store.write_csv(f"reports/plots/evaluate/{name}.csv", rows)
     strips.save(f"data/strips/{task}/{backbone}.npz", observed)
-    print(f"evaluate {name}: success {metrics['success_rate']:.1%} of {metrics['trials']} ({by})")
+    print(f"evaluate {name}: success {metrics['success_rate']:.1%} of {metrics['trials']} trials of "
+          f"{len(checkpoints)} training seeds ({by})")
 
 
 if __name__ == "__main__":

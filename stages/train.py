@@ -1,9 +1,10 @@
-"""train@<task>-<backbone>: heads on the cached features -> data/models/<task>/<backbone>.pt, the metrics and
-the learning curves.
+"""train@<task>-<backbone>: heads on the cached features, once per training seed -> data/models/<task>/<backbone>/
+(seed<s>.pt), the metrics (the mean over the seeds and each seed's) and each seed's learning curves.
 
 The task's family does the work (pickbench/tasks/<family>/train.py, found through the task registry).
 """
 from pickbench.core import config, store
+from pickbench.core.training import over_seeds
 from pickbench.tasks import stage_module
 from stages._main import run
 
@@ -13,12 +14,13 @@ def main(task: str, backbone: str) -> None:
     meta = {k: v for k, v in store.read_manifest(features_dir).items() if k != "shards"}
     name = f"{task}-{backbone}"
     family = stage_module(task, "train")
-    checkpoint, metrics, curves, summary = family.stage(task, features_dir, meta,
-                                                        config.load(family.stage_sections(task)))
-    for head, rows in curves.items():
-        store.write_csv(f"reports/plots/train/{name}/{head}.csv", rows)
-    store.save_torch(f"data/models/{task}/{backbone}.pt", checkpoint)
-    store.write_metrics(f"reports/metrics/train/{name}.json", metrics)
+    checkpoints, metrics, curves, summary = family.stage(task, features_dir, meta,
+                                                         config.load(family.stage_sections(task)))
+    for seed, by_head in curves.items():
+        for head, rows in by_head.items():
+            store.write_csv(f"reports/plots/train/{name}/seed{seed}/{head}.csv", rows)
+    store.save_seed_checkpoints(f"data/models/{task}/{backbone}", checkpoints)
+    store.write_metrics(f"reports/metrics/train/{name}.json", over_seeds(metrics))
     print(f"train {name}: {summary}")
 
 

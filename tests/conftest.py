@@ -100,9 +100,12 @@ def is_measurement(key: str) -> bool:
 
 
 def untimed(value):
-    """A metrics value without its machine measurements (is_measurement)."""
+    """A metrics value without its machine measurements (is_measurement), in dicts and in lists of them (a train
+    stage's by_seed)."""
     if isinstance(value, dict):
         return {k: untimed(v) for k, v in value.items() if not is_measurement(k)}
+    if isinstance(value, list):
+        return [untimed(v) for v in value]
     return value
 
 

@@ -1,10 +1,15 @@
-"""The paired comparison of backbones: exact McNemar test, Holm's correction, trials matched by seed."""
+"""The paired comparison of backbones: the seed-aware paired test with Holm's correction, the per-trial exact
+McNemar test beside it, trials matched by training seed and trial."""
 from __future__ import annotations
 
 import pytest
 
 from pickbench.core.errors import DataError
 from pickbench.results import compare
+
+
+def trials(successes: int, n: int) -> list[bool]:
+    return [True] * successes + [False] * (n - successes)
 
 
 def test_mcnemar_exact_counts_only_the_discordant_trials():
@@ -25,38 +30,74 @@ def test_holm_steps_down_and_stays_monotone():
     assert compare.holm([0.5, 0.9]) == pytest.approx([1.0, 1.0])
 
 
-def test_pairwise_marks_a_real_gap_and_not_a_small_one():
-    results = {"strong": [True] * 100, "weak": [True] * 60 + [False] * 40, "weak2": [True] * 58 + [False] * 42}
-    rows = {(r["a"], r["b"]): r for r in compare.pairwise(results)}
+# Three training seeds of 40 trials each. `lucky` is `weak` but for one seed whose heads succeeded everywhere: a gap
+# that the trials alone call real and another training run would not repeat.
+RESULTS = {"strong": [trials(40, 40)] * 3, "weak": [trials(24, 40)] * 3, "weak2": [trials(23, 40)] * 3,
+           "lucky": [trials(40, 40), trials(24, 40), trials(24, 40)]}
+
+
+def test_pairwise_marks_a_gap_that_holds_across_the_seeds_and_not_one_of_a_single_seed():
+    rows = {(r["a"], r["b"]): r for r in compare.pairwise(RESULTS, "guide_pick")}
     assert rows[("strong", "weak")]["significant"] and rows[("strong", "weak2")]["significant"]
     assert not rows[("weak", "weak2")]["significant"]
+    lucky = rows[("weak", "lucky")]
+    assert (lucky["a_only"], lucky["b_only"]) == (0, 16)  # all in the lucky seed
+    assert lucky["mcnemar_p_holm"] < compare.ALPHA  # per trial it looks real ...
+    assert not lucky["significant"] and lucky["p_holm"] > 0.2  # ... but it does not hold across the seeds
+    assert lucky["difference"] == pytest.approx(lucky["rate_a"] - lucky["rate_b"]) == pytest.approx(-16 / 120)
+    assert lucky["ci_low"] <= lucky["difference"] <= lucky["ci_high"]
+    assert (lucky["seeds"], lucky["trials"]) == (3, 120)
 
 
-def _write(path, rows):
+def test_pairwise_corrects_both_tests_by_holm_and_a_pair_s_p_does_not_depend_on_the_others():
+    rows = compare.pairwise(RESULTS, "guide_pick")
+    assert [r["p_holm"] for r in rows] == pytest.approx(compare.holm([r["p"] for r in rows]))
+    assert [r["mcnemar_p_holm"] for r in rows] == pytest.approx(compare.holm([r["mcnemar_p"] for r in rows]))
+    assert all(r["significant"] == (r["p_holm"] < compare.ALPHA) for r in rows)
+    alone = compare.pairwise({k: RESULTS[k] for k in ("weak", "lucky")}, "guide_pick")[0]
+    assert alone["p"] == next(r["p"] for r in rows if (r["a"], r["b"]) == ("weak", "lucky"))
+    assert compare.paired(RESULTS["weak"], RESULTS["lucky"], "guide_pick weak lucky")["p"] == alone["p"]
+
+
+def test_a_paired_test_refuses_outcomes_of_different_seeds_or_lengths():
+    with pytest.raises(DataError, match="the same trials"):
+        compare.mcnemar_exact([True, False, True], [True, False])
+    with pytest.raises(DataError, match="the same seeds and trials"):
+        compare.paired([trials(1, 2), trials(1, 2)], [trials(1, 2)], "x")
+    with pytest.raises(DataError, match="the same seeds and trials"):
+        compare.paired([trials(1, 2), trials(1, 2)], [trials(1, 2), trials(1, 3)], "x")
+
+
+def _write(path, rows, header="seed,trial,distance,object,bearing_deg,outcome_projection"):
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text("trial,distance,object,bearing_deg,outcome_projection\n"
-                    + "".join(f"{t},{d},{o},{g},{x}\n" for t, d, o, g, x in rows))
+    path.write_text(header + "\n" + "".join(",".join(map(str, row)) + "\n" for row in rows))
 
 
-def test_outcomes_are_matched_by_trial_and_refuse_different_trials(tmp_path):
+SCENES = [(0, 0, 0.5, "cube", 1.0), (0, 1, 1.0, "duck", 3.0), (1, 0, 0.5, "bar", 2.0), (1, 1, 1.0, "duck", 4.0)]
+
+
+def test_outcomes_are_split_by_seed_in_trial_order_and_refuse_different_trials(tmp_path):
     plots = tmp_path / "reports" / "plots" / "evaluate"
-    _write(plots / "guide_pick-a.csv", [(1, 1.0, "duck", 3.0, "dropped"), (0, 0.5, "cube", 1.0, "success")])
-    _write(plots / "guide_pick-b.csv", [(0, 0.5, "cube", 1.0, "lost_view"), (1, 1.0, "duck", 3.0, "success")])
-    heads = {"a": "projection", "b": "projection", "c": "projection"}
-    runs = {b: ("guide_pick", b, heads[b]) for b in ("a", "b")}
-    assert compare.outcomes(tmp_path, runs) == {"a": [True, False], "b": [False, True]}
-    _write(plots / "guide_pick-c.csv", [(0, 0.5, "duck", 1.0, "success"), (1, 1.0, "duck", 3.0, "success")])
+    won = {"a": ["success", "dropped", "dropped", "success"], "b": ["lost_view", "success", "success", "success"]}
+    for b, outcomes in won.items():  # written out of order: read back by (seed, trial)
+        _write(plots / f"guide_pick-{b}.csv", [(*scene, o) for scene, o in reversed(list(zip(SCENES, outcomes)))])
+    runs = {b: ("guide_pick", b, "projection") for b in won}
+    assert compare.outcomes(tmp_path, runs) == {"a": [[True, False], [False, True]], "b": [[False, True], [True, True]]}
+    # The same trial ids and scenes under another training seed are other trials.
+    _write(plots / "guide_pick-c.csv", [(seed + 1, *rest, "success") for seed, *rest in SCENES])
     with pytest.raises(DataError, match="different trials"):
-        compare.outcomes(tmp_path, {b: ("guide_pick", b, heads[b]) for b in ("a", "c")})
+        compare.outcomes(tmp_path, {b: ("guide_pick", b, "projection") for b in ("a", "c")})
+    _write(plots / "guide_pick-d.csv", [(*scene[:3], "cube", *scene[4:], "success") for scene in SCENES])
+    with pytest.raises(DataError, match="different trials"):
+        compare.outcomes(tmp_path, {b: ("guide_pick", b, "projection") for b in ("a", "d")})
     with pytest.raises(DataError, match="no column 'outcome_paper'"):
         compare.outcomes(tmp_path, {"a": ("guide_pick", "a", "paper")})
     with pytest.raises(DataError, match="is missing"):
-        compare.outcomes(tmp_path, {"d": ("guide_pick", "d", "projection")})
-    _write(plots / "guide_pick-e.csv", [])
-    with pytest.raises(DataError, match="has no trials"):
         compare.outcomes(tmp_path, {"e": ("guide_pick", "e", "projection")})
-
-
-def test_a_paired_test_refuses_outcomes_of_different_lengths():
-    with pytest.raises(DataError, match="the same trials"):
-        compare.mcnemar_exact([True, False, True], [True, False])
+    _write(plots / "guide_pick-f.csv", [])
+    with pytest.raises(DataError, match="has no trials"):
+        compare.outcomes(tmp_path, {"f": ("guide_pick", "f", "projection")})
+    _write(plots / "guide_pick-g.csv", [scene[1:] + ("success",) for scene in SCENES],
+           header="trial,distance,object,bearing_deg,outcome_projection")
+    with pytest.raises(DataError, match="no seed column"):
+        compare.outcomes(tmp_path, {"g": ("guide_pick", "g", "projection")})

@@ -46,6 +46,12 @@ def test_every_section_parses(paper_params):
     assert set(params.backbones) == set(schema.BACKBONES)
 
 
+@pytest.mark.parametrize("given, seeds", [(3, (0, 1, 2)), ([4, 1], (4, 1)), (1, (0,))])
+def test_train_seeds_are_a_count_or_a_list(paper_params, tmp_path, given, seeds):
+    path = _edited(paper_params, tmp_path, lambda d: d["train"].update(seeds=given))
+    assert config.load(["train"], path).train.seeds == seeds
+
+
 def _edited(paper_params, tmp_path, edit):
     data = yaml.safe_load(paper_params.read_text())
     edit(data)
@@ -67,6 +73,9 @@ def _edited(paper_params, tmp_path, edit):
     (lambda d: d["cobot_grasp"].update(seen=[]), ["cobot_grasp"], ["cobot_grasp.seen", "non-empty"]),
     (lambda d: d["cobot_grasp"].update(objects_min=3, objects_max=1), ["cobot_grasp"], ["objects_min", "objects_max"]),
     (lambda d: d["evaluate"]["cobot_grasp"].update(unseen_episodes=-1), ["evaluate"], ["unseen_episodes", "range"]),
+    (lambda d: d["train"].update(seeds=0), ["train"], ["train.seeds", "count of at least 1"]),
+    (lambda d: d["train"].update(seeds=[0, 2, 0]), ["train"], ["train.seeds", "twice"]),
+    (lambda d: d["train"].update(seeds=[1, -1]), ["train"], ["train.seeds[1]", "range"]),
     (lambda d: d["cobot_grasp_physics"]["moves"].update(lifted_hold=0.1), ["cobot_grasp_physics"],
      ["cobot_grasp_physics.moves.lifted_hold", "range", "0.25"]),
     (lambda d: d["cobot_grasp_physics"].update(solver_iterations=25.5), ["cobot_grasp_physics"],

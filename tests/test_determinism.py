@@ -7,6 +7,7 @@ import hashlib
 import json
 import os
 import random
+import re
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +21,7 @@ from pickbench.tasks.cobot_grasp import world as cobot_grasp
 from pickbench.tasks.guide_pick import demos
 from pickbench.tasks.guide_pick import evaluate as rollout
 
-from conftest import copy_paths, fresh_copy, lock_stages, run, stage_result
+from conftest import copy_paths, fresh_copy, lock_stages, run, stage_result, untimed
 
 
 def test_demos_do_not_depend_on_the_number_of_workers(paper_params, world, tmp_path, monkeypatch):
@@ -99,8 +100,9 @@ def test_a_cobot_scene_and_a_heads_grasp_are_bit_identical_after_other_scenes_an
 
 
 def test_a_settled_cobot_scene_does_not_depend_on_the_scenes_before_it_in_its_client(paper_params):
-    """Every scene starts from resetSimulation. Scene 30 of the paper evaluation (three objects, two of them
-    close) is the one that caught a client keeping its arm loaded between scenes: it settled 3e-5 m apart
+    """Every scene starts from resetSimulation. Scene 30 of the paper evaluation as it was drawn before training
+    seeds (three objects, two of them close) is the one that caught a client keeping its arm loaded between
+    scenes: it settled 3e-5 m apart
     after any other scene, as the broadphase's history changed the solver's order."""
     world = cobot_grasp.task_world(config.load(["cobot_grasp"], paper_params), "cobot_grasp")
     seed = config.load(["evaluate"], paper_params).evaluate.seed
@@ -127,10 +129,10 @@ def test_cobot_evaluation_scenes_never_repeat_a_demo_scene(paper_params):
         demo = {tuple(seeding.rng(params.seed, "demos", cobot_scenes.TASK, i).integers(0, 2**62, 4))
                 for i in range(params.demos.cobot_grasp.episodes)}
         # The evaluation's own jobs, the unseen scenes' among them.
-        jobs, sets = cobot_rollout.scene_jobs(world, params.evaluate.cobot_grasp, evaluate_seed)
+        jobs, sets = cobot_rollout.scene_jobs(world, params.evaluate.cobot_grasp, evaluate_seed, (0, 1, 2))
         assert set(sets) == {"seen", "unseen"}
-        scenes = {tuple(seeding.rng(seed, stage, cobot_scenes.TASK, index).integers(0, 2**62, 4))
-                  for seed, stage, index, _ in jobs}
+        scenes = {tuple(seeding.rng(seed, stage, cobot_scenes.TASK, index, run).integers(0, 2**62, 4))
+                  for seed, stage, index, _, run in jobs}
         assert len(scenes) == len(jobs) and not demo & scenes
 
 
@@ -154,10 +156,10 @@ def global_rngs_untouched():
 IN_PROCESS = [("features", "cobot_grasp", "mnasnet1_0", ["data/demos/cobot_grasp"]),
               ("train", "cobot_grasp", "mnasnet1_0", ["data/demos/cobot_grasp", "data/features/cobot_grasp/mnasnet1_0"]),
               ("evaluate", "cobot_grasp", "mnasnet1_0", ["data/features/cobot_grasp/mnasnet1_0",
-                                                         "data/models/cobot_grasp/mnasnet1_0.pt"]),
+                                                         "data/models/cobot_grasp/mnasnet1_0"]),
               ("train", "guide_pick", "mobilenet_v2", ["data/demos/guide_pick", "data/features/guide_pick/mobilenet_v2"]),
               ("evaluate", "guide_pick", "mobilenet_v2", ["data/features/guide_pick/mobilenet_v2",
-                                                          "data/models/guide_pick/mobilenet_v2.pt"])]
+                                                          "data/models/guide_pick/mobilenet_v2"])]
 
 
 @pytest.mark.parametrize("stage,task,backbone,inputs", IN_PROCESS, ids=[f"{s}-{t}" for s, t, _, _ in IN_PROCESS])
@@ -190,6 +192,42 @@ def test_a_second_fresh_copy_with_two_workers_gives_the_same_results(request, ro
     ours, theirs = lock_stages(second), lock_stages(reproduced)
     for stage in BRANCHES:
         assert stage_result(second, stage, ours) == stage_result(reproduced, stage, theirs), f"{stage} differs"
+
+
+def _by_seed(repo: Path, task: str, backbone: str) -> dict[int, dict]:
+    """Per training seed of a pair: its checkpoint's digest, its train metrics and its trials' rows."""
+    import pandas as pd
+
+    name = f"{task}-{backbone}"
+    train = json.loads((repo / "reports" / "metrics" / "train" / f"{name}.json").read_text())
+    rows = pd.read_csv(repo / "reports" / "plots" / "evaluate" / f"{name}.csv")
+    return {m["seed"]: {"model": store.file_sha256(repo / "data" / "models" / task / backbone / f"seed{m['seed']}.pt"),
+                        "train": untimed(m), "trials": rows[rows["seed"] == m["seed"]].to_dict("records")}
+            for m in train["by_seed"]}
+
+
+def test_adding_a_training_seed_leaves_the_other_seeds_models_and_trials_as_they_were(reproduced_copy, env):
+    """train.seeds from 2 to 3 (as `dvc exp run -S train.seeds=3` sets it): no demos or features run again; each
+    pair's train and evaluate stages do (one stage trains and evaluates all of its pair's seeds), and seeds 0 and 1
+    come out bit for bit as before, seed 2 beside them with trials of its own."""
+    import yaml
+
+    repo, pairs = reproduced_copy, [("guide_pick", "mobilenet_v2"), ("cobot_grasp", "mnasnet1_0")]
+    before = {pair: _by_seed(repo, *pair) for pair in pairs}
+    params = yaml.safe_load((repo / "params.yaml").read_text())
+    assert params["train"]["seeds"] == 2
+    params["train"]["seeds"] = 3
+    (repo / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+    out = run(["dvc", "repro", *(f"evaluate@{task}-{backbone}" for task, backbone in pairs)], repo, env)
+    ran = set(re.findall(r"Running stage '([^']+)'", out))
+    assert ran == {"check_params"} | {f"{stage}@{task}-{backbone}" for stage in ("train", "evaluate")
+                                      for task, backbone in pairs}, out
+    for pair in pairs:
+        after = _by_seed(repo, *pair)
+        assert sorted(after) == [0, 1, 2], pair
+        for seed in (0, 1):
+            assert after[seed] == before[pair][seed], (pair, seed)
+        assert after[2]["model"] != after[0]["model"] and after[2]["trials"] != after[0]["trials"], pair
 
 
 # The tiny pipeline's outputs by stage, as recorded (tests/tiny_outputs.json), per machine class. The report's are

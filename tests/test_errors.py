@@ -24,7 +24,8 @@ from conftest import copy_paths
 
 COBOT = "data/demos/cobot_grasp"
 COBOT_FEATURES = "data/features/cobot_grasp/mnasnet1_0"
-COBOT_MODEL = "data/models/cobot_grasp/mnasnet1_0.pt"
+COBOT_MODELS = "data/models/cobot_grasp/mnasnet1_0"  # one checkpoint per training seed
+COBOT_MODEL = f"{COBOT_MODELS}/seed0.pt"
 
 
 @dataclass
@@ -111,17 +112,17 @@ CASES = {
                             data=(COBOT,), damage=_truncate_first_shard),
     "features of other demos": Case(COBOT_TRAIN, f"{COBOT_FEATURES} was made from other demos (",
                                     data=(COBOT, COBOT_FEATURES), damage=_features_of_other_demos),
-    "missing model": Case(COBOT_EVALUATE, f"{COBOT_MODEL} is missing; run the train stage that writes it",
-                          data=(COBOT_FEATURES,)),
+    "missing model": Case(COBOT_EVALUATE, f"{COBOT_MODELS} holds no trained heads (seed<s>.pt); run the train "
+                          "stage that writes it", data=(COBOT_FEATURES,)),
     "corrupt model": Case(COBOT_EVALUATE, f"{COBOT_MODEL} does not load as a safe checkpoint (weights_only=True)",
-                          data=(COBOT_FEATURES, COBOT_MODEL), damage=_garbage_model),
+                          data=(COBOT_FEATURES, COBOT_MODELS), damage=_garbage_model),
     "model that runs code": Case(COBOT_EVALUATE,
                                  f"{COBOT_MODEL} does not load as a safe checkpoint (weights_only=True)",
-                                 data=(COBOT_FEATURES, COBOT_MODEL), damage=_model_that_runs_code),
+                                 data=(COBOT_FEATURES, COBOT_MODELS), damage=_model_that_runs_code),
     "empty statistics": Case(COBOT_EVALUATE, f"{COBOT_FEATURES}/channel_stats.npy is corrupt (No data left in file); "
-                             "rerun the features stage", data=(COBOT_FEATURES, COBOT_MODEL), damage=_empty_stats),
+                             "rerun the features stage", data=(COBOT_FEATURES, COBOT_MODELS), damage=_empty_stats),
     "statistics of other features": Case(COBOT_EVALUATE, f"{COBOT_FEATURES}/channel_stats.npy is not the statistics "
-                                         "the model was trained with", data=(COBOT_FEATURES, COBOT_MODEL),
+                                         "the model was trained with", data=(COBOT_FEATURES, COBOT_MODELS),
                                          damage=_other_stats),
     "cameras that see no object": Case([DEMOS, "guide_pick"], "m in view of both cameras: lower "
                                        "demos.guide_pick.bearing_deg", {"guide_pick.camera.pitch_deg": 85.0}),

@@ -57,8 +57,10 @@ def test_features_train_and_evaluate_metrics(reproduced, backbone):
         assert isinstance(t[key], float)
     assert 0.0 <= t["guide_accuracy"] <= 1.0
     assert t["projection_precision"] == resolve_precision(PROJECTION_PRECISION)
+    _trained_once_per_seed(reproduced, "guide_pick", backbone, t, "guide_accuracy")
     e = _metrics(reproduced, "evaluate", f"guide_pick-{backbone}")
-    assert e["trials"] == 3 and set(e["by_distance"]) == {"0.5", "1.0", "1.5"}
+    assert e["trials"] == 6 and set(e["by_distance"]) == {"0.5", "1.0", "1.5"}  # 2 seeds x 3 distances
+    assert all(e["by_distance"][d]["trials"] == 2 for d in e["by_distance"])
     successes = round(e["success_rate"] * e["trials"])
     assert sum(e["failures"].values()) == e["trials"] - successes
     assert e["ci95"][0] <= e["success_rate"] <= e["ci95"][1]
@@ -67,15 +69,29 @@ def test_features_train_and_evaluate_metrics(reproduced, backbone):
                            lambda head: f"outcome_{head}")
 
 
+SEEDS = [0, 1]  # the tiny profile's train.seeds
+
+
+def _trained_once_per_seed(repo, task: str, backbone: str, t: dict, key: str) -> None:
+    """A train stage's heads: one checkpoint per training seed, each seed's metrics, and their mean on top."""
+    assert t["seeds"] == SEEDS and [m["seed"] for m in t["by_seed"]] == SEEDS
+    assert sorted(p.name for p in (repo / "data" / "models" / task / backbone).iterdir()) == ["seed0.pt", "seed1.pt"]
+    assert t[key] == pytest.approx(np.mean([m[key] for m in t["by_seed"]]))
+
+
 def _agree_with_the_trials(repo, pair: str, e: dict, heads: str, primary: str, column) -> None:
-    """An evaluation's metrics are its per-trial rows counted: each head's successes and failures by reason, and
-    the top-level figures the primary head's."""
+    """An evaluation's metrics are its per-trial rows counted: each head's successes and failures by reason, each
+    training seed's success, and the top-level figures the primary head's."""
     rows = pd.read_csv(repo / "reports" / "plots" / "evaluate" / f"{pair}.csv")
-    assert len(rows) == e["trials"]
+    assert len(rows) == e["trials"] and sorted(set(rows["seed"])) == SEEDS
     for head, summary in e[heads].items():
         outcomes = rows[column(head)]
         assert summary["success_rate"] == pytest.approx((outcomes == "success").mean()), head
         assert summary["failures"] == outcomes[outcomes != "success"].value_counts().to_dict(), head
+        by_seed = (outcomes == "success").groupby(rows["seed"])
+        assert summary["by_seed"] == [{"seed": s, "success_rate": pytest.approx(by_seed.mean()[s]),
+                                       "trials": int(by_seed.size()[s])} for s in SEEDS], head
+        assert summary["ci95"][0] <= summary["success_rate"] <= summary["ci95"][1]
     for key, value in e[heads][primary].items():
         assert e[key] == value, key
 
@@ -119,10 +135,12 @@ def test_cobot_features_train_and_evaluate_metrics(reproduced, task, backbone):
         assert key in t
     assert t["episodes"] == 30 and t["head"] == "projection-rotation"
     assert set(t["by_head"]) == {"projection-rotation", "projection-fixed", "paper-fixed"}
-    curve = (reproduced / "reports" / "plots" / "train" / f"{task}-{backbone}" / "projection-rotation.csv")
-    assert curve.read_text().splitlines()[0] == "session,episode,loss,accuracy,epsilon"
-    e = _metrics(reproduced, "evaluate", f"{task}-{backbone}")
-    assert e["trials"] == 5 and e["by_object_set"]["seen"]["trials"] == 3 and e["by_object_set"]["unseen"]["trials"] == 2
+    _trained_once_per_seed(reproduced, task, backbone, t, "train_success_rate")
+    for seed in SEEDS:
+        curve = reproduced / "reports" / "plots" / "train" / f"{task}-{backbone}" / f"seed{seed}" / "projection-rotation.csv"
+        assert curve.read_text().splitlines()[0] == "session,episode,loss,accuracy,epsilon"
+    e = _metrics(reproduced, "evaluate", f"{task}-{backbone}")  # 2 seeds x (2 seen + 1 unseen)
+    assert e["trials"] == 6 and e["by_object_set"]["seen"]["trials"] == 4 and e["by_object_set"]["unseen"]["trials"] == 2
     assert set(e["failures"]) <= set(cobot_grasp.REASONS) - {"success"}
     assert set(e["by_head"]) == set(t["by_head"])
     assert np.isfinite(t["final_loss"]) and 0 <= t["train_success_rate"] <= 1
@@ -197,7 +215,7 @@ def test_report_shows_every_backbone_beside_the_paper(reproduced):
     for name in ("comparison_success_vs_cost", "guide_pick_success_by_distance", "guide_pick_confusion",
                  "cobot_grasp_seen_unseen", "cobot_grasp_learning_curves", "guide_pick_observations",
                  "cobot_grasp_observations", "cobot_grasp_hard_seen_unseen", "cobot_grasp_hard_learning_curves",
-                 "cobot_grasp_hard_observations"):
+                 "cobot_grasp_hard_observations", "seeds_by_backbone"):
         assert (reproduced / "reports" / "figures" / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
         assert f"figures/{name}.png" in text
 
@@ -222,35 +240,36 @@ def test_report_pairwise_tests_read_the_per_trial_outcomes(reproduced, task):
 
 
 def test_each_guide_pick_trial_row_is_the_trial_its_own_seed_draws(reproduced):
-    """Trial i of every backbone starts from the draws of (evaluate.seed, "evaluate", "guide_pick", i) at the
-    i-th distance of the distances' blocks: the object and bearing of each per-trial row are what a fresh scene
-    draws from that generator (so the backbones were compared on the same trials, each where it belongs)."""
+    """Trial i of training seed s, on every backbone, starts from the draws of (evaluate.seed, "evaluate",
+    "guide_pick", i, s) at the i-th distance of the distances' blocks: the object and bearing of each per-trial row
+    are what a fresh scene draws from that generator (so the backbones were compared on the same trials, each where
+    it belongs, and each seed's head on trials of its own)."""
     from pickbench.core import seeding
     from pickbench.tasks.guide_pick.world import GuidePickScene, world_settings
 
     params = config.load(["evaluate", "guide_pick"], reproduced / "params.yaml")
     e = params.evaluate.guide_pick
+    distances = [d for d in e.distances for _ in range(e.trials_per_distance)]
     scene = GuidePickScene(world_settings(params.guide_pick))
     try:
-        drawn = [scene.reset(seeding.rng(params.evaluate.seed, "evaluate", "guide_pick", i), distance,
-                             e.bearing_deg, visuals=False)
-                 for i, distance in enumerate(d for d in e.distances for _ in range(e.trials_per_distance))]
+        drawn = [{"seed": s, "trial": i, **scene.reset(seeding.rng(params.evaluate.seed, "evaluate", "guide_pick", i, s),
+                                                       distance, e.bearing_deg, visuals=False)}
+                 for s in SEEDS for i, distance in enumerate(distances)]
     finally:
         scene.close()
     assert len({(d["object"], round(d["bearing_deg"], 3)) for d in drawn}) > 1  # the trials differ
     for backbone in BACKBONES:
         # pandas 3's default parser reads the decimals as written (float_precision, deprecated, is not needed)
         rows = pd.read_csv(reproduced / "reports" / "plots" / "evaluate" / f"guide_pick-{backbone}.csv")
-        assert rows["trial"].tolist() == list(range(len(drawn))), backbone
-        assert rows["distance"].tolist() == [d["distance"] for d in drawn], backbone
-        assert rows["object"].tolist() == [d["object"] for d in drawn], backbone
+        for column in ("seed", "trial", "distance", "object"):
+            assert rows[column].tolist() == [d[column] for d in drawn], (backbone, column)
         assert rows["bearing_deg"].tolist() == [round(d["bearing_deg"], 3) for d in drawn], backbone
 
 
 def test_the_hard_variant_ran_the_plain_variant_s_trials_and_the_report_compares_them(reproduced):
     plain, hard = (pd.read_csv(reproduced / "reports" / "plots" / "evaluate" / f"{task}-mobilenet_v2.csv")
                    for task in COBOT_TASKS)
-    scene = ["episode", "object_set", "objects"]
+    scene = ["seed", "episode", "object_set", "objects"]
     assert plain[scene].equals(hard[scene])  # the same objects in both variants' trials
     variants = pd.read_csv(reproduced / "reports" / "plots" / "report" / "cobot_grasp_variants.csv")
     assert sorted(variants["backbone"]) == sorted(BACKBONES)
@@ -327,7 +346,7 @@ def test_a_drift_sweep_experiment_reruns_only_the_evaluate_stage_it_names(experi
     assert set(zip(table["backbone"], table["drift_scale"])) == {("mobilenet_v2", 0.0)} | {
         (b, 1.0) for b in BACKBONES}  # the other pairs at 1.0 from the head-change experiment
     at = table.set_index(["backbone", "drift_scale"])
-    assert re.fullmatch(r"[01]/1", at.loc[("mobilenet_v2", 0.0), "2.0 m"])
+    assert re.fullmatch(r"[0-2]/2", at.loc[("mobilenet_v2", 0.0), "2.0 m"])  # a trial per training seed
     assert pd.isna(at.loc[("mobilenet_v2", 1.0), "2.0 m"])  # the head-change experiment did not go to 2.0 m
     text = (experiments / "reports" / "sweeps" / "README.md").read_text()
     assert "| mobilenet_v2 | 0 |" in text and "drift-0" in text

@@ -1,17 +1,22 @@
 """The sweeps table: which experiments count, which point wins, and the command lines it queues."""
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from pickbench.core import stats
 from pickbench.core.errors import ParamsError
 from tools import sweeps
 
+METRICS = "reports/metrics/evaluate/guide_pick-vgg16.json"
+
 
 def _row(name, params, drift=None, trials=1, rate=1.0):
+    # as the evaluate stage writes it; the interval of two seeds' trials, each half of them at `rate`
+    half = [[True] * round(rate * trials / 2) + [False] * (trials // 2 - round(rate * trials / 2))] * 2
+    entry = {"success_rate": rate, "trials": trials, "ci95": stats.seed_interval(half, np.random.default_rng(0))}
     metrics = {"reports/metrics/evaluate/guide_pick-vgg16.json":
-               {"by_distance": {"2.0": {"success_rate": rate, "trials": trials}},  # as the evaluate stage writes it
-                **({"drift_scale": drift} if drift is not None else {})}}
+               {"by_distance": {"2.0": entry}, **({"drift_scale": drift} if drift is not None else {})}}
     return {"name": name, "params": params, "metrics": metrics}
 
 
@@ -26,7 +31,8 @@ def test_only_experiments_that_changed_evaluate_guide_pick_alone_count_and_more_
     found = sweeps.points(rows)
     assert {k: (e["trials"], name) for k, (e, name) in found.items()} == {("vgg16", 0.0, 2.0): (4, "drift-0"),
                                                                           ("vgg16", 1.0, 2.0): (8, "drift-1-more")}
-    assert found[("vgg16", 0.0, 2.0)][0]["ci95"] == pytest.approx(stats.wilson(2, 4))
+    # the evaluate stage's own interval (over its training seeds and trials), not one made again from the counts
+    assert found[("vgg16", 0.0, 2.0)][0]["ci95"] == rows[1]["metrics"][METRICS]["by_distance"]["2.0"]["ci95"]
     table = sweeps.table_rows(found)
     assert [(r["drift_scale"], r["2.0 m"], r["experiments"]) for r in table] == [(0.0, "2/4", "drift-0"),
                                                                                   (1.0, "2/8", "drift-1-more")]
@@ -42,7 +48,7 @@ def test_the_queued_command_lines_name_their_stages_and_refuse_unknown_pairs():
 
 
 def test_the_figure_draws_points_at_all_or_none_of_the_trials(tmp_path):
-    # Wilson's upper bound at 50/50 is 1 - 1e-16 in floats: the bar below the point must not go negative
+    # an upper bound at 50/50 can be 1 - 1e-16 in floats: the bar below the point must not go negative
     rows = [_row("workspace", {}, drift=1.0, trials=50, rate=1.0), _row("drift-0", {}, drift=0.0, trials=50, rate=0.0)]
     sweeps.figure(sweeps.points(rows), tmp_path / "drift.png")
     assert (tmp_path / "drift.png").read_bytes()[:4] == b"\x89PNG"

@@ -142,7 +142,7 @@ def test_guide_pick_s_evaluation_builds_its_workers_library_before_starting_them
 
     monkeypatch.setenv(trunk_cache.CACHE_ENV, str(tmp_path))
     features = SimpleNamespace(layer="stride16", precision="fp32", compile=True, trunk_batch=0)
-    spec = PolicySpec(NAME, "random", features, 0, stats=None, checkpoint=None)
+    spec = PolicySpec(NAME, "random", features, 0, stats=None, checkpoints=None)
     threads = torch.get_num_threads()
     spec.prepare(64)
     assert torch.get_num_threads() == threads

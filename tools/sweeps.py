@@ -24,7 +24,7 @@ import sys
 import time
 from pathlib import Path
 
-from pickbench.core import stats, store
+from pickbench.core import store
 from pickbench.core.errors import DataError, ParamsError
 from pickbench.core.schema import BACKBONES
 from pickbench.results.tables import cell, plt, save_figure  # matplotlib without a display, as the report draws
@@ -94,10 +94,9 @@ def points(rows: list[dict]) -> dict:
             if not match or "drift_scale" not in m:
                 continue
             for distance, shown in m["by_distance"].items():
-                # the interval again from the counts, as every point's is
-                n = int(shown["trials"])
-                wins = round(shown["success_rate"] * n)
-                entry = {"success_rate": shown["success_rate"], "trials": n, "ci95": list(stats.wilson(wins, n))}
+                # the evaluate stage's own interval: over its training seeds and trials
+                entry = {"success_rate": shown["success_rate"], "trials": int(shown["trials"]),
+                         "ci95": list(shown["ci95"])}
                 key = (match.group(1), float(m["drift_scale"]), float(distance))
                 if key not in out or entry["trials"] > out[key][0]["trials"]:
                     out[key] = (entry, row["name"])
@@ -121,7 +120,7 @@ def table_rows(found: dict) -> list[dict]:
 
 
 def figure(found: dict, path: Path) -> None:
-    """Success against drift scale, one panel per initial distance, a line per backbone (Wilson 95 % bars)."""
+    """Success against drift scale, one panel per initial distance, a line per backbone (95 % bars over training seeds and trials)."""
     distances = sorted({k[2] for k in found})
     backbones = sorted({k[0] for k in found}, key=lambda b: BACKBONES.index(b) if b in BACKBONES else len(BACKBONES))
     fig, axes = plt.subplots(1, len(distances), figsize=(3.2 * len(distances), 3.4), sharey=True, squeeze=False)
@@ -132,7 +131,7 @@ def figure(found: dict, path: Path) -> None:
                 continue
             xs = [d for d, _ in at]
             ys = [100 * e["success_rate"] for _, e in at]
-            # clipped at 0: at 0 % or 100 % the Wilson bound equals the rate up to rounding
+            # clipped at 0: at 0 % or 100 % a bound equals the rate up to rounding
             err = [[max(0.0, 100 * (e["success_rate"] - e["ci95"][0])) for _, e in at],
                    [max(0.0, 100 * (e["ci95"][1] - e["success_rate"])) for _, e in at]]
             ax.errorbar(xs, ys, yerr=err, marker="o", capsize=3, label=backbone)
@@ -142,7 +141,7 @@ def figure(found: dict, path: Path) -> None:
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("guide-and-pick success (%)")
     axes[0][-1].legend(fontsize=7, loc="lower left")
-    fig.suptitle("guide_pick: success against wheel drift (DVC experiments; 95 % Wilson intervals)")
+    fig.suptitle("guide_pick: success against wheel drift (DVC experiments; 95 % intervals over training seeds and trials)")
     save_figure(fig, path)
 
 
@@ -153,7 +152,8 @@ def markdown(rows: list[dict], distances: list[float], drift: dict) -> str:
              "against the workspace. The drift scale multiplies the wheel drift of `guide_pick.drift` "
              f"(length sd {drift['length']:g}, heading sd {drift['heading_deg']:g} deg, yaw sd "
              f"{drift['yaw_deg']:g} deg at 1.0) in the trials only; the heads were trained on demonstrations "
-             "at scale 1.0. Successes / trials, then the rate with its 95 % Wilson interval.", "",
+             "at scale 1.0. Successes / trials over every training seed's heads, then the rate with its 95 % "
+             "interval over training seeds and trials.", "",
              "![success against drift](drift.png)", "",
              "| backbone | drift scale | " + " | ".join(f"{d} m" for d in distances) + " | experiments |",
              "|---|---|" + "---|" * len(distances) + "---|"]

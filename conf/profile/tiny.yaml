@@ -19,6 +19,7 @@ features:
   scale_images: 8
   compile: false       # compiling would cost more than it saves at this size
 train:
+  seeds: 2
   guide_pick:
     guide_epochs: 3
     pick_epochs: 3
@@ -32,5 +33,5 @@ evaluate:
   guide_pick:
     trials_per_distance: 1
   cobot_grasp:
-    seen_episodes: 3
-    unseen_episodes: 2
+    seen_episodes: 2
+    unseen_episodes: 1

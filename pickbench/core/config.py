@@ -31,6 +31,10 @@ def _parse_value(kind, value, key: str, meta):
     if dataclasses.is_dataclass(kind):
         return _parse_dataclass(kind, value, key)
     if origin is tuple:
+        if meta.get("count") and isinstance(value, int) and not isinstance(value, bool):
+            if value < 1:
+                fail(key, f"expected a count of at least 1 or a list, got {value}")
+            value = list(range(value))
         if not isinstance(value, list) or not value:
             fail(key, f"expected a non-empty list, got {value!r}")
         item = typing.get_args(kind)[0]

@@ -30,6 +30,11 @@ def bounded(low=None, high=None, **kw):
     return field(metadata={"min": low, "max": high}, **kw)
 
 
+def count_or_list(low=None, high=None, **kw):
+    """A list of whole numbers in [low, high], or a count n that stands for the list 0, 1, ..., n - 1."""
+    return field(metadata={"min": low, "max": high, "count": True}, **kw)
+
+
 @dataclass(frozen=True)
 class Camera:
     forward: float = bounded(0.0, 1.0)  # m ahead of the base centre
@@ -262,20 +267,27 @@ class CobotGraspTrain:
 
 @dataclass(frozen=True)
 class Train:
+    # Every pair's heads are trained once per seed, on the same features; each seed's head runs trials of its own
+    # (the same for every backbone). A count n means seeds 0 .. n - 1.
+    seeds: tuple[int, ...] = count_or_list(0, 2**31 - 1)
     guide_pick: GuidePickTrain = field()
     cobot_grasp: CobotGraspTrain = field()
+
+    def __post_init__(self):
+        if len(set(self.seeds)) != len(self.seeds):
+            fail("train.seeds", f"lists a seed twice: {list(self.seeds)}")
 
 
 @dataclass(frozen=True)
 class GuidePickEvaluate:
     distances: tuple[float, ...] = bounded(0.45, 3.0)
-    trials_per_distance: int = bounded(1, 100_000)
+    trials_per_distance: int = bounded(1, 100_000)  # per training seed
     bearing_deg: float = bounded(0.0, 90.0)
     drift_scale: float = bounded(0.0, 10.0)  # multiplies guide_pick.drift in the trials only (the drift sweep)
 
 
 @dataclass(frozen=True)
-class CobotGraspEvaluate:
+class CobotGraspEvaluate:  # scenes per training seed
     seen_episodes: int = bounded(1, 1_000_000)
     unseen_episodes: int = bounded(1, 1_000_000)
 

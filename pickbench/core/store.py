@@ -259,6 +259,24 @@ def load_torch(path: str | Path):
                         f"rerun the train stage that writes it") from None
 
 
+def save_seed_checkpoints(folder: str | Path, checkpoints: dict[int, dict]) -> None:
+    """A pair's trained heads, one checkpoint per training seed (seed<s>.pt), written as one folder atomically:
+    a seed's file holds only that seed's training, so adding a seed leaves the others' bytes as they were."""
+    with atomic_dir(folder) as tmp:
+        for seed, checkpoint in checkpoints.items():
+            save_torch(tmp / f"seed{seed}.pt", checkpoint)
+
+
+def load_seed_checkpoints(folder: str | Path) -> dict[int, dict]:
+    """{training seed: checkpoint} of a pair's models folder, in ascending seed order."""
+    folder = Path(folder)
+    files = sorted(folder.glob("seed*.pt"), key=lambda f: int(f.stem[4:])) if folder.is_dir() else []
+    if not files:
+        raise DataError(f"{folder} holds no trained heads (seed<s>.pt); run the train stage that writes it "
+                        f"(dvc repro)")
+    return {int(f.stem[4:]): load_torch(f) for f in files}
+
+
 def write_csv(path: str | Path, rows: list[dict]) -> None:
     import pandas as pd
 

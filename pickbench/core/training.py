@@ -1,5 +1,5 @@
-"""One training loop for every head: Adam, shuffled mini-batches, early stopping on held-out data; and the check
-that a head's features and demos belong together."""
+"""One training loop for every head: Adam, shuffled mini-batches, early stopping on held-out data; the check
+that a head's features and demos belong together; and the metrics of a pair's trainings over its seeds."""
 from __future__ import annotations
 
 import copy
@@ -66,3 +66,25 @@ def fit(model: torch.nn.Module, parameters, batch_loss, held_out_loss, n_train: 
     model.load_state_dict(best_state)
     return {"epochs": len(history), "best_held_out_loss": best, "epoch_seconds": sum(seconds) / len(seconds),
             "history": history}
+
+
+def _mean(values: list):
+    """The value where all agree; else the mean of numbers (and, key by key or item by item, of equally shaped
+    dicts and lists of them); else the list of each seed's."""
+    first = values[0]
+    if all(v == first for v in values):
+        return first
+    if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
+        return sum(values) / len(values)
+    if all(isinstance(v, dict) and v.keys() == first.keys() for v in values):
+        return {k: _mean([v[k] for v in values]) for k in first}
+    if all(isinstance(v, list) and len(v) == len(first) for v in values) and first:
+        return [_mean([v[i] for v in values]) for i in range(len(first))]
+    return first if all(v == first for v in values) else values
+
+
+def over_seeds(by_seed: dict[int, dict]) -> dict:
+    """A pair's train metrics: each key the mean over its training seeds (labels kept), and `by_seed`, a list
+    of {seed, ...that seed's metrics} in the order trained."""
+    return {**_mean(list(by_seed.values())), "seeds": list(by_seed),
+            "by_seed": [{"seed": run, **m} for run, m in by_seed.items()]}

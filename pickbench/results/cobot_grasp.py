@@ -6,7 +6,8 @@ from pathlib import Path
 
 from pickbench.core.errors import DataError
 from pickbench.results import compare
-from pickbench.results.tables import cell, features_table, percent, plt, ranked_by_success, save_figure
+from pickbench.results.tables import (INTERVAL, cell, features_table, p_text, percent, plt, ranked_by_success,
+                                      save_figure, seed_cell, seeds_text)
 
 # Paper 2 (cobot_grasp), real robot: seen (rubber duck, 200 episodes) / unseen (screwdriver, 100) accuracy and
 # Table 2's mean seconds per step on a CPU.
@@ -18,7 +19,8 @@ PAPER_COBOT = {
 }
 PAPER_COBOT_EPISODES = {"seen": 200, "unseen": 100}
 # Paper 2's ranking by its total accuracy over both objects (weighted by its episodes).
-PAPER_COBOT_RANKING = sorted(PAPER_COBOT, key=lambda b: -sum(PAPER_COBOT[b][k] * n for k, n in PAPER_COBOT_EPISODES.items()))
+PAPER_COBOT_RANKING = sorted(PAPER_COBOT,
+                             key=lambda b: -sum(PAPER_COBOT[b][k] * n for k, n in PAPER_COBOT_EPISODES.items()))
 COBOT_HEADS = {
     "projection-rotation": "projection, wrist angles",
     "projection-fixed": "projection, fixed wrist (paper's action)",
@@ -28,7 +30,8 @@ COBOT_HEADS = {
 
 
 def cobot_sets_figure(task: str, metrics: dict, path: Path) -> None:
-    """Seen / unseen success per backbone (primary head) with Wilson bars, beside the paper's real robot."""
+    """Seen / unseen success per backbone (primary head) with bars of the interval over training seeds and trials,
+    beside the paper's real robot."""
     ev = metrics["evaluate"]
     fig, ax = plt.subplots(figsize=(10, 4))
     width = 0.38
@@ -46,27 +49,41 @@ def cobot_sets_figure(task: str, metrics: dict, path: Path) -> None:
     ax.set_ylabel("grasp success (%)")
     ax.set_ylim(0, 105)
     ax.legend(fontsize=8, loc="lower left")
-    ax.set_title(f"{task}: success on seen and unseen objects, head {next(iter(ev.values()))['head']}")
+    ax.set_title(f"{task}: success on seen and unseen objects, head {next(iter(ev.values()))['head']}\n({INTERVAL})",
+                 fontsize=10)
     save_figure(fig, path)
 
 
-def cobot_curves_figure(root: Path, task: str, metrics: dict, path: Path) -> None:
-    """Accuracy over both training sessions (the evaluated head), as paper 2's Figs. 7 and 8."""
+def mean_curve(root: Path, task: str, backbone: str, train: dict):
+    """A pair's learning curve of its evaluated head (train: its train metrics): the mean accuracy over its
+    training seeds' curves at each session and episode."""
     import pandas as pd
 
+    curves = []
+    for seed in train["seeds"]:
+        curve = root / "reports" / "plots" / "train" / f"{task}-{backbone}" / f"seed{seed}" / f"{train['head']}.csv"
+        if not curve.exists():
+            raise DataError(f"{curve} is missing; rerun train@{task}-{backbone}")
+        curves.append(pd.read_csv(curve))
+    return pd.concat(curves).groupby(["session", "episode"], as_index=False)["accuracy"].mean()
+
+
+def cobot_curves_figure(root: Path, task: str, metrics: dict, path: Path) -> None:
+    """Accuracy over both training sessions (the evaluated head), as paper 2's Figs. 7 and 8: each backbone's
+    mean over its training seeds' curves."""
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), sharey=True)
     for b, t in metrics["train"].items():
-        curve = root / "reports" / "plots" / "train" / f"{task}-{b}" / f"{t['head']}.csv"
-        if not curve.exists():
-            raise DataError(f"{curve} is missing; rerun train@{task}-{b}")
-        table = pd.read_csv(curve)
+        table = mean_curve(root, task, b, t)
         for ax, session in zip(axes, (1, 2)):
             part = table[table["session"] == session]
             ax.plot(part["episode"], 100 * part["accuracy"].rolling(5, min_periods=1).mean(), label=b)
     for ax, title in zip(axes, ("session 1: from scratch", "session 2: reward shaping")):
         ax.set_title(title)
         ax.set_xlabel("episode")
+    seeds = sorted({len(t["seeds"]) for t in metrics["train"].values()})
     axes[0].set_ylabel("held-out accuracy, eq. 3 (%, mean of 5)")
+    fig.suptitle(f"{task}: each backbone's mean over its {' / '.join(map(str, seeds))} training seeds' curves",
+                 fontsize=10)
     axes[1].legend(fontsize=8)
     save_figure(fig, path)
 COBOT_TITLES = {
@@ -109,23 +126,27 @@ def cobot_section(task: str, metrics: dict, scenes: str, held: float, decimals: 
     demos, feats, train, ev = metrics["demos"], metrics["features"], metrics["train"], metrics["evaluate"]
     first = next(iter(ev.values()))
     primary = first["head"]
-    sets = first["by_object_set"]
+    sets, seeds = first["by_object_set"], len(first["by_seed"])
     lines = [f"## {task}: {COBOT_TITLES[task]}", ""]
     hold = "a second" if held == 1 else f"{held:g} s"
-    lines += [f"{sets['seen']['trials']} fresh scenes of seen objects and {sets['unseen']['trials']} of unseen "
-              f"objects per backbone ({scenes}); the policy sees only the RGB and depth "
-              f"images; every grasp is executed in physics and counts only when an object is lifted and still "
-              f"held {hold} later. Evaluated head: {COBOT_HEADS[primary]}. Brackets: 95 % Wilson interval.", ""]
+    lines += [f"Each backbone's heads trained with {seeds} training seeds, each seed's heads on "
+              f"{sets['seen']['trials'] // seeds} fresh scenes of seen objects and "
+              f"{sets['unseen']['trials'] // seeds} of unseen objects of its own (scene i of a seed the same for "
+              f"every backbone), {first['trials']} per backbone in all ({scenes}); the policy sees only the RGB "
+              f"and depth images; every grasp is executed in physics and counts only when an object is lifted "
+              f"and still held {hold} later. Evaluated head: {COBOT_HEADS[primary]}. Success is pooled over the seeds' "
+              f"scenes; brackets: {INTERVAL}; per seed: each training seed's success.", ""]
     ranked = ranked_by_success(ev)
-    lines += ["| backbone | weights | seen | unseen | total | paper 2, real robot: seen / unseen |",
-              "|---|---|---|---|---|---|"]
+    lines += [f"| backbone | weights | seen | unseen | total | per seed ({seeds_text(first)}) | paper 2, real robot: "
+              "seen / unseen |", "|---|---|---|---|---|---|---|"]
     rows = []
     for b in ranked:
         by = ev[b]["by_object_set"]
         ref = PAPER_COBOT.get(b)
         lines.append(f"| {b} | {feats[b]['weights']} | {cell(by['seen'], decimals)} | {cell(by['unseen'], decimals)} "
-                     f"| {cell(ev[b], decimals)} | "
-                     + (f"{percent(ref['seen'], 1)} / {percent(ref['unseen'], 1)} (ImageNet)" if ref else "not tested") + " |")
+                     f"| {cell(ev[b], decimals)} | {seed_cell(ev[b])} | "
+                     + (f"{percent(ref['seen'], 1)} / {percent(ref['unseen'], 1)} (ImageNet)" if ref else "not tested")
+                     + " |")
         rows += [{"backbone": b, "weights": feats[b]["weights"], "head": primary, "object_set": name,
                   "success_rate": by[name]["success_rate"], "trials": by[name]["trials"],
                   "ci_low": by[name]["ci95"][0], "ci_high": by[name]["ci95"][1]} for name in by]
@@ -141,7 +162,8 @@ def cobot_section(task: str, metrics: dict, scenes: str, held: float, decimals: 
         cells = []
         for h in heads:
             by = ev[b]["by_head"][h]["by_object_set"]
-            cells.append(f"{percent(by['seen']['success_rate'], decimals)} / {percent(by['unseen']['success_rate'], decimals)}")
+            cells.append(f"{percent(by['seen']['success_rate'], decimals)} / "
+                         f"{percent(by['unseen']['success_rate'], decimals)}")
         lines.append(f"| {b} | " + " | ".join(cells) + " |")
 
     lines += ["", "### Why grasps failed", "", "| backbone | " + " | ".join(COBOT_HEADS[h] for h in heads) + " |",
@@ -157,21 +179,26 @@ def cobot_section(task: str, metrics: dict, scenes: str, held: float, decimals: 
         by = ev[b]["by_object"]
         lines.append(f"| {b} | " + " | ".join(cell(by[o], decimals) if o in by else "" for o in objects) + " |")
 
-    variants = list(next(iter(train.values()))["by_head"])
+    trained = next(iter(train.values()))
+    variants = list(trained["by_head"])
     lines += ["", "### Training (cached features, eq. 3 from the stored object positions)", "",
               f"Session 1 from scratch, then session 2 with demonstration through reward shaping; "
-              f"{next(iter(train.values()))['episodes']} episodes per head in all (paper 2: 1000 and 250). Held-out "
+              f"{trained['episodes']} episodes per head in all (paper 2: 1000 and 250). Held-out "
               "hit rate: the greedy action on held-out demo scenes earns eq. 3's reward (no physics). Seconds per "
               "step: the head's on cached features, and the trunk's per RGB-D pair at the features stage's rate; "
-              "the paper's include its trunks.", "",
-              "| backbone | " + " | ".join(f"{h}: hit rate" for h in variants) + " | final loss | forward / backward s per step "
-              f"(head; trunk per RGB-D pair) | training s ({len(variants)} heads) | paper 2 Table 2: forward / backward s |",
+              f"the paper's include its trunks. Every number of ours is the mean over the {len(trained['seeds'])} "
+              "training seeds' trainings.", "",
+              "| backbone | " + " | ".join(f"{h}: hit rate" for h in variants)
+              + " | final loss | forward / backward s per step "
+              f"(head; trunk per RGB-D pair) | training s per seed ({len(variants)} heads) | paper 2 Table 2: "
+              "forward / backward s |",
               "|---|" + "---|" * (len(variants) + 4)]
     for b in ranked:
         t = train[b]
         trunk = 2.0 / feats[b]["images_per_second"]
         ref = PAPER_COBOT.get(b)
-        lines.append(f"| {b} | " + " | ".join(percent(t["by_head"][h]["train_success_rate"], decimals) for h in variants)
+        lines.append(f"| {b} | "
+                     + " | ".join(percent(t["by_head"][h]["train_success_rate"], decimals) for h in variants)
                      + f" | {t['final_loss']:.2e} | {t['forward_seconds']:.4f} / {t['backward_seconds']:.4f}; "
                      f"{trunk:.3f} | {t['seconds']:.0f} | "
                      + (f"{ref['forward_s']:.3f} / {ref['backward_s']:.3f}" if ref else "not tested") + " |")
@@ -187,29 +214,36 @@ def cobot_section(task: str, metrics: dict, scenes: str, held: float, decimals: 
 
 def variants_lines(root: Path, plain: dict, hard: dict, decimals: int) -> tuple[list[str], list[dict]]:
     """Each backbone in both cobot_grasp variants, on trials with the same objects: the change in success and
-    whether it is real (exact McNemar, Holm-corrected over the backbones)."""
+    whether it is real (the seed-aware paired test, Holm-corrected over the backbones)."""
     ranked = ranked_by_success(hard["evaluate"])
-    # Every backbone of both variants on the same scenes (checked), so each backbone's two runs pair up.
+    # Every backbone of both variants on the same scenes of the same training seeds (checked), so each
+    # backbone's two runs pair up.
+    variants = (("cobot_grasp", plain), ("cobot_grasp_hard", hard))
     outcomes = compare.outcomes(root, {f"{task}-{b}": (task, b, m["evaluate"][b]["head"])
-                                       for task, m in (("cobot_grasp", plain), ("cobot_grasp_hard", hard)) for b in ranked})
-    tests = [compare.mcnemar_exact(outcomes[f"cobot_grasp-{b}"], outcomes[f"cobot_grasp_hard-{b}"]) for b in ranked]
-    adjusted = compare.holm([t["p"] for t in tests])
+                                       for task, m in variants for b in ranked})
+    tests = [compare.paired(outcomes[f"cobot_grasp_hard-{b}"], outcomes[f"cobot_grasp-{b}"],
+                            f"cobot_grasp variants {b}") for b in ranked]
+    adjusted, per_trial = compare.holm([t["p"] for t in tests]), compare.holm([t["mcnemar_p"] for t in tests])
     lines = ["### Both variants: what the harder scenes cost each backbone", "",
-             "The same trial seeds in both variants, so the same objects in the same places: each backbone's two "
-             "runs are compared trial by trial (exact McNemar, Holm's correction over the backbones); **bold** where "
-             "the change is significant. Ranked by the harder variant.", "",
+             "The same trial seeds and training seeds in both variants, so the same objects in the same places for "
+             "heads trained with the same seed: each backbone's two runs are compared by the seed-aware paired "
+             "bootstrap (training seeds, then trials), with Holm's correction over the backbones; **bold** where "
+             "the change is significant. The per-trial McNemar columns of `plots/report/cobot_grasp_variants.csv` "
+             "ignore training variation. Ranked by the harder variant.", "",
              "| backbone | plain: seen / unseen | plain total | hard: seen / unseen | hard total | change, points "
              "(adjusted p) |", "|---|---|---|---|---|---|"]
     rows = []
-    for b, test, p_holm in zip(ranked, tests, adjusted):
+    for b, test, p_holm, mcnemar_holm in zip(ranked, tests, adjusted, per_trial):
         e, h = plain["evaluate"][b], hard["evaluate"][b]
-        change = 100 * (h["success_rate"] - e["success_rate"])
-        shift = f"{change:+.{decimals}f} (" + ("p < 0.001" if p_holm < 0.001 else f"p = {p_holm:.3f}") + ")"
+        shift = f"{100 * test['difference']:+.{decimals}f} ({p_text(p_holm)})"
         split = {k: f"{percent(m['by_object_set']['seen']['success_rate'], decimals)} / "
-                    f"{percent(m['by_object_set']['unseen']['success_rate'], decimals)}" for k, m in (("plain", e), ("hard", h))}
+                    f"{percent(m['by_object_set']['unseen']['success_rate'], decimals)}"
+                 for k, m in (("plain", e), ("hard", h))}
         lines.append(f"| {b} | {split['plain']} | {cell(e, decimals)} | {split['hard']} | {cell(h, decimals)} | "
                      + (f"**{shift}**" if p_holm < compare.ALPHA else shift) + " |")
         rows.append({"backbone": b, "plain_success_rate": e["success_rate"], "hard_success_rate": h["success_rate"],
-                     "plain_only": test["a_only"], "hard_only": test["b_only"], "p": test["p"], "p_holm": p_holm,
-                     "significant": p_holm < compare.ALPHA})
+                     "change": test["difference"], "ci_low": test["ci_low"], "ci_high": test["ci_high"],
+                     "p": test["p"], "p_holm": p_holm, "significant": p_holm < compare.ALPHA,
+                     "plain_only": test["b_only"], "hard_only": test["a_only"], "mcnemar_p": test["mcnemar_p"],
+                     "mcnemar_p_holm": mcnemar_holm})
     return lines + [""], rows

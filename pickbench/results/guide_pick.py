@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from pickbench.results.tables import cell, features_table, percent, plt, ranked_by_success, save_figure
+from pickbench.results.tables import (INTERVAL, cell, features_table, percent, plt, ranked_by_success, save_figure,
+                                      seed_cell, seeds_text)
 
 # Paper 1 (guide_pick), real robot: Table 2 (trials by initial distance), Table 1 (backbones), text.
 PAPER_GUIDE_PICK = {
@@ -23,7 +24,8 @@ HEAD_NAMES = {"projection": "projection (floor grid through the calibrated camer
 
 
 def success_figure(metrics: dict, path: Path) -> None:
-    """Success by initial distance per backbone, with Wilson 95 % bars, beside the paper's real robot."""
+    """Success by initial distance per backbone, with bars of the interval over training seeds and trials, beside
+    the paper's real robot."""
     groups = [(f"{b} ({metrics['features'][b]['weights']})", metrics["evaluate"][b]["by_distance"])
               for b in metrics["evaluate"]]
     distances = list(groups[0][1])
@@ -44,26 +46,30 @@ def success_figure(metrics: dict, path: Path) -> None:
     ax.set_ylim(0, 105)
     ax.set_xlabel("initial distance")
     ax.legend(fontsize=7, loc="lower left", ncol=2)
-    ax.set_title("guide_pick: closed-loop success by initial distance (95 % Wilson intervals)")
+    ax.set_title(f"guide_pick: closed-loop success by initial distance ({INTERVAL})", fontsize=10)
     save_figure(fig, path)
 
 
 def guide_pick_section(metrics: dict, decimals: int) -> tuple[list[str], list[dict]]:
     demos, feats, train, ev = metrics["demos"], metrics["features"], metrics["train"], metrics["evaluate"]
-    primary = next(iter(ev.values()))["pick_head"]
+    first = next(iter(ev.values()))
+    primary, seeds = first["pick_head"], len(first["by_seed"])
     lines = ["## guide_pick: visually guided picking with an omnidirectional mobile manipulator", ""]
-    lines += [f"Closed loop, {next(iter(ev.values()))['trials']} trials per backbone with fresh seeds; the policy sees "
-              f"only the stereo pair; success only when physics says the object was lifted and held. Picking head: "
-              f"{HEAD_NAMES[primary]}. Brackets: 95 % Wilson interval.", ""]
+    lines += [f"Closed loop: each backbone's heads trained with {seeds} training seeds, each seed's heads on "
+              f"{first['by_seed'][0]['trials']} fresh trials of its own (trial i of a seed the same scene for every "
+              f"backbone), {first['trials']} trials per backbone in all; the policy sees only the stereo pair; "
+              f"success only when physics says the object was lifted and held. Picking head: "
+              f"{HEAD_NAMES[primary]}. Success is pooled over the seeds' trials; brackets: {INTERVAL}; per seed: "
+              f"each training seed's success.", ""]
     ranked = ranked_by_success(ev)
     distances = list(ev[ranked[0]]["by_distance"])
-    lines += ["| backbone | weights | " + " | ".join(f"{d} m" for d in distances) + " | total |",
-              "|---|---|" + "---|" * (len(distances) + 1)]
+    lines += ["| backbone | weights | " + " | ".join(f"{d} m" for d in distances)
+              + f" | total | per seed ({seeds_text(first)}) |", "|---|---|" + "---|" * (len(distances) + 2)]
     rows = []
     for b in ranked:
         by = ev[b]["by_distance"]
         lines.append(f"| {b} | {feats[b]['weights']} | " + " | ".join(cell(by[d], decimals) for d in by)
-                     + f" | {cell(ev[b], decimals)} |")
+                     + f" | {cell(ev[b], decimals)} | {seed_cell(ev[b])} |")
         rows += [{"backbone": b, "weights": feats[b]["weights"], "distance": d, **{k: by[d][k] for k in
                   ("success_rate", "trials")}, "ci_low": by[d]["ci95"][0], "ci_high": by[d]["ci95"][1]} for d in by]
     p = PAPER_GUIDE_PICK
@@ -71,7 +77,7 @@ def guide_pick_section(metrics: dict, decimals: int) -> tuple[list[str], list[di
                              f"{percent(p['by_distance'][d][0] / p['by_distance'][d][1], decimals)}"
                              if d in p["by_distance"] else "" for d in distances)
     lines.append(f"| *paper 1, real robot* | ImageNet VGG19 | {paper_cells} | "
-                 f"{p['total'][0]}/{p['total'][1]} = {percent(p['total'][0] / p['total'][1], decimals)} |")
+                 f"{p['total'][0]}/{p['total'][1]} = {percent(p['total'][0] / p['total'][1], decimals)} | |")
     lines += ["", "![success by distance](figures/guide_pick_success_by_distance.png)", ""]
 
     lines += ["### Both picking heads on the same trials", "",
@@ -100,6 +106,8 @@ def guide_pick_section(metrics: dict, decimals: int) -> tuple[list[str], list[di
             lines.append(f"| {b} | " + " | ".join(cell(by[o], decimals) if o in by else "" for o in objects) + " |")
 
     lines += ["", "### Offline: held-out episodes", "",
+              f"Each number is the mean over the {len(train[ranked[0]]['seeds'])} training seeds' heads, each on "
+              "the held-out episodes.", "",
               "| backbone | guiding accuracy | joint error, paper head (deg) | joint error, projection head (deg) | "
               "grasp position error paper / projection (cm, median) | pick MSE (eq. 1) | s / epoch | "
               "paper 1 Table 1: MSE, s / epoch |", "|---|---|---|---|---|---|---|---|"]
@@ -110,30 +118,34 @@ def guide_pick_section(metrics: dict, decimals: int) -> tuple[list[str], list[di
         lines.append(f"| {b} | {percent(t['guide_accuracy'], decimals)} | {ph['paper']['joint_mae_deg']:.2f} | "
                      f"{ph['projection']['joint_mae_deg']:.2f} | {ph['paper']['position_error_cm_median']:.1f} / "
                      f"{ph['projection']['position_error_cm_median']:.1f} | {t['pick_mse']:.2e} | "
-                     f"{t['epoch_seconds']:.2f} | " + (f"{ref['test_mse']:.1e}, {ref['epoch_s']}" if ref else "not tested")
-                     + " |")
-    lines.append(f"| *paper 1, real robot* | {percent(p['guide_accuracy'], decimals)} | {p['pick_error_deg']} | | | | | |")
+                     f"{t['epoch_seconds']:.2f} | "
+                     + (f"{ref['test_mse']:.1e}, {ref['epoch_s']}" if ref else "not tested") + " |")
+    lines.append(f"| *paper 1, real robot* | {percent(p['guide_accuracy'], decimals)} | {p['pick_error_deg']} "
+                 "| | | | | |")
 
     lines += ["", "### Data and features", "",
               f"Demonstrations: {demos['episodes']} expert episodes, {demos['samples']} stereo samples "
-              f"({demos['pick_samples']} stop poses); the scripted expert picked {percent(demos['expert_success_rate'], decimals)}.",
+              f"({demos['pick_samples']} stop poses); the scripted expert picked "
+              f"{percent(demos['expert_success_rate'], decimals)}.",
               ""] + features_table(feats, ranked, "stereo")
     return lines, rows
 
 
 def confusion_figure(train: dict, backbone: str, path: Path) -> None:
-    """The guiding head's confusion matrix on held-out episodes (rows: expert, columns: predicted)."""
+    """The guiding head's confusion matrix on held-out episodes (rows: expert, columns: predicted), the mean of
+    the training seeds' counts; shaded by each row's share."""
     confusion = train["guide_confusion"]
     labels, matrix = confusion["labels"], confusion["matrix"]
     fig, ax = plt.subplots(figsize=(5.5, 4.8))
     ax.imshow([[v / max(1, sum(row)) for v in row] for row in matrix], cmap="Blues", vmin=0, vmax=1)
     for i, row in enumerate(matrix):
         for j, v in enumerate(row):
-            ax.text(j, i, str(v), ha="center", va="center", fontsize=8,
+            ax.text(j, i, f"{v:.0f}" if v == round(v) else f"{v:.1f}", ha="center", va="center", fontsize=8,
                     color="white" if v > 0.6 * max(1, sum(row)) else "black")
     ax.set_xticks(range(len(labels)), labels, rotation=45, ha="right", fontsize=8)
     ax.set_yticks(range(len(labels)), labels, fontsize=8)
     ax.set_xlabel("predicted")
     ax.set_ylabel("expert")
-    ax.set_title(f"guide_pick guiding, held-out episodes: {backbone}")
+    ax.set_title(f"guide_pick guiding, held-out episodes: {backbone}\n(mean counts over {len(train['seeds'])} "
+                 f"training seeds)", fontsize=10)
     save_figure(fig, path)

@@ -2,7 +2,9 @@
 
 Every number of ours in the report is read from reports/metrics/ and the per-trial rows in reports/plots/ (the
 observation strips from data/strips/); the papers' numbers are constants of each task's section (guide_pick.py,
-cobot_grasp.py beside this file), labelled as the papers' real-robot results.
+cobot_grasp.py beside this file), labelled as the papers' real-robot results. Each pair is trained with several
+training seeds: success is pooled over every seed's trials, its intervals and the tests of which gaps are real
+hold the variation between training runs (compare.py), and each seed's own success is shown beside.
 """
 from __future__ import annotations
 
@@ -12,26 +14,35 @@ import matplotlib.ticker
 import numpy as np
 
 from pickbench.core import store, strips
+from pickbench.core.errors import DataError
 from pickbench.core.schema import BACKBONES, CONTROLS
 from pickbench.results import compare
 from pickbench.results.cobot_grasp import (PAPER_COBOT, PAPER_COBOT_RANKING, cobot_curves_figure, cobot_scenes,
                                            cobot_section, cobot_sets_figure, variants_lines)
 from pickbench.results.guide_pick import (PAPER_GUIDE_PICK, PAPER_GUIDE_PICK_RANKING, confusion_figure,
                                           guide_pick_section, success_figure)
-from pickbench.results.tables import (cell, load_metrics, order_text, percent, plt, ranked_by_success, same_or_each,
-                                      save_figure, shared_ranks)
+from pickbench.results.tables import (INTERVAL, cell, load_metrics, order_text, p_text, percent, plt,
+                                      ranked_by_success, same_or_each, save_figure, shared_ranks)
+from pickbench.tasks import FAMILY
 
 
 def significance_lines(task: str, ranked: list[str], pairs: list[dict], decimals: int) -> list[str]:
-    """The paired test of every two backbones as a matrix in rank order: row minus column, Holm-adjusted p."""
+    """The seed-aware paired test of every two backbones as a matrix in rank order: row minus column, Holm-adjusted
+    p; and a sentence on what the per-trial McNemar test in the CSV leaves out."""
     by = {(r["a"], r["b"]): r for r in pairs}
+    seeds, trials = pairs[0]["seeds"], pairs[0]["trials"]
     lines = [f"### Which gaps are real ({task})", "",
-             "Every backbone ran the same trials (the same seeds), so "
-             "each pair is compared trial by trial: the exact McNemar test on the trials where exactly one of the two "
-             f"succeeded, with Holm's correction over the {len(pairs)} pairs (family-wise error {compare.ALPHA}). "
-             "Cell: row's success minus column's, in points, and the adjusted p; **bold** where the gap is "
-             "significant.", "",
-             "| | " + " | ".join(ranked[1:]) + " |", "|---|" + "---|" * (len(ranked) - 1)]
+             "Every backbone ran the same trials (trial i of training seed s is the same scene for every backbone), "
+             "so each pair is compared trial by trial within each seed, by a two-level paired bootstrap: the "
+             "training seeds are resampled, then each chosen seed's trials, the same draws for both backbones, so "
+             "that the test's null holds how much success changes from one training run to the next as well as "
+             f"from trial to trial. Holm's correction over the {len(pairs)} pairs (family-wise error "
+             f"{compare.ALPHA}). {seeds} training seeds, {trials} trials in all: with so few seeds the bootstrap "
+             "is approximate and only gaps that hold across the seeds pass. Cell: row's pooled success minus "
+             "column's, in points, and the adjusted p; **bold** where the gap is significant. The exact McNemar "
+             f"test in `plots/report/{task}_pairwise.csv` (mcnemar_p, mcnemar_p_holm) is per trial only: it "
+             "ignores training variation, so it may call a gap real that another training run would not repeat.",
+             "", "| | " + " | ".join(ranked[1:]) + " |", "|---|" + "---|" * (len(ranked) - 1)]
     for i, a in enumerate(ranked[:-1]):
         cells = []
         for j, b in enumerate(ranked[1:], start=1):
@@ -40,21 +51,41 @@ def significance_lines(task: str, ranked: list[str], pairs: list[dict], decimals
                 continue
             r = by.get((a, b)) or by[(b, a)]
             diff = 100 * (r["rate_a"] - r["rate_b"]) * (1 if r["a"] == a else -1)
-            gap = f"{diff:+.{decimals}f}, " + ("p < 0.001" if r["p_holm"] < 0.001 else f"p = {r['p_holm']:.3f}")
+            gap = f"{diff:+.{decimals}f}, {p_text(r['p_holm'])}"
             cells.append(f"**{gap}**" if r["significant"] else gap)
         lines.append(f"| {a} | " + " | ".join(cells) + " |")
     significant = [r for r in pairs if r["significant"]]
     if significant:
         named = [f"{r['a']} {'>' if r['rate_a'] > r['rate_b'] else '<'} {r['b']}" for r in significant]
         lines += ["", f"Significant: {', '.join(named)}. Every other gap of the {len(pairs)} is within what "
-                  "these trials can tell apart."]
+                  "these training seeds and trials can tell apart."]
     else:
-        lines += ["", f"None of the {len(pairs)} gaps is significant: these trials do not tell the backbones apart."]
+        lines += ["", f"None of the {len(pairs)} gaps is significant: these {seeds} training seeds and their "
+                  "trials do not tell the backbones apart."]
     return lines + [""]
 
 
+def best_lines(task: str, ranked: list[str], pairs: list[dict], rates: dict, decimals: int) -> list[str]:
+    """The best backbone by pooled success, and whether the seed-aware test separates it from the second."""
+    top = [b for b in ranked if rates[b] == rates[ranked[0]]]
+    if len(top) > 1:
+        return [f"**Best backbone ({task}).** {', '.join(top[:-1])} and {top[-1]} tie for the highest pooled success "
+                f"({percent(rates[top[0]], decimals)}): these trials name no single best backbone.", ""]
+    best, second = ranked[0], ranked[1]
+    r = next(r for r in pairs if {r["a"], r["b"]} == {best, second})
+    text = (f"**Best backbone ({task}).** {best}, at {percent(rates[best], decimals)} pooled success; the second, "
+            f"{second}, reached {percent(rates[second], decimals)}. ")
+    if r["significant"]:
+        text += f"The gap holds across the training seeds (seed-aware test, adjusted {p_text(r['p_holm'])})."
+    else:
+        text += (f"The seed-aware test does not separate them (adjusted {p_text(r['p_holm'])}): with "
+                 f"{r['seeds']} training seeds, {best} leads here but is not shown to be better than {second}.")
+    return [text, ""]
+
+
 def control_lines(task: str, ranked: list[str], pairs: list[dict], rates: dict, decimals: int) -> list[str]:
-    """What a CNN adds over the control that has none: which backbones beat the pixels control significantly."""
+    """What a CNN adds over the control that has none: which backbones beat the pixels control significantly
+    (the seed-aware test)."""
     lines = []
     for control in (c for c in CONTROLS if c in ranked):
         above, below = [], []
@@ -65,19 +96,20 @@ def control_lines(task: str, ranked: list[str], pairs: list[dict], rates: dict, 
         same = [b for b in ranked if b != control and b not in above + below]
         text = (f"**What a CNN adds ({task}).** The {control} control, the same heads on the downsampled images "
                 f"with no CNN, reached {percent(rates[control], decimals)} (rank {shared_ranks(rates)[control]} of "
-                f"{len(ranked)}). ")
-        text += (f"Significantly above it: {', '.join(above)}. " if above else "No backbone is significantly above it. ")
+                f"{len(ranked)}). By the seed-aware test: ")
+        text += f"significantly above it: {', '.join(above)}. " if above else "no backbone is significantly above it. "
         if below:
             text += f"Significantly below it: {', '.join(below)}. "
         if same:
-            text += f"Not distinguishable from it on these trials: {', '.join(same)}."
+            text += f"Not distinguishable from it across these training seeds: {', '.join(same)}."
         lines += [text.strip(), ""]
     return lines
 
 
-def ranking_lines(ranked: list[str], rates: dict[str, float], paper_ranking: list[str], paper: str,
-                  random_weights: bool) -> list[str]:
-    """Our ranking beside the paper's, in a plain sentence on what differs ('=' where success ties)."""
+def ranking_lines(ranked: list[str], rates: dict[str, float], pairs: list[dict], paper_ranking: list[str],
+                  paper: str, random_weights: bool) -> list[str]:
+    """Our ranking beside the paper's, in a plain sentence on what differs ('=' where success ties), and which of
+    the paper's pairs the seed-aware test separates here."""
     ours = [b for b in ranked if b in paper_ranking]
     text = (f"Ranking here (the {', '.join(CONTROLS)} control included): {order_text(ranked, rates)}. Of the "
             f"backbones the paper compared, ours rank {order_text(ours, rates)}; {paper} ranked them "
@@ -93,6 +125,19 @@ def ranking_lines(ranked: list[str], rates: dict[str, float], paper_ranking: lis
         text += (f"the order differs. The paper's best, {paper_ranking[0]}, is rank "
                  f"{shared_ranks(rates)[paper_ranking[0]]} of {len(ranked)} here; our best of its set is "
                  f"{' and '.join(best)}{' (tied)' if len(best) > 1 else ''}.")
+    significant = {frozenset((r["a"], r["b"])) for r in pairs if r["significant"]}
+    separated = [(a, b) if rates[a] > rates[b] else (b, a) for i, a in enumerate(paper_ranking)
+                 for b in paper_ranking[i + 1:] if frozenset((a, b)) in significant]  # (better, worse) here
+    text += (f" The seed-aware test separates {len(separated)} of the "
+             f"{len(paper_ranking) * (len(paper_ranking) - 1) // 2} pairs of the paper's backbones here"
+             + "".join(f"{': ' if k == 0 else ', '}{a} > {b}" for k, (a, b) in enumerate(separated)))
+    if reversed_pairs:
+        against = sum((b, a) in separated for a, b in reversed_pairs)
+        text += (f"; of the {len(reversed_pairs)} ordered against the paper's order, "
+                 + (f"{against} {'holds' if against == 1 else 'hold'} across the training seeds." if against else
+                    "none holds across the training seeds, so these runs do not contradict the paper's order."))
+    else:
+        text += "."
     if random_weights:
         text += (" Some of these trunks had random weights (no ImageNet file in TORCH_HOME, or `weights: random`: "
                  "see the weights column), so for them the ranking says how well each architecture's random "
@@ -115,14 +160,49 @@ def cost_figure(tasks: dict[str, dict], path: Path) -> None:
         ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_xlabel("feature extraction, images / s (log scale)")
         ax.set_title(task)
-    axes[0].set_ylabel("success (%, 95 % Wilson interval)")
+    axes[0].set_ylabel(f"success (%)\nbars: {INTERVAL}", fontsize=9)
     fig.suptitle("Success against feature cost: each features stage's rate where it ran (precision as in the tables)")
     save_figure(fig, path)
 
 
-def strips_figure(task: str, backbone: str, observed: dict, path: Path) -> None:
-    """What the policy saw in a successful and a failed trial: both images of each kept frame side by side
-    (left | right, or RGB | depth), the action taken under each, the chosen grasp marked on cobot_grasp's RGB."""
+def seeds_figure(tasks: dict[str, dict], path: Path) -> list[dict]:
+    """Each training seed's success (small points) and the pooled rate with its interval, one panel per task,
+    backbones in the task's rank order; returns the plotted rows (one per task, backbone and seed)."""
+    fig, axes = plt.subplots(1, len(tasks), figsize=(5 * len(tasks), 4.2), sharey=True)
+    rows = []
+    for ax, (task, metrics) in zip(axes, tasks.items()):
+        ev = metrics["evaluate"]
+        ranked = ranked_by_success(ev)
+        ranks = shared_ranks({b: ev[b]["success_rate"] for b in ranked})
+        seeds = [s["seed"] for s in ev[ranked[0]]["by_seed"]]
+        for x, b in enumerate(ranked):
+            e = ev[b]
+            low, high = e["ci95"]
+            ax.bar([x], [100 * e["success_rate"]], 0.7, yerr=[[100 * (e["success_rate"] - low)],
+                   [100 * (high - e["success_rate"])]], capsize=3, color="lightgrey", edgecolor="grey",
+                   label="pooled" if x == 0 else None)
+            for k, s in enumerate(e["by_seed"]):
+                ax.scatter([x + 0.15 * (k - (len(seeds) - 1) / 2)], [100 * s["success_rate"]], s=16,
+                           color=f"C{k}", label=f"training seed {s['seed']}" if x == 0 else None, zorder=3)
+                rows.append({"task": task, "backbone": b, "rank": ranks[b], "seed": s["seed"],
+                             "success_rate": s["success_rate"], "trials": s["trials"],
+                             "pooled_success_rate": e["success_rate"], "pooled_ci_low": low, "pooled_ci_high": high})
+        ax.set_xticks(range(len(ranked)), ranked, rotation=45, ha="right", fontsize=8)
+        ax.set_ylim(-3, 118)  # room above 100 % for the legend
+        ax.set_yticks(range(0, 101, 20))
+        ax.set_title(task)
+    axes[0].set_ylabel("success (%)")
+    axes[0].legend(loc="upper center", ncol=len(seeds) + 1, fontsize=7)
+    fig.suptitle("Success of each training seed's heads (points) beside the pooled rate (bars, "
+                 f"{INTERVAL}), backbones in each task's rank order", fontsize=10)
+    save_figure(fig, path)
+    return rows
+
+
+def strips_figure(task: str, backbone: str, observed: dict, labels: dict[str, str], path: Path) -> None:
+    """What the policy saw in a successful and a failed trial (labels: each kind's training seed and trial):
+    both images of each kept frame side by side (left | right, or RGB | depth), the action taken under each, the
+    chosen grasp marked on cobot_grasp's RGB."""
     columns = max(len(strip.frames) for strip, _ in observed.values())
     fig, axes = plt.subplots(len(observed), columns, figsize=(max(2.6 * columns + 1, 7.0), 2.2 * len(observed)),
                              squeeze=False)
@@ -137,10 +217,10 @@ def strips_figure(task: str, backbone: str, observed: dict, path: Path) -> None:
             label = f"step {steps[k]}: {strip.actions[k]}" if len(strip.frames) > 1 or task == "guide_pick" \
                 else strip.actions[k]
             ax.set_title(label, fontsize=7)
-        row[0].text(-0.05, 0.5, f"{kind}\ntrial {strip.trial}\n{strip.outcome}", transform=row[0].transAxes,
+        row[0].text(-0.05, 0.5, f"{kind}\n{labels[kind]}\n{strip.outcome}", transform=row[0].transAxes,
                     ha="right", va="center", fontsize=8)
-    fig.suptitle(f"{task}, {backbone}: what the policy saw ({'left | right' if task == 'guide_pick' else 'RGB | depth'})"
-                 ", and what it did", fontsize=9)
+    images = "left | right" if task == "guide_pick" else "RGB | depth"
+    fig.suptitle(f"{task}, {backbone}: what the policy saw ({images}), and what it did", fontsize=9)
     save_figure(fig, path)
 
 
@@ -153,14 +233,15 @@ def comparison_section(tasks: dict[str, dict], decimals: int) -> tuple[list[str]
         ranks[task] = shared_ranks({b: ev[b]["success_rate"] for b in ev})
     mean_rank = {b: sum(r[b] for r in ranks.values()) / len(ranks) for b in ranks["guide_pick"]}
     order = sorted(mean_rank, key=lambda b: (mean_rank[b], ranks["guide_pick"][b]))
+    seeds = len(next(iter(tasks["guide_pick"]["evaluate"].values()))["by_seed"])
     lines = ["## Backbone comparison across the tasks", "",
-             "The same frozen trunks, seeds, data and training budget on every task; each task's own evaluated "
-             "head. cobot_grasp_hard is cobot_grasp in harder scenes (its section below says how). Rank 1 is the "
-             "best success within the task; ties share a rank. Images / s: each features stage's own rate, its "
-             "images over the time of their trunk passes (the compilation and the statistics pass before them "
-             "left out), "
-             "on whichever machine ran it (`make bench` times this machine's trunks). Paper columns: the "
-             "backbones each paper compared (real robot, ImageNet weights).", "",
+             f"The same frozen trunks, data, training budget and {seeds} training seeds on every task; each task's "
+             "own evaluated head, its success pooled over every seed's trials. cobot_grasp_hard is cobot_grasp "
+             "in harder scenes (its section below says how). Rank 1 is the best success within the task; ties "
+             "share a rank. Images / s: each features stage's own rate, its images over the time of their trunk "
+             "passes (the compilation and the statistics pass before them left out), on whichever machine ran it "
+             "(`make bench` times this machine's trunks). Paper columns: the backbones each paper compared (real "
+             "robot, ImageNet weights).", "",
              "| backbone | weights | precision | "
              + " | ".join(f"{t} {'seen / unseen | ' if t != 'guide_pick' else ''}success | rank" for t in tasks)
              + " | mean rank | images / s (" + " / ".join(tasks) + ") | in paper |",
@@ -183,9 +264,14 @@ def comparison_section(tasks: dict[str, dict], decimals: int) -> tuple[list[str]
                     f"{t}_images_per_second": feats[t]["images_per_second"]}
         lines.append(f"| {b} | {weights} | {precision} | " + " | ".join(cells)
                      + f" | {mean_rank[b]:.1f} | " + " / ".join(f"{f['images_per_second']:.0f}" for f in feats.values())
-                     + f" | {', '.join('paper ' + p for p in papers) or ('control, no CNN' if b in CONTROLS else 'no')} |")
+                     + f" | {', '.join('paper ' + p for p in papers) or ('control, no CNN' if b in CONTROLS else 'no')}"
+                     + " |")
         rows.append(row | {"mean_rank": mean_rank[b]})
-    lines += ["", "![success against feature cost](figures/comparison_success_vs_cost.png)", ""]
+    lines += ["", "![success against feature cost](figures/comparison_success_vs_cost.png)", "",
+              "How much each backbone's success changes with the training seed: each seed's heads on their own "
+              f"trials (points) beside the pooled rate and its {INTERVAL} (bars). Where one backbone's seeds "
+              "spread wider than the gaps between backbones, the ranking cannot be read from one training run.", "",
+              "![success by training seed](figures/seeds_by_backbone.png)", ""]
     return lines, rows
 
 
@@ -194,32 +280,42 @@ def strips_lines(root: Path, task: str, backbone: str, figures: Path) -> list[st
     observed = strips.load(root / "data" / "strips" / task / f"{backbone}.npz")
     if not observed:
         return []
+    # A strip's trial is its row in the evaluation's order: by training seed, then trial (the table's order).
+    table, column = compare.trials(root, task, backbone), compare.TRIALS[FAMILY[task]]["trial"]
+    if any(strip.trial >= len(table) for strip, _ in observed.values()):
+        raise DataError(f"data/strips/{task}/{backbone}.npz names a trial beyond the {len(table)} of its per-trial "
+                        f"table; rerun evaluate@{task}-{backbone}")
+    labels = {kind: f"seed {table['seed'][strip.trial]}, {column} {table[column][strip.trial]}"
+              for kind, (strip, _) in observed.items()}
     name = f"{task}_observations"
-    strips_figure(task, backbone, observed, figures / f"{name}.png")
+    strips_figure(task, backbone, observed, labels, figures / f"{name}.png")
     which = "longest" if task == "guide_pick" else "first"
-    shown = " and ".join(f"the {which} {'successful' if kind == 'success' else 'failed'} trial (trial {strip.trial}: "
-                         f"{strip.outcome})" for kind, (strip, _) in observed.items())
+    shown = " and ".join(f"the {which} {'successful' if kind == 'success' else 'failed'} trial (training "
+                         f"{labels[kind]}: {strip.outcome})" for kind, (strip, _) in observed.items())
     return [f"What the best backbone's policy ({backbone}, evaluated head) saw and did, in {shown}:", "",
             f"![observations](figures/{name}.png)", ""]
 
 
 def task_comparison(root: Path, task: str, evaluate: dict, head_key: str, paper_ranking: list[str], paper: str,
                     random_weights: bool, settings, plots: Path) -> tuple[list[str], list[str]]:
-    """A task's backbones ranked, every two compared on the same trials (written to <task>_pairwise.csv), and
-    the lines on which gaps are real, what a CNN adds and the ranking beside the paper's; (lines, ranked)."""
+    """A task's backbones ranked, every two compared on the same trials of the same training seeds (written to
+    <task>_pairwise.csv), and the lines on which gaps are real, the best backbone, what a CNN adds and the ranking
+    beside the paper's; (lines, ranked)."""
     ranked = ranked_by_success(evaluate)
-    pairs = compare.pairwise(compare.outcomes(root, {b: (task, b, evaluate[b][head_key]) for b in ranked}))
+    pairs = compare.pairwise(compare.outcomes(root, {b: (task, b, evaluate[b][head_key]) for b in ranked}), task)
     store.write_csv(plots / f"{task}_pairwise.csv", pairs)
     lines = significance_lines(task, ranked, pairs, settings.decimals)
     rates = {b: evaluate[b]["success_rate"] for b in ranked}
+    lines += best_lines(task, ranked, pairs, rates, settings.decimals)
     lines += control_lines(task, ranked, pairs, rates, settings.decimals)
-    return lines + ranking_lines(ranked, rates, paper_ranking, paper, random_weights), ranked
+    return lines + ranking_lines(ranked, rates, pairs, paper_ranking, paper, random_weights), ranked
 
 
 def summary(tasks: dict[str, dict]) -> dict:
     """The headline results, reports/metrics/summary.json (the one file dvc.yaml declares as metrics, so that
-    `dvc metrics diff` and `dvc exp show` show results, not timings): per task and backbone the success rate, its
-    95 % interval and the rate at each initial distance (guide_pick) or on each object set (cobot_grasp)."""
+    `dvc metrics diff` and `dvc exp show` show results, not timings): per task and backbone the pooled success
+    rate, its 95 % interval over training seeds and trials and the rate at each initial distance (guide_pick) or on
+    each object set (cobot_grasp)."""
     out = {}
     for task, metrics in tasks.items():
         out[task] = {}
@@ -245,6 +341,7 @@ def write(root: Path, settings, profile: str, look, physics) -> None:
     overview, rows = comparison_section(tasks, settings.decimals)
     cost_figure(tasks, figures / "comparison_success_vs_cost.png")
     store.write_csv(plots / "comparison.csv", rows)
+    store.write_csv(plots / "seeds_by_backbone.csv", seeds_figure(tasks, figures / "seeds_by_backbone.png"))
 
     guide_lines, rows = guide_pick_section(guide, settings.decimals)
     success_figure(guide, figures / "guide_pick_success_by_distance.png")
@@ -252,7 +349,8 @@ def write(root: Path, settings, profile: str, look, physics) -> None:
     lines, ranked = task_comparison(root, "guide_pick", guide["evaluate"], "pick_head", PAPER_GUIDE_PICK_RANKING,
                                     "paper 1's Table 1 (test MSE of the picking head)", random_weights, settings, plots)
     confusion_figure(guide["train"][ranked[0]], ranked[0], figures / "guide_pick_confusion.png")
-    guide_lines += lines + ["Guiding confusion of the best backbone on held-out episodes:", "",
+    guide_lines += lines + ["Guiding confusion of the best backbone on held-out episodes (the mean of its training "
+                            "seeds' counts):", "",
                             "![guiding confusion](figures/guide_pick_confusion.png)", ""]
     guide_lines += strips_lines(root, "guide_pick", ranked[0], figures)
 

@@ -1,5 +1,5 @@
-"""The report's shared pieces: percentages and table cells, rankings, the metrics a task's section reads, and
-figures saved atomically (matplotlib without a display)."""
+"""The report's shared pieces: percentages and table cells (pooled and per training seed), rankings, the metrics a
+task's section reads, and figures saved atomically (matplotlib without a display)."""
 from __future__ import annotations
 
 import io
@@ -11,6 +11,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from pickbench.core import store  # noqa: E402
+
+# What every interval of a success rate in the report is (pickbench.core.stats.seed_interval).
+INTERVAL = "95 % interval over training seeds and trials"
 
 
 def percent(value: float, decimals: int) -> str:
@@ -25,6 +28,20 @@ def cell(entry: dict, decimals: int) -> str:
     wins = round(entry["success_rate"] * entry["trials"])
     low, high = entry["ci95"]
     return f"{wins}/{entry['trials']} = {percent(entry['success_rate'], decimals)} [{100 * low:.0f}-{100 * high:.0f}]"
+
+
+def p_text(p: float) -> str:
+    return "p < 0.001" if p < 0.001 else f"p = {p:.3f}"
+
+
+def seed_cell(entry: dict) -> str:
+    """Each training seed's success, in seed order: '67 / 100 %'."""
+    return " / ".join(f"{100 * s['success_rate']:.0f}" for s in entry["by_seed"]) + " %"
+
+
+def seeds_text(entry: dict) -> str:
+    """The training seeds of an evaluation, as the per-seed columns list them: '0 / 1'."""
+    return " / ".join(str(s["seed"]) for s in entry["by_seed"])
 
 
 def load_metrics(root: Path, task: str, backbones) -> dict:
@@ -60,7 +77,8 @@ def save_figure(fig, path: Path) -> None:
 
 def features_table(feats: dict, ranked: list[str], maps: str) -> list[str]:
     """The features stage's weights, layer, map shape (of `maps`: what the two slots hold), precision and rate."""
-    lines = [f"| backbone | weights | layer | feature map ({maps}) | precision | images / s |", "|---|---|---|---|---|---|"]
+    lines = [f"| backbone | weights | layer | feature map ({maps}) | precision | images / s |",
+             "|---|---|---|---|---|---|"]
     for b in ranked:
         f = feats[b]
         lines.append(f"| {b} | {f['weights']} | {f['layer']} | {' x '.join(map(str, f['feature_shape']))} | "

@@ -67,15 +67,15 @@ def guide_pick_evaluate_pool(world, params, repeats: int) -> tuple[dict, dict] |
     from pickbench.tasks.guide_pick.policy import PICK_HEADS
     from pickbench.vision.features import load_stats
 
-    model = Path("data/models/guide_pick") / f"{POOL_BACKBONE}.pt"
-    if not model.exists():
+    model = Path(MODELS) / "guide_pick" / POOL_BACKBONE
+    if not model.is_dir():
         return None
-    checkpoint = store.load_torch(model)
+    seed, checkpoint = next(iter(store.load_seed_checkpoints(model).items()))  # the first training seed's heads
     f = params.features
     stats = load_stats(Path("data/features/guide_pick") / POOL_BACKBONE, REGISTRY[POOL_BACKBONE].channels[f.layer],
                        checkpoint["stats_sha256"])
-    spec = rollout.PolicySpec(POOL_BACKBONE, "auto", f, params.seed, stats, checkpoint)
-    jobs = list(enumerate([1.0] * POOL_TRIALS))
+    spec = rollout.PolicySpec(POOL_BACKBONE, "auto", f, params.seed, stats, {seed: checkpoint})
+    jobs = [(seed, i, 1.0) for i in range(POOL_TRIALS)]
     args = (world, spec, params.seed, 10.0, PICK_HEADS)
     spec.prepare(world.camera.size)  # as the evaluate stage does: the workers load its library
     # Both pools at once (the idle one waits on its queue), so that their rounds interleave.
@@ -124,13 +124,13 @@ def precision_agreement(name: str, params, pairs: int = PRECISION_PAIRS, root: P
     from pickbench.tasks.guide_pick.policy import GuidePickPolicy
     from pickbench.vision.features import PairEncoder, load_stats
 
-    models = {task: root / MODELS / task / f"{name}.pt" for task in ("guide_pick", "cobot_grasp")}
-    if not all(path.exists() for path in models.values()):
+    models = {task: root / MODELS / task / name for task in ("guide_pick", "cobot_grasp")}
+    if not all(path.is_dir() for path in models.values()):
         return None
     f = params.features
     out = {"pairs": pairs}
     for task, path in models.items():
-        checkpoint = store.load_torch(path)
+        checkpoint = next(iter(store.load_seed_checkpoints(path).values()))  # the first training seed's heads
         stats = load_stats(root / "data" / "features" / task / name, REGISTRY[name].channels[f.layer],
                            checkpoint["stats_sha256"])
         demos = root / "data" / "demos" / task

@@ -48,19 +48,19 @@ def scene_arrays(state: dict, object_set: tuple[str, ...], rgb: np.ndarray, dept
 
 
 def _reset(job, visuals: bool = True) -> tuple[dict, tuple[str, ...]]:
-    seed, stage, index, object_set = job
-    return _scene.reset(seeding.rng(seed, stage, TASK, index), object_set, visuals), object_set
+    seed, stage, index, object_set, *run = job  # run: the training seed whose head the scene is for, if any
+    return _scene.reset(seeding.rng(seed, stage, TASK, index, *run), object_set, visuals), object_set
 
 
 def render_job(job) -> dict:
-    """(seed, stage, index, object_set) -> the scene's arrays."""
+    """(seed, stage, index, object_set[, training seed]) -> the scene's arrays."""
     state, object_set = _reset(job)
     return scene_arrays(state, object_set, *_scene.observe())
 
 
 def grasp_job(job) -> tuple[np.ndarray, list[GraspOutcome]]:
-    """((seed, stage, index, object_set), actions) -> the scene's object centres and the outcome of each
-    action (x, y, yaw), each executed in the scene rebuilt from its seed.
+    """((seed, stage, index, object_set[, training seed]), actions) -> the scene's object centres and the outcome
+    of each action (x, y, yaw), each executed in the scene rebuilt from its seed.
 
     Rebuilt, not restored: pybullet's restoreState does not bring back all the solver carries from step to
     step (its contact cache, we believe). Measured: the same grasp after a restore ended up to 9 mm away from

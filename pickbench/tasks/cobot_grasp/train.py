@@ -160,8 +160,10 @@ def _data() -> dict:
     return _worker["data"]
 
 
-def _train_variant(variant: str) -> dict:
-    """Sessions 1 and 2 of one head variant (mapping-action), from its own seeds, in a worker process."""
+def _train_variant(job: tuple[str, int]) -> dict:
+    """Sessions 1 and 2 of one head variant (mapping-action) for one training seed, from the draws of its own
+    generators, in a worker process."""
+    variant, run = job
     d, world, s, seed = _data(), _worker["world"], _worker["s"], _worker["seed"]
     xs, ys = world.cells()
     mapping, action = variant.split("-")
@@ -170,9 +172,9 @@ def _train_variant(variant: str) -> dict:
     demos = d["demos"]
     rewards = reward_maps(demos["centres"], demos["narrow_yaws"], demos["symmetries"], xs, ys, yaws, tolerance)
     train_rewards, val_rewards = rewards[d["train_idx"]], rewards[d["val_idx"]]
-    with seeding.torch_init(seeding.torch_seed(seed, "train", f"{TASK}-{variant}", 0)):
+    with seeding.torch_init(seeding.torch_seed(seed, "train", f"{TASK}-{variant}", 0, run)):
         head = QMapHead(d["channels"], mapping, *grids_for(world, yaws), s.width)
-    rng = seeding.rng(seed, "train", f"{TASK}-{variant}", 0)
+    rng = seeding.rng(seed, "train", f"{TASK}-{variant}", 0, run)
     t0 = time.perf_counter()
     data = (d["train_maps"], train_rewards, d["val_maps"], val_rewards, s, rng, variant, _worker["progress"].put)
     rows1, timing1 = run_session(head, 1, *data)
@@ -183,7 +185,7 @@ def _train_variant(variant: str) -> dict:
         "final_loss": timing2["final_loss"], "forward_seconds": timing2["forward_seconds"],
         "backward_seconds": timing2["backward_seconds"], "seconds": time.perf_counter() - t0,
     }
-    return {"variant": variant, "state": head.state_dict(), "metrics": metrics, "curve": rows1 + rows2,
+    return {"variant": variant, "run": run, "state": head.state_dict(), "metrics": metrics, "curve": rows1 + rows2,
             "yaws": yaws.tolist(), "channels": d["channels"], "train_scenes": len(d["train_idx"]),
             "val_scenes": len(d["val_idx"])}
 
@@ -194,41 +196,46 @@ def _follow(progress, bar: Progress) -> None:
         bar.update(episodes)
 
 
-def train(demos_dir, features_dir, world: CobotWorld, s, seed: int, meta: dict) -> tuple[dict, dict]:
-    """Sessions 1 and 2 for every head variant of s.heads (mapping-action), the variants in worker
-    processes (they share nothing but the data); returns (checkpoint, metrics)."""
-    start = time.perf_counter()
+def train(demos_dir, features_dir, world: CobotWorld, s, seed: int, seeds: tuple[int, ...],
+          meta: dict) -> tuple[dict, dict]:
+    """Sessions 1 and 2 for every head variant of s.heads (mapping-action) and every training seed, each in a
+    worker process (they share nothing but the data); returns ({seed: checkpoint}, {seed: metrics})."""
     check_made_from(store.read_manifest(features_dir), store.read_manifest(demos_dir), features_dir, demos_dir)
     primary = f"{s.mapping}-{s.action}"
+    jobs = [(head, run) for run in seeds for head in s.heads]
     progress = mp.get_context("spawn").Queue()  # episodes done, from every worker: one bar over all heads
-    # s.heads in order, each to the next free worker: the primary (rotation: 4 wrist angles) is the longest.
+    # The jobs in order, each to the next free worker: a seed's primary (rotation: 4 wrist angles) is its longest.
     with WorkerPool(_init_worker, (demos_dir, features_dir, world, s, seed, progress), f"train {TASK}",
-                    most=len(s.heads)) as workers, \
-            Progress(total=len(s.heads) * (s.session1_episodes + s.session2_episodes), desc=f"train {TASK}",
-                 unit="episode") as bar:
+                    most=len(jobs)) as workers, \
+            Progress(total=len(jobs) * (s.session1_episodes + s.session2_episodes), desc=f"train {TASK}",
+                     unit="episode") as bar:
         # The bar follows the queue in a thread of its own, so that it moves whether the variants train in worker
         # processes or, in a pool of one, here as they are submitted (pickbench/core/pool.py's InProcess).
         follower = threading.Thread(target=_follow, args=(progress, bar), daemon=True)
         follower.start()
-        pending = [workers.submit(_train_variant, head) for head in s.heads]
-        done = {r["variant"]: r for r in (p.result() for p in pending)}  # a worker's error is raised here
+        pending = [workers.submit(_train_variant, job) for job in jobs]
+        done = {(r["variant"], r["run"]): r for r in (p.result() for p in pending)}  # a worker's error is raised here
         progress.put(None)
         follower.join()
         bar.update(bar.total - bar.n)
-    p = done[primary]["metrics"]
-    metrics = {
-        "episodes": s.session1_episodes + s.session2_episodes,
-        "final_loss": p["final_loss"], "train_success_rate": p["train_success_rate"],
-        "forward_seconds": p["forward_seconds"], "backward_seconds": p["backward_seconds"],
-        "head": primary, "by_head": {v: done[v]["metrics"] for v in s.heads},
-        "train_scenes": done[primary]["train_scenes"], "val_scenes": done[primary]["val_scenes"],
-        "seconds": time.perf_counter() - start,
-    }
     xs, ys = world.cells()
-    checkpoint = {**meta, "primary": primary, "channels": done[primary]["channels"], "width": s.width,
-                  "heads": {v: done[v]["state"] for v in s.heads}, "cells_x": xs.tolist(), "cells_y": ys.tolist(),
-                  "yaws": {v: done[v]["yaws"] for v in s.heads}}
-    return checkpoint, {**metrics, "curves": {v: done[v]["curve"] for v in s.heads}}
+    checkpoints, metrics = {}, {}
+    for run in seeds:
+        trained = {v: done[(v, run)] for v in s.heads}
+        p = trained[primary]["metrics"]
+        metrics[run] = {
+            "episodes": s.session1_episodes + s.session2_episodes,
+            "final_loss": p["final_loss"], "train_success_rate": p["train_success_rate"],
+            "forward_seconds": p["forward_seconds"], "backward_seconds": p["backward_seconds"],
+            "head": primary, "by_head": {v: trained[v]["metrics"] for v in s.heads},
+            "train_scenes": trained[primary]["train_scenes"], "val_scenes": trained[primary]["val_scenes"],
+            "seconds": sum(trained[v]["metrics"]["seconds"] for v in s.heads),
+            "curves": {v: trained[v]["curve"] for v in s.heads},
+        }
+        checkpoints[run] = {**meta, "primary": primary, "channels": trained[primary]["channels"], "width": s.width,
+                            "heads": {v: trained[v]["state"] for v in s.heads}, "cells_x": xs.tolist(),
+                            "cells_y": ys.tolist(), "yaws": {v: trained[v]["yaws"] for v in s.heads}}
+    return checkpoints, metrics
 
 
 def stage_sections(task: str) -> list[str]:
@@ -237,9 +244,11 @@ def stage_sections(task: str) -> list[str]:
 
 
 def stage(task: str, features_dir: str, meta: dict, params) -> tuple[dict, dict, dict, str]:
-    """train@<task>-<backbone>: (checkpoint, metrics, learning curves by head, a one-line summary)."""
-    checkpoint, metrics = train(f"data/demos/{task}", features_dir, task_world(params, task), params.train.cobot_grasp,
-                                params.seed, meta)
-    summary = (f"{metrics['head']} greedy hit rate on held-out scenes {metrics['train_success_rate']:.1%} "
-               f"after {metrics['episodes']} episodes")
-    return checkpoint, metrics, metrics.pop("curves"), summary
+    """train@<task>-<backbone>: ({seed: checkpoint}, {seed: metrics}, {seed: learning curves by head}, a
+    one-line summary)."""
+    checkpoints, metrics = train(f"data/demos/{task}", features_dir, task_world(params, task),
+                                 params.train.cobot_grasp, params.seed, params.train.seeds, meta)
+    curves = {run: m.pop("curves") for run, m in metrics.items()}
+    summary = ", ".join(f"seed {run}: {m['head']} greedy hit rate on held-out scenes {m['train_success_rate']:.1%}"
+                        for run, m in metrics.items())
+    return checkpoints, metrics, curves, summary

@@ -1,7 +1,8 @@
 """Closed-loop guide_pick trials: the policy sees only the stereo pair; physics judges the pick.
 
-Trials run in a pool of worker processes, each with its own scene, trunk and policy. Each trial draws from its
-own generator (seeded by evaluate.seed and its index) and every worker runs its trunk on one thread, so results
+Trials run in a pool of worker processes, each with its own scene, trunk and the policies of every training seed.
+Each trial draws from its own generator (seeded by evaluate.seed, its index and the training seed whose policy
+drives it: the same trials for every backbone) and every worker runs its trunk on one thread, so results
 do not depend on the order or the number of processes. At the stop pose the first picking head picks in the
 driven scene and every other head on the trial rebuilt for it (the same draws, the same motions, checked to
 reach the same stop pose), so the heads are compared on identical trials.
@@ -31,23 +32,24 @@ STAGE, TASK = "evaluate", "guide_pick"
 
 @dataclass(frozen=True)
 class PolicySpec:
-    """Everything a worker needs to build the policy: the trunk the features stage used (its params), the
-    channel statistics stored beside the features, and the trained checkpoint."""
+    """Everything a worker needs to build the policies: the trunk the features stage used (its params), the
+    channel statistics stored beside the features, and the trained checkpoint of each training seed."""
 
     backbone: str
     weights: str
     features: Features  # params.yaml's `features` section
     seed: int
     stats: np.ndarray
-    checkpoint: dict
+    checkpoints: dict[int, dict]
 
     def trunk(self) -> Trunk:
         # One stereo pair per step: batches of 2, so a compiled trunk is compiled for that size.
         return features_trunk(self.backbone, self.weights, self.features, self.seed, batch=2)
 
-    def build(self) -> tuple[PairEncoder, GuidePickPolicy]:
+    def build(self) -> tuple[PairEncoder, dict[int, GuidePickPolicy]]:
+        kinematics = xarm.Kinematics(ARM_MOUNT)  # the arm's IK, shared: it keeps no state between calls
         return (PairEncoder(self.trunk(), self.stats, batch_size=2),
-                GuidePickPolicy(self.checkpoint, xarm.Kinematics(ARM_MOUNT)))
+                {run: GuidePickPolicy(checkpoint, kinematics) for run, checkpoint in self.checkpoints.items()})
 
     def prepare(self, image_size: int) -> None:
         """Build the workers' compiled trunk library here, at their one thread, before they start (each finds it
@@ -73,20 +75,21 @@ def _init_worker(world: WorldSettings, spec: PolicySpec, seed: int, bearing_deg:
     # One thread per worker whatever their number: the trunk's arithmetic, and so every decision, is the same
     # with 1 or 8 workers.
     torch.set_num_threads(1)
-    encoder, policy = spec.build()
-    _worker.update(scene=GuidePickScene(world), encoder=encoder, policy=policy, seed=seed, bearing_deg=bearing_deg,
-                   heads=heads)
+    encoder, policies = spec.build()
+    _worker.update(scene=GuidePickScene(world), encoder=encoder, policies=policies, seed=seed,
+                   bearing_deg=bearing_deg, heads=heads)
 
 
-def _trial_job(job: tuple[int, float], record: bool = False) -> dict:
-    index, distance = job
+def _trial_job(job: tuple[int, int, float], record: bool = False) -> dict:
+    """(training seed, trial index, distance) -> the trial's row, driven by that seed's policy."""
+    run, index, distance = job
     w = _worker
-    rng = seeding.rng(w["seed"], STAGE, TASK, index)
-    return {"trial": index, **run_trial(w["scene"], w["policy"], w["encoder"], rng, distance, w["bearing_deg"],
-                                        w["heads"], record)}
+    rng = seeding.rng(w["seed"], STAGE, TASK, index, run)
+    return {"seed": run, "trial": index, **run_trial(w["scene"], w["policies"][run], w["encoder"], rng, distance,
+                                                     w["bearing_deg"], w["heads"], record)}
 
 
-def _recorded_trial_job(job: tuple[int, float]) -> dict:
+def _recorded_trial_job(job: tuple[int, int, float]) -> dict:
     return _trial_job(job, record=True)
 
 
@@ -155,20 +158,22 @@ def distance_key(distance: float) -> str:
     return repr(float(distance))
 
 
-def _summary(rows: list[dict], head: str) -> dict:
-    """stats.summary of one head's trials, by initial distance and by object."""
-    out = stats.summary([r["outcomes"][head] for r in rows], by_distance=[r["distance"] for r in rows],
+def _summary(rows: list[dict], head: str, seed: int) -> dict:
+    """stats.summary of one head's trials over the training seeds, by initial distance and by object."""
+    out = stats.summary([r["outcomes"][head] for r in rows], [r["seed"] for r in rows],
+                        seeding.rng(seed, "bootstrap", f"{TASK}-{head}"), by_distance=[r["distance"] for r in rows],
                         by_object=[r["object"] for r in rows])
     return out | {"by_distance": {distance_key(d): v for d, v in out["by_distance"].items()}}
 
 
 def evaluate(world: WorldSettings, spec: PolicySpec, settings, seed: int,
              primary: str) -> tuple[dict, list[dict], dict]:
-    """All trials (settings.trials_per_distance at each of settings.distances) in worker processes;
-    returns (metrics, per-trial rows, the observation strips of a success and a failure)."""
+    """All trials (for every training seed, settings.trials_per_distance at each of settings.distances) in worker
+    processes; returns (metrics, per-trial rows, the observation strips of a success and a failure)."""
     start = time.perf_counter()
     heads = (primary,) + tuple(h for h in PICK_HEADS if h != primary)
-    jobs = list(enumerate(d for d in settings.distances for _ in range(settings.trials_per_distance)))
+    distances = [d for d in settings.distances for _ in range(settings.trials_per_distance)]
+    jobs = [(run, i, d) for run in spec.checkpoints for i, d in enumerate(distances)]
     spec.prepare(world.camera.size)
     with WorkerPool(_init_worker, (world, spec, seed, settings.bearing_deg, heads), f"evaluate {TASK}") as workers:
         rows = list(Progress(workers.map(_trial_job, jobs), total=len(jobs), desc="evaluate guide_pick", unit="trial"))
@@ -183,11 +188,11 @@ def evaluate(world: WorldSettings, spec: PolicySpec, settings, seed: int,
                                f"deterministic here")
     observed = {kind: strips.Strip(i, replay["outcomes"][primary], np.stack(replay["frames"]), replay["actions"])
                 for (kind, i), replay in zip(picked.items(), replays)}
-    metrics = {**_summary(rows, primary), "pick_head": primary,
+    metrics = {**_summary(rows, primary, seed), "pick_head": primary,
                "drift_scale": settings.drift_scale,
-               "by_pick_head": {h: _summary(rows, h) for h in heads},
+               "by_pick_head": {h: _summary(rows, h, seed) for h in heads},
                "steps_mean": sum(r["steps"] for r in rows) / len(rows), "seconds": time.perf_counter() - start}
-    table = [{"trial": r["trial"], "distance": r["distance"], "object": r["object"],
+    table = [{"seed": r["seed"], "trial": r["trial"], "distance": r["distance"], "object": r["object"],
               "bearing_deg": round(r["bearing_deg"], 3), "steps": r["steps"],
               **{f"outcome_{h}": r["outcomes"][h] for h in heads}} for r in rows]
     return metrics, table, observed
@@ -198,12 +203,14 @@ def stage_sections(task: str) -> list[str]:
     return ["seed", "guide_pick", "features", "evaluate", "backbones"]
 
 
-def stage(task: str, backbone: str, params, checkpoint: dict, trunk: Trunk, stats) -> tuple[dict, list, dict, str]:
-    """evaluate@<task>-<backbone>: the closed-loop trials, each worker building the trunk from the same params at
-    batch 2; (metrics, per-trial rows, observation strips, a summary by distance)."""
-    spec = PolicySpec(backbone, params.backbones[backbone].weights, params.features, params.seed, stats, checkpoint)
+def stage(task: str, backbone: str, params, checkpoints: dict[int, dict], trunk: Trunk,
+          stats) -> tuple[dict, list, dict, str]:
+    """evaluate@<task>-<backbone>: each training seed's closed-loop trials, each worker building the trunk from
+    the same params at batch 2; (metrics, per-trial rows, observation strips, a summary by distance)."""
+    spec = PolicySpec(backbone, params.backbones[backbone].weights, params.features, params.seed, stats, checkpoints)
     settings = params.evaluate.guide_pick
     world = world_settings(params.guide_pick, settings.drift_scale)
-    metrics, rows, observed = evaluate(world, spec, settings, params.evaluate.seed, checkpoint["primary"])
+    primary = next(iter(checkpoints.values()))["primary"]
+    metrics, rows, observed = evaluate(world, spec, settings, params.evaluate.seed, primary)
     by = ", ".join(f"{d} m {v['success_rate']:.0%}" for d, v in metrics["by_distance"].items())
     return metrics, rows, observed, by

@@ -189,12 +189,12 @@ def train_paper_pick(net: GuidePickNet, data: Data, parts: Split, settings, kine
     return run, mse, low, high, stop_pooled
 
 
-def train_projection_pick(data: Data, parts: Split, channels: int, camera, settings, seed: int, generator,
-                          common: dict) -> tuple[ProjectionPickHead, dict, np.ndarray, np.ndarray, str]:
+def train_projection_pick(data: Data, parts: Split, channels: int, camera, settings, seed: int, run: int,
+                          generator, common: dict) -> tuple[ProjectionPickHead, dict, np.ndarray, np.ndarray, str]:
     """The projection picking head on the raw maps: a soft target over the floor grid around the true grasp, its
     yaw and height at the true cell; (head, run, grid x, grid y, precision)."""
     xs, ys, grid_left, grid_right = floor_grid(camera, settings.grid_cell)
-    with seeding.torch_init(seeding.torch_seed(seed, STAGE, TASK, 3)):
+    with seeding.torch_init(seeding.torch_seed(seed, STAGE, TASK, 3, run)):
         head = ProjectionPickHead(channels // 2, grid_left, grid_right, settings.yaw_bins)
     cell_i = np.clip(np.rint((data.grasp[:, 0] - xs[0]) / settings.grid_cell), 0, len(xs) - 1).astype(int)
     cell_j = np.clip(np.rint((data.grasp[:, 1] - ys[0]) / settings.grid_cell), 0, len(ys) - 1).astype(int)
@@ -248,24 +248,23 @@ def pick_errors_on_test(checkpoint: dict, net: GuidePickNet, head: ProjectionPic
     return by_head
 
 
-def train(demos_dir, features_dir, settings, camera, object_names, seed: int, meta: dict) -> tuple[dict, dict]:
-    """Train the guiding head and both picking heads, in that order from one generator; returns (checkpoint,
-    metrics)."""
+def train(data: Data, parts: Split, settings, camera, seed: int, run: int, meta: dict) -> tuple[dict, dict]:
+    """Train the guiding head and both picking heads of training seed `run`, in that order from one generator
+    (its initialisation and data order are the seed's own; the episodes' split is every seed's); returns
+    (checkpoint, metrics)."""
     start = time.perf_counter()
-    data = load(Path(demos_dir), Path(features_dir), object_names)
-    parts = split(data, settings, seed)
     channels, pooled_size = data.pooled.shape[1], tuple(data.pooled.shape[2:])
     kinematics = xarm.Kinematics(ARM_MOUNT)
     common = dict(batch_size=settings.batch_size, lr=settings.lr, weight_decay=settings.weight_decay,
                   patience=settings.patience)
-    generator = seeding.torch_generator(seed, STAGE, TASK, 1)
-    with seeding.torch_init(seeding.torch_seed(seed, STAGE, TASK, 2)):
+    generator = seeding.torch_generator(seed, STAGE, TASK, 1, run)
+    with seeding.torch_init(seeding.torch_seed(seed, STAGE, TASK, 2, run)):
         net = GuidePickNet(channels, pooled_size)
         guide_run, guide_accuracy, confusion = train_guide(net, data, parts, settings, generator, common)
         paper_run, pick_mse, low, high, stop_pooled = train_paper_pick(net, data, parts, settings, kinematics,
                                                                        generator, common)
         head, projection_run, xs, ys, precision = train_projection_pick(data, parts, channels, camera, settings,
-                                                                         seed, generator, common)
+                                                                         seed, run, generator, common)
     checkpoint = {
         **meta, "channels": int(channels), "pooled_size": list(pooled_size), "primary": settings.pick_head,
         "guide_net": net.state_dict(), "projection": head.state_dict(), "range_low": low.tolist(),
@@ -300,9 +299,16 @@ def stage_sections(task: str) -> list[str]:
 
 
 def stage(task: str, features_dir: str, meta: dict, params) -> tuple[dict, dict, dict, str]:
-    """train@<task>-<backbone>: (checkpoint, metrics, learning curves by head, a one-line summary)."""
-    checkpoint, metrics = train(f"data/demos/{task}", features_dir, params.train.guide_pick,
-                                world_settings(params.guide_pick).camera, params.guide_pick.objects, params.seed, meta)
-    summary = (f"guiding accuracy {metrics['guide_accuracy']:.1%}, picking ({metrics['pick_head']}) joint error "
-               f"{metrics['pick_joint_mae_deg']:.2f} deg")
-    return checkpoint, metrics, metrics.pop("history"), summary
+    """train@<task>-<backbone>: the heads of every training seed on the same features and split; ({seed:
+    checkpoint}, {seed: metrics}, {seed: learning curves by head}, a one-line summary)."""
+    s = params.train.guide_pick
+    data = load(Path(f"data/demos/{task}"), Path(features_dir), params.guide_pick.objects)
+    parts = split(data, s, params.seed)
+    camera = world_settings(params.guide_pick).camera
+    checkpoints, metrics, curves = {}, {}, {}
+    for run in params.train.seeds:
+        checkpoints[run], metrics[run] = train(data, parts, s, camera, params.seed, run, meta)
+        curves[run] = metrics[run].pop("history")
+    summary = ", ".join(f"seed {run}: guiding {m['guide_accuracy']:.1%}, picking ({m['pick_head']}) "
+                        f"{m['pick_joint_mae_deg']:.2f} deg" for run, m in metrics.items())
+    return checkpoints, metrics, curves, summary
