@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup repro test params bench sweeps clean-venv
+.PHONY: setup repro test params bench sweeps trunk-seeds clean-venv
 
 setup: $(STAMP)
 
@@ -33,6 +33,11 @@ bench: setup
 # The guide_pick drift and 2.0 m sweeps as queued DVC experiments, then reports/sweeps/ (tools/sweeps.py).
 sweeps: setup
 	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/python -m tools.sweeps run $(SWEEP)
+
+# What the random trunks' draw adds: guide_pick on other trunk seeds, as queued DVC experiments
+# (tools/trunk_seeds.py), then reports/sweeps/trunk_seeds.md.
+trunk-seeds: setup
+	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/python -m tools.trunk_seeds run $(TRUNK_SEEDS)
 
 clean-venv:
 	rm -rf $(VENV)

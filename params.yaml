@@ -187,18 +187,26 @@ report:
 backbones:
   resnet50:
     weights: auto
+    trunk_seed: 0
   vgg16:
     weights: auto
+    trunk_seed: 0
   vgg19:
     weights: auto
+    trunk_seed: 0
   mobilenet_v2:
     weights: auto
+    trunk_seed: 0
   densenet121:
     weights: auto
+    trunk_seed: 0
   resnext50_32x4d:
     weights: auto
+    trunk_seed: 0
   mnasnet1_0:
     weights: auto
+    trunk_seed: 0
   pixels:
     weights: auto
+    trunk_seed: 0
 profile: paper

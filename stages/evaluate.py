@@ -17,7 +17,8 @@ def _trunk(backbone: str, params, checkpoint: dict) -> Trunk:
     """The trunk the features stage used (its params and batch), checked against the one the model was trained
     on: cobot_grasp encodes with it; guide_pick's workers build their own from the same params at batch 2."""
     f = params.features
-    trunk = features_trunk(backbone, params.backbones[backbone].weights, f, params.seed)
+    settings = params.backbones[backbone]
+    trunk = features_trunk(backbone, settings.weights, f, params.seed, trunk_seed=settings.trunk_seed)
     if (trunk.fingerprint, trunk.precision, f.layer) != (checkpoint["fingerprint"], checkpoint["precision"],
                                                          checkpoint["layer"]):
         raise DataError(f"the {backbone} trunk here ({trunk.weights_used} weights {trunk.fingerprint}, "

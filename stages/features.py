@@ -9,7 +9,8 @@ from stages._main import run
 def main(task: str, backbone: str) -> None:
     params = config.load(["seed", "features", "backbones"], backbones=(backbone,))
     f = params.features
-    trunk = features_trunk(backbone, params.backbones[backbone].weights, f, params.seed)
+    settings = params.backbones[backbone]
+    trunk = features_trunk(backbone, settings.weights, f, params.seed, trunk_seed=settings.trunk_seed)
     meta = {"task": task, "backbone": backbone, "weights": trunk.weights_used, "layer": f.layer,
             "precision": trunk.precision, "fingerprint": trunk.fingerprint}
     metrics = features.extract(f"data/demos/{task}", f"data/features/{task}/{backbone}", trunk, f.batch_size,

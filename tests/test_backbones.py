@@ -31,6 +31,8 @@ def test_auto_takes_imagenet_weights_from_torch_home(torch_home):
     assert trunk.weights_used == "imagenet"
     first_conv = trunk.module[0][0].weight
     assert torch.equal(first_conv, planted["features.0.0.weight"])
+    with pytest.raises(ParamsError, match="trunk_seed: 1 draws other random weights, but this trunk has ImageNet"):
+        Trunk("mobilenet_v2", "auto", "final", "fp32", seed=0, trunk_seed=1)
 
 
 def test_auto_without_the_file_is_a_seeded_random_init(torch_home):
@@ -39,6 +41,15 @@ def test_auto_without_the_file_is_a_seeded_random_init(torch_home):
     c = Trunk("mobilenet_v2", "random", "stride16", "fp32", seed=1)
     assert a.weights_used == b.weights_used == "random"
     assert a.fingerprint == b.fingerprint != c.fingerprint
+
+
+def test_a_trunk_seed_draws_other_random_weights_and_zero_is_the_committed_draw(torch_home):
+    committed = Trunk("mobilenet_v2", "random", "stride16", "fp32", seed=0)
+    zero = Trunk("mobilenet_v2", "random", "stride16", "fp32", seed=0, trunk_seed=0)
+    others = [Trunk("mobilenet_v2", "random", "stride16", "fp32", seed=0, trunk_seed=k).fingerprint for k in (1, 2)]
+    assert committed.fingerprint == zero.fingerprint and len({zero.fingerprint, *others}) == 3
+    with pytest.raises(ParamsError, match="trunk_seed: 1; the pixels control has no weights to draw"):
+        Trunk("pixels", "auto", "stride16", "fp32", seed=0, trunk_seed=1)
 
 
 @pytest.mark.parametrize("name, layer, shape", [

@@ -370,3 +370,30 @@ def test_a_grasp_physics_experiment_reruns_cobot_demos_and_evaluations_but_no_fe
     # Also stale: the drift experiment's guide_pick evaluation (its params are conf/'s again) and the report.
     others = {"evaluate@guide_pick-mobilenet_v2", "report"}
     assert others <= stale and stale - others == expected, sorted((stale - others) ^ expected)
+
+
+@EXPERIMENTS
+def test_a_trunk_seed_experiment_draws_other_weights_for_its_pair_alone_and_the_table_reads_both_draws(experiments,
+                                                                                                        env):
+    """After the experiments above (their params kept): guide_pick-mnasnet1_0 on another draw of random weights.
+    Its features, training and trials run again, nothing else; the trunk is another, and the trunk-seed table
+    finds both draws, the grasp experiment's (trunk seed 0) and this one."""
+    from pickbench.core import store
+    from tools import trunk_seeds
+
+    folder = experiments / "data" / "features" / "guide_pick" / "mnasnet1_0"
+    before = store.read_manifest(folder)["fingerprint"]
+    (command,) = trunk_seeds.queue_commands(["mnasnet1_0"], [1], [
+        "profile=tiny", "train.guide_pick.lr=0.002", "cobot_grasp_physics.solver_iterations=25",
+        "cobot_grasp_physics.moves.lift=0.6"])
+    command.remove("--queue")
+    out = run(command, experiments, env)
+    assert set(re.findall(r"Running stage '([^']+)'", out)) == {"check_params"} | {
+        f"{stage}@guide_pick-mnasnet1_0" for stage in ("features", "train", "evaluate")}
+    assert store.read_manifest(folder)["fingerprint"] != before
+    run([sys.executable, "-m", "tools.trunk_seeds", "table"], experiments, env)
+    table = pd.read_csv(experiments / "reports" / "sweeps" / "trunk_seeds.csv")
+    draws = table[table["backbone"] == "mnasnet1_0"]
+    assert sorted(draws["trunk_seed"]) == [0, 1] and (draws["weights"] == "random").all()
+    assert "grasp-test" in set(draws["experiment"]) and "| mnasnet1_0 | 2 |" in (
+        experiments / "reports" / "sweeps" / "trunk_seeds.md").read_text()

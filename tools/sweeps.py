@@ -205,13 +205,13 @@ def queue_commands(drifts, pairs, distances, sets=()) -> list[list[str]]:
              *[f"evaluate@{pair}" for pair in pairs]] for s in drifts]
 
 
-def run(drifts, pairs, distances, sets=(), poll_seconds: float = 10.0) -> None:
-    """Queue the sweep's experiments (those not already there), run them one at a time, write the table."""
+def queue_and_wait(commands: list[list[str]], label: str, poll_seconds: float = 10.0) -> None:
+    """Queue each `dvc exp run --queue -n <name> ...` command whose experiment is not there yet, run the queue one
+    experiment at a time (one stage already takes both cores) and wait for it; stop if any of them failed."""
     have = set(dvc("exp", "list", "--name-only").split())
-    commands = queue_commands(drifts, pairs, distances, sets)
     for command in commands:
         if command[5] in have:
-            print(f"sweeps: {command[5]} already exists; kept (dvc exp remove {command[5]} to rerun it)")
+            print(f"{label}: {command[5]} already exists; kept (dvc exp remove {command[5]} to rerun it)")
             continue
         dvc(*command[1:])
     dvc("queue", "start", "-j", "1")
@@ -221,27 +221,41 @@ def run(drifts, pairs, distances, sets=(), poll_seconds: float = 10.0) -> None:
     failed = [line for line in status.splitlines() if line.split()[1:2] and line.split()[1] in names
               and "Failed" in line]
     if failed:
-        raise RuntimeError("sweep experiments failed (`dvc queue logs <name>` shows why):\n" + "\n".join(failed))
-    print(f"sweeps: wrote {OUT}/README.md for {len(table())} backbone-drift rows")
+        raise RuntimeError(f"{label} experiments failed (`dvc queue logs <name>` shows why):\n" + "\n".join(failed))
 
 
-def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m tools.sweeps", description=__doc__.split("\n")[0])
+def run(drifts, pairs, distances, sets=()) -> list[dict]:
+    """Queue the sweep's experiments (those not already there), run them one at a time, write the table."""
+    queue_and_wait(queue_commands(drifts, pairs, distances, sets), "sweeps")
+    return table()
+
+
+def cli(argv, prog: str, options, run, table, wrote: str) -> None:
+    """The command line of an experiment tool: `run` (queue, run, then the table) or `table`, with -S overrides
+    and --commits beside the tool's own `options(parser)`; `run(args)` and `table(commits)` return its rows."""
+    parser = argparse.ArgumentParser(prog=prog, description=sys.modules[run.__module__].__doc__.split("\n")[0])
     parser.add_argument("action", choices=("run", "table"))
-    parser.add_argument("--drifts", type=float, nargs="+", default=DRIFTS)
-    parser.add_argument("--pairs", nargs="+", default=PAIRS)
-    parser.add_argument("--distances", type=float, nargs="+", default=DISTANCES)
+    options(parser)
     parser.add_argument("--set", dest="sets", action="append", default=[], help="another -S override")
     parser.add_argument("--commits", type=int, default=1, help="table: also count the experiments of the last N "
                         "commits (only where those commits did not change the pipeline's code)")
     args = parser.parse_args(argv)
     try:
-        if args.action == "run":
-            run(args.drifts, args.pairs, args.distances, args.sets)
-        else:
-            print(f"sweeps: wrote {OUT}/README.md for {len(table(commits=args.commits))} backbone-drift rows")
+        rows = run(args) if args.action == "run" else table(commits=args.commits)
     except (ParamsError, DataError, RuntimeError) as error:
         sys.exit(f"error: {error}")
+    print(f"{prog.split('.')[-1]}: wrote {wrote} for {len(rows)} rows")
+
+
+def _options(parser) -> None:
+    parser.add_argument("--drifts", type=float, nargs="+", default=DRIFTS)
+    parser.add_argument("--pairs", nargs="+", default=PAIRS)
+    parser.add_argument("--distances", type=float, nargs="+", default=DISTANCES)
+
+
+def main(argv=None) -> None:
+    cli(argv, "python -m tools.sweeps", _options, lambda a: run(a.drifts, a.pairs, a.distances, a.sets), table,
+        f"{OUT}/README.md")
 
 
 if __name__ == "__main__":

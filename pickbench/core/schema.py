@@ -217,6 +217,8 @@ class Features:
 @dataclass(frozen=True)
 class Backbone:
     weights: str = choice("auto", "imagenet", "random")
+    # Random weights: which seeded draw of them (0, the committed one); another measures what the draw adds.
+    trunk_seed: int = bounded(0, 2**31 - 1)
 
 
 @dataclass(frozen=True)

@@ -190,7 +190,7 @@ def cobot_section(task: str, metrics: dict, scenes: str, held: float, decimals: 
               "training seeds' trainings.", "",
               "| backbone | " + " | ".join(f"{h}: hit rate" for h in variants)
               + " | final loss | forward / backward s per step "
-              f"(head; trunk per RGB-D pair) | training s per seed ({len(variants)} heads) | paper 2 Table 2: "
+              f"(head; trunk per RGB-D pair) | training s per seed ({len(variants)} heads), of the stage | paper 2 Table 2: "
               "forward / backward s |",
               "|---|" + "---|" * (len(variants) + 4)]
     for b in ranked:
@@ -200,7 +200,8 @@ def cobot_section(task: str, metrics: dict, scenes: str, held: float, decimals: 
         lines.append(f"| {b} | "
                      + " | ".join(percent(t["by_head"][h]["train_success_rate"], decimals) for h in variants)
                      + f" | {t['final_loss']:.2e} | {t['forward_seconds']:.4f} / {t['backward_seconds']:.4f}; "
-                     f"{trunk:.3f} | {t['seconds']:.0f} | "
+                     f"{trunk:.3f} | {sum(m['seconds'] for m in t['by_seed']) / len(t['by_seed']):.0f}, "
+                     f"{t['seconds']:.0f} | "
                      + (f"{ref['forward_s']:.3f} / {ref['backward_s']:.3f}" if ref else "not tested") + " |")
     lines += ["", f"![learning curves](figures/{task}_learning_curves.png)", ""]
 

@@ -108,10 +108,12 @@ def trunk_recipe(name: str, precision: str, trunk_batch: int, compile: bool) -> 
     return batch, compile and not eager_fp32
 
 
-def features_trunk(name: str, weights: str, features, seed: int, batch: int | None = None) -> "Trunk":
+def features_trunk(name: str, weights: str, features, seed: int, batch: int | None = None,
+                   trunk_seed: int = 0) -> "Trunk":
     """The trunk params.yaml's `features` section describes, at its trunk batch unless `batch` is given."""
     recipe_batch, compiled = trunk_recipe(name, features.precision, features.trunk_batch, features.compile)
-    return Trunk(name, weights, features.layer, features.precision, seed, compiled, batch or recipe_batch)
+    return Trunk(name, weights, features.layer, features.precision, seed, compiled, batch or recipe_batch,
+                 trunk_seed=trunk_seed)
 
 
 def cached_weights_file(name: str) -> Path:
@@ -122,9 +124,9 @@ def cached_weights_file(name: str) -> Path:
     return Path(torch.hub.get_dir()) / "checkpoints" / Path(url).name
 
 
-def build(name: str, weights: str, seed: int) -> tuple[nn.Module, str]:
-    """The whole torchvision model and the weights it got ('imagenet' or 'random'; 'none' for the pixels control,
-    which has no model)."""
+def build(name: str, weights: str, seed: int, trunk_seed: int = 0) -> tuple[nn.Module, str]:
+    """The whole torchvision model and the weights it got ('imagenet' or 'random', the random ones draw number
+    `trunk_seed` of (seed, name); 'none' for the pixels control, which has no model)."""
     from torchvision.models import get_model, get_model_weights
 
     if name not in REGISTRY:
@@ -135,16 +137,22 @@ def build(name: str, weights: str, seed: int) -> tuple[nn.Module, str]:
         if weights != "auto":
             raise ParamsError(f"backbones.{name}.weights: {weights!r}; the {name} control has no weights, so "
                               f"the only valid value is auto")
+        if trunk_seed:
+            raise ParamsError(f"backbones.{name}.trunk_seed: {trunk_seed}; the {name} control has no weights to "
+                              f"draw, so the only valid value is 0")
         return nn.Identity(), "none"
     use_imagenet = weights == "imagenet" or (weights == "auto" and cached_weights_file(name).exists())
     if use_imagenet:
+        if trunk_seed:
+            raise ParamsError(f"backbones.{name}.trunk_seed: {trunk_seed} draws other random weights, but this trunk "
+                              f"has ImageNet weights (weights {weights!r}): use weights 'random', or trunk_seed 0")
         try:
             return get_model(name, weights=get_model_weights(name).DEFAULT), "imagenet"
         except Exception as error:  # no network and no cached file, or a corrupt file
             raise ParamsError(
                 f"backbones.{name}.weights is 'imagenet' but the ImageNet weights could not be loaded ({error}). "
                 f"Put the file at {cached_weights_file(name)} (TORCH_HOME), or use weights 'auto' or 'random'.") from None
-    with seeding.torch_init(seeding.torch_seed(seed, "backbone", name)):
+    with seeding.torch_init(seeding.torch_seed(seed, "backbone", name, trunk_seed)):
         return get_model(name, weights=None), "random"
 
 
@@ -162,8 +170,8 @@ class Trunk:
     one shape a compiled trunk is compiled for)."""
 
     def __init__(self, name: str, weights: str, layer: str, precision: str, seed: int, compile: bool = False,
-                 batch: int = 32, on_disk: bool = True):
-        model, self.weights_used = build(name, weights, seed)
+                 batch: int = 32, on_disk: bool = True, trunk_seed: int = 0):
+        model, self.weights_used = build(name, weights, seed, trunk_seed)
         self.name, self.layer, self.batch = name, layer, batch
         self.module = nn.Sequential(*REGISTRY[name].parts(model, layer)).eval()
         for parameter in self.module.parameters():

@@ -41,10 +41,12 @@ class PolicySpec:
     seed: int
     stats: np.ndarray
     checkpoints: dict[int, dict]
+    trunk_seed: int = 0  # backbones.<name>.trunk_seed
 
     def trunk(self) -> Trunk:
         # One stereo pair per step: batches of 2, so a compiled trunk is compiled for that size.
-        return features_trunk(self.backbone, self.weights, self.features, self.seed, batch=2)
+        return features_trunk(self.backbone, self.weights, self.features, self.seed, batch=2,
+                              trunk_seed=self.trunk_seed)
 
     def build(self) -> tuple[PairEncoder, dict[int, GuidePickPolicy]]:
         kinematics = xarm.Kinematics(ARM_MOUNT)  # the arm's IK, shared: it keeps no state between calls
@@ -207,7 +209,8 @@ def stage(task: str, backbone: str, params, checkpoints: dict[int, dict], trunk:
           stats) -> tuple[dict, list, dict, str]:
     """evaluate@<task>-<backbone>: each training seed's closed-loop trials, each worker building the trunk from
     the same params at batch 2; (metrics, per-trial rows, observation strips, a summary by distance)."""
-    spec = PolicySpec(backbone, params.backbones[backbone].weights, params.features, params.seed, stats, checkpoints)
+    settings = params.backbones[backbone]
+    spec = PolicySpec(backbone, settings.weights, params.features, params.seed, stats, checkpoints, settings.trunk_seed)
     settings = params.evaluate.guide_pick
     world = world_settings(params.guide_pick, settings.drift_scale)
     primary = next(iter(checkpoints.values()))["primary"]
