@@ -264,12 +264,12 @@ def test_pipeline_floor(tmp_path):
     _write(m / "features/cobot_grasp-vgg16.json", {"samples": 50, "seconds": 30.0})
     _write(m / "features/cobot_grasp-resnet50.json", {"samples": 50, "seconds": 30.0})
     _write(m / "train/guide_pick-vgg16.json", {"epoch_seconds": 1.0})  # no "seconds"
-    _write(m / "train/cobot_grasp-vgg16.json", {"seconds": 90.0})
+    _write(m / "train/cobot_grasp-vgg16.json", {"seconds": 90.0, "seeds": [0, 1, 2]})
     _write(m / "evaluate/guide_pick-vgg16.json", {"trials": 5, "steps_mean": 3.0, "seconds": 60.0})
     _write(m / "evaluate/cobot_grasp-vgg16.json", {"trials": 25, "seconds": 60.0})
     _write(m / "demos/cobot_grasp_hard.json", {"samples": 50, "episodes": 50, "seconds": 30.0})
     _write(m / "features/cobot_grasp_hard-vgg16.json", {"samples": 50, "seconds": 30.0})
-    _write(m / "train/cobot_grasp_hard-vgg16.json", {"seconds": 45.0})
+    _write(m / "train/cobot_grasp_hard-vgg16.json", {"seconds": 45.0, "seeds": [0, 1, 2]})
     _write(m / "evaluate/cobot_grasp_hard-vgg16.json", {"trials": 25, "seconds": 15.0})
     _write(m / "evaluate/guide_pick-pixels.json", {"trials": 5, "steps_mean": 1.0, "seconds": 20.0})  # the control
     out = pipeline.pipeline_floor(m, {"vgg16": 10.0}, guide_pick_images_per_second=4.0, cobot_images_per_second=2.0)
@@ -294,6 +294,9 @@ def test_pipeline_floor(tmp_path):
                                                         "cobot_grasp": (90 + 60 + 45 + 15) / 60})
     assert out["cobot_train_seconds"] == {"cobot_grasp-vgg16": 90.0, "cobot_grasp_hard-vgg16": 45.0}  # a session each
     assert out["source"] == "reports/metrics (the last dvc repro)"
+    assert out["seeds"] == "mixed"  # guide_pick-vgg16's train file is from before training seeds
+    _write(m / "train/guide_pick-vgg16.json", {"epoch_seconds": 1.0, "seeds": [0, 1, 2]})
+    assert pipeline.pipeline_floor(m, {"vgg16": 10.0}, 4.0, 2.0)["seeds"] == [0, 1, 2]
     by_stage = {"demos": {"guide_pick": 1.0, "cobot_grasp": 0.5, "cobot_grasp_hard": 0.5},  # the same, by stage and task
                 "features": {"guide_pick": 2.0, "cobot_grasp": 1.0, "cobot_grasp_hard": 0.5},
                 "train": {"cobot_grasp": 1.5, "cobot_grasp_hard": 0.75},

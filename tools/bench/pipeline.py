@@ -45,6 +45,8 @@ def pipeline_floor(metrics_dir, image_rates: dict, guide_pick_images_per_second:
     head_change_minutes = per train section (guide_pick; cobot_grasp, read by both cobot variants), the same sum over
     the train and evaluate files of the tasks that read it: what a head-only change reruns.
     cobot_train_seconds = {task-backbone: seconds} of the cobot_grasp family's train files.
+    seeds = the training seeds of the train files (train.seeds), where every file has the same; [] for files from
+    before training seeds (one training a pair); "mixed" where they differ.
     issue_pairs_repro_minutes and issue_pairs_floor_minutes = paper_repro_minutes and floor_minutes over the
     matrix issue 6 sets its goals for, "all 14 pairs" (ISSUE_PAIRS: the seven CNN trunks on guide_pick and
     cobot_grasp, with those two tasks' demos), without the pairs added since (the pixels control and
@@ -97,12 +99,14 @@ def pipeline_floor(metrics_dir, image_rates: dict, guide_pick_images_per_second:
                    for family in dict.fromkeys(FAMILY.values())}
     cobot_train = {name: float(m["seconds"]) for name, m in stages["train"].items()
                    if FAMILY.get(name.split("-", 1)[0]) == "cobot_grasp" and "seconds" in m}
+    trained = {tuple(m.get("seeds", ())) for m in stages["train"].values()}
+    seeds = list(next(iter(trained))) if len(trained) == 1 else "mixed" if trained else []
     spread = ({"floor_minutes_spread": [sum(floor_seconds(*rates)) / 60 for rates in spread_rates]}
               if spread_rates else {})
     issue_floor = sum(floor_seconds(image_rates, guide_pick_images_per_second, cobot_images_per_second, issue))
     return {"paper_repro_minutes": everything["seconds"] / 60, "stage_minutes": by_stage,
             "stage_minutes_total": sum(sum(tasks.values()) for tasks in by_stage.values()),
-            "head_change_minutes": head_change, "cobot_train_seconds": cobot_train,
+            "head_change_minutes": head_change, "cobot_train_seconds": cobot_train, "seeds": seeds,
             "issue_pairs_repro_minutes": issue["seconds"] / 60, "issue_pairs_floor_minutes": issue_floor / 60,
             "floor_minutes": (features_s + renders_s) / 60,
             "floor_features_minutes": features_s / 60, "floor_render_minutes": renders_s / 60,
