@@ -80,7 +80,7 @@ def _mean(values: list):
         return {k: _mean([v[k] for v in values]) for k in first}
     if all(isinstance(v, list) and len(v) == len(first) for v in values) and first:
         return [_mean([v[i] for v in values]) for i in range(len(first))]
-    return first if all(v == first for v in values) else values
+    return values
 
 
 def over_seeds(by_seed: dict[int, dict]) -> dict:
