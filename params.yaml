@@ -147,6 +147,8 @@ train:
     patience: 6
     grid_cell: 0.015
     yaw_bins: 12
+    width: 64
+    precision: auto
   cobot_grasp:
     mapping: projection
     action: rotation
@@ -167,6 +169,7 @@ train:
     weight_decay: 0.0008
     positive_weight: 10.0
     width: 16
+    precision: auto
     accuracy_every: 10
     accuracy_attempts: 10
 evaluate:

@@ -13,6 +13,8 @@ train:
     patience: 6
     grid_cell: 0.015
     yaw_bins: 12
+    width: 64              # the projection head's channels
+    precision: auto        # the projection head's training forward: bf16 autocast where the CPU has native bf16
   cobot_grasp:
     mapping: projection    # the evaluated head; paper: the output CNN learns where the cells are in the image
     action: rotation       # fixed: the paper's wrist; rotation: one Q-map per wrist angle
@@ -29,6 +31,7 @@ train:
     lr: 0.001
     weight_decay: 0.0008
     positive_weight: 10.0  # Huber weight of the few cells that earn a reward
-    width: 16
+    width: 16              # the output CNN's channels
+    precision: auto        # the output CNN's training forward: bf16 autocast where the CPU has native bf16
     accuracy_every: 10     # as the paper: accuracy every 10 episodes over 10 attempts
     accuracy_attempts: 10

@@ -443,7 +443,7 @@ def test_the_goals_table_holds_each_class_to_each_goal():
                 for b, p, t in (("a", "fp32", 90.0), ("a", "bf16", 40.0), ("b", "fp32", 120.0), ("b", "bf16", 55.0))]
     slow["train"] = {"cobot_grasp": {"runs": sessions}}
     assert goals(slow)["cobot_train_seconds"] == ("not met: 50-70 s (highest b) (this run's timed sessions: fp32 "
-                                                  "90-120 s (highest b), bf16 autocast, not yet the stage's recipe, "
+                                                  "90-120 s (highest b), bf16 autocast "
                                                   "40-55 s (highest b))")
     del slow["pipeline"]["cobot_train_seconds"]
     assert goals(slow)["cobot_train_seconds"].startswith("- (this run's timed sessions: fp32 90-120 s")
@@ -598,8 +598,8 @@ def test_a_trunk_library_is_timed_against_torch_compile_as_the_features_stage_an
 
 def test_cobot_training_times_the_stages_own_sessions_in_each_precision(paper_params, monkeypatch):
     """Every head variant of train.cobot_grasp, at each map depth, runs qlearning.run_session's two sessions of
-    TRAIN_EPISODES on maps of the features' shape, one thread; in bf16 the head's convolutions run in bf16 under
-    autocast and the session (its loss and Adam) sees float32."""
+    TRAIN_EPISODES on maps of the features' shape, one thread; in bf16 (train.cobot_grasp.precision) its training
+    forwards run the head's convolutions in bf16 under autocast, and its held-out accuracy checks in float32."""
     from pickbench.core import config
     from pickbench.tasks.cobot_grasp import train as qlearning
     from pickbench.tasks.cobot_grasp import world as cobot_grasp
@@ -609,20 +609,15 @@ def test_cobot_training_times_the_stages_own_sessions_in_each_precision(paper_pa
     ran, real = [], qlearning.run_session
 
     def counted(head, session, maps, rewards, val_maps, val_rewards, s, rng, desc):
-        inner = getattr(head, "head", head)  # training.Bf16Forward holds the QMapHead
         convs = set()
-        hook = inner.body[0].register_forward_hook(
+        hook = head.body[0].register_forward_hook(
             lambda module, args, out: convs.add((torch.is_autocast_enabled("cpu"), out.dtype)))
-        outputs = set()
-        out_hook = head.register_forward_hook(lambda module, args, out: outputs.add(out.dtype))
         try:
             result = real(head, session, maps, rewards, val_maps, val_rewards, s, rng, desc)
         finally:
             hook.remove()
-            out_hook.remove()
         episodes = s.session1_episodes if session == 1 else s.session2_episodes
-        ran.append((desc, session, episodes, tuple(maps.shape[1:]), frozenset(convs), frozenset(outputs),
-                    torch.get_num_threads()))
+        ran.append((desc, session, episodes, tuple(maps.shape[1:]), frozenset(convs), torch.get_num_threads()))
         return result
 
     monkeypatch.setattr(qlearning, "run_session", counted)
@@ -637,11 +632,11 @@ def test_cobot_training_times_the_stages_own_sessions_in_each_precision(paper_pa
     finally:
         torch.set_num_threads(threads)
     heads = params.train.cobot_grasp.heads
-    fp32, bf16 = frozenset({(False, torch.float32)}), frozenset({(True, torch.bfloat16)})
-    assert {(d, k, c, convs) for d, k, _, (c, *_), convs, _, _ in ran} == {
+    fp32 = frozenset({(False, torch.float32)})
+    bf16 = fp32 | {(True, torch.bfloat16)}
+    assert {(d, k, c, convs) for d, k, _, (c, *_), convs, _ in ran} == {
         (v, k, 2 * depth, convs) for v in heads for k in (1, 2) for depth in (4, 8) for convs in (fp32, bf16)}
-    assert all(episodes == 2 and shape[1:] == (14, 14) and outputs == {torch.float32} and one == 1
-               for _, _, episodes, shape, _, outputs, one in ran)
+    assert all(episodes == 2 and shape[1:] == (14, 14) and one == 1 for _, _, episodes, shape, _, one in ran)
     assert len(ran) >= 24 * (2 + 2)  # each after at least two warm-up calls
     assert [(r["backbone"], r["channels"], r["precision"]) for r in out["runs"]] == [
         ("shallow", 4, "fp32"), ("shallow", 4, "bf16"), ("deep", 8, "fp32"), ("deep", 8, "bf16")]

@@ -260,8 +260,9 @@ def _toy(n, rng, size=8):
     return torch.from_numpy(maps), rewards
 
 
+@pytest.mark.parametrize("precision", ["fp32", "bf16"])
 @pytest.mark.parametrize("mapping", ["projection", "paper"])
-def test_q_learning_learns_a_toy_map_where_the_answer_is_known(mapping):
+def test_q_learning_learns_a_toy_map_where_the_answer_is_known(mapping, precision):
     rng = np.random.default_rng(0)
     size = 8
     centres = (np.arange(size) + 0.5) / size * 2 - 1
@@ -273,7 +274,7 @@ def test_q_learning_learns_a_toy_map_where_the_answer_is_known(mapping):
     val_maps, val_rewards = _toy(50, rng, size)
     s = SimpleNamespace(lr=3e-3, weight_decay=0.0, session1_episodes=50, session2_episodes=300, batch_size=10,
                         epsilon_start=0.9, epsilon_end=0.05, epsilon_decay=200, alpha=0.7, gamma=0.9,
-                        positive_weight=10.0, accuracy_every=50, accuracy_attempts=50)
+                        positive_weight=10.0, accuracy_every=50, accuracy_attempts=50, precision=precision)
     before = qlearning._hits(head, val_maps, val_rewards).mean()
     curve1, _ = qlearning.run_session(head, 1, maps, rewards, val_maps, val_rewards, s, rng, "toy")
     curve2, timing = qlearning.run_session(head, 2, maps, rewards, val_maps, val_rewards, s, rng, "toy")

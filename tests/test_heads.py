@@ -83,17 +83,18 @@ def test_a_nan_held_out_loss_stops_training_with_a_message():
 
 
 def test_projection_head_survives_a_checkpoint_round_trip(world, tmp_path):
-    """Saved and loaded as the policy loads it, the head gives the same scores (each grid keeps its own values)."""
+    """Saved in a checkpoint and loaded as the policy loads it (policy.projection_head), a head of a width other
+    than the default gives the same scores (each grid keeps its own values)."""
     from pickbench.core import store
+    from pickbench.tasks.guide_pick.policy import projection_head
 
     xs, ys, grid_left, grid_right = floor_grid(world.camera, 0.03)
     torch.manual_seed(0)
     head = ProjectionPickHead(4, grid_left, grid_right, yaw_bins=4, width=8)
-    store.save_torch(tmp_path / "head.pt", head.state_dict())
-    blank = torch.zeros_like(grid_left)
-    loaded = ProjectionPickHead(4, blank, blank, yaw_bins=4, width=8)
-    loaded.load_state_dict(store.load_torch(tmp_path / "head.pt"))
-    assert not torch.equal(loaded.grid_left, loaded.grid_right)
+    store.save_torch(tmp_path / "seed0.pt", {"channels": 8, "cells_x": xs.tolist(), "cells_y": ys.tolist(),
+                                             "yaw_bins": 4, "projection_width": 8, "projection": head.state_dict()})
+    loaded = projection_head(store.load_torch(tmp_path / "seed0.pt"))
+    assert not torch.equal(loaded.grid_left, loaded.grid_right) and not loaded.training
     maps = torch.randn(3, 8, 14, 14)
     with torch.no_grad():
         assert torch.allclose(head(maps)[0], loaded(maps)[0])

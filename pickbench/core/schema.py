@@ -235,6 +235,8 @@ class GuidePickTrain:
     patience: int = bounded(1, 10_000)  # epochs without improvement before early stopping
     grid_cell: float = bounded(0.005, 0.05)  # projection head: m per floor cell
     yaw_bins: int = bounded(1, 180)  # projection head: grasp yaw classes over half a turn
+    width: int = bounded(4, 512)  # projection head: channels of its convolutions
+    precision: str = choice("auto", "fp32", "bf16")  # projection head's training forward; auto: bf16 where native
 
 
 @dataclass(frozen=True)
@@ -255,6 +257,7 @@ class CobotGraspTrain:
     weight_decay: float = bounded(0.0, 1.0)
     positive_weight: float = bounded(1.0, 1000.0)  # Huber weight of cells with reward (few of a map's cells)
     width: int = bounded(4, 512)  # channels of the output CNN
+    precision: str = choice("auto", "fp32", "bf16")  # the output CNN's training forward; auto: bf16 where native
     accuracy_every: int = bounded(1, 1_000_000)  # episodes between accuracy measurements
     accuracy_attempts: int = bounded(1, 100_000)  # held-out scenes per measurement
 

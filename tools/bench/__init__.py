@@ -36,7 +36,7 @@ one entry is measured in one run on one machine, because speeds are only compare
   physics it ran (`grasp_physics`, the cobot_grasp_physics section; runs since 2026-12-24);
 - `train.cobot_grasp`: the cobot_grasp train stage's own sessions (run_session) of every head variant,
   timed over a few episodes on random maps of the shallowest and the deepest benchmarked trunk, in fp32 and,
-  where the CPU has native bf16, under the bf16 autocast the cobot heads do not yet train in: ms an episode
+  where the CPU has native bf16, in bf16 autocast (train.cobot_grasp.precision): ms an episode
   of each session, and `stage_seconds`, a stage at the params' episodes with its workers sharing the variants
   as the stage does (see cobot_training);
 - `profile`: where a stage's time goes, as shares of its wall time (cProfile; see profile_parts): physics

@@ -264,7 +264,7 @@ def goal_cells(run: dict) -> list[str]:
         for r in sessions["runs"]:
             by_precision.setdefault(r["precision"], {})[r["backbone"]] = r["stage_seconds"]
         train += " (this run's timed sessions: " + ", ".join(
-            ("fp32" if precision == "fp32" else f"{precision} autocast, not yet the stage's recipe,")
+            ("fp32" if precision == "fp32" else f"{precision} autocast")
             + f" {_range(stages, ' s', 0, 'highest')}" for precision, stages in by_precision.items()) + ")"
     tests = run.get("tests")
     make_test = (f"{_verdict(tests['minutes'], GOALS['tests_minutes'], True)}: {tests['minutes']:.1f} min, "

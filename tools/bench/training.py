@@ -5,7 +5,6 @@ import statistics
 
 import numpy as np
 import torch
-from torch import nn
 
 from pickbench.core import seeding
 from pickbench.core.machine import cpu_has_bf16
@@ -16,30 +15,15 @@ TRAIN_EPISODES = 20  # episodes of each timed session: a cobot_grasp session's c
 TRAIN_SCENES = 64  # random scenes the timed sessions draw from (the stage's ~680 cost the same per episode)
 
 
-class Bf16Forward(nn.Module):
-    """A head whose forward runs under bf16 autocast and hands back float32, as guide_pick's projection head
-    trains (PROJECTION_PRECISION in tasks/guide_pick/train.py): the loss, the backward's float32 weights and
-    Adam stay float32."""
-
-    def __init__(self, head: nn.Module):
-        super().__init__()
-        self.head = head
-
-    def forward(self, maps: torch.Tensor) -> torch.Tensor:
-        with torch.autocast("cpu", dtype=torch.bfloat16):
-            return self.head(maps).float()
-
-
 def cobot_training(world, settings, depths: dict[str, int], map_size: int, repeats: int) -> dict:
     """The cobot_grasp train stage's own loop (run_session in tasks/cobot_grasp/train.py) on random maps of the
     features' shape, one thread as in its workers: for each head variant of `settings` (train.cobot_grasp) and each map depth
     in `depths` ({backbone: channels per image}), ms an episode of session 1 and of session 2 over
     TRAIN_EPISODES each (so one held-out accuracy check every accuracy_every episodes, as in the stage, where
-    that divides TRAIN_EPISODES), in fp32 and, where the CPU has native bf16, with the head's forward under
-    bf16 autocast (Bf16Forward: what that recipe would give; the stage trains in fp32), all in interleaved
-    rounds. `stage_seconds` scales a round's figures to the params' episode counts and hands the variants to
-    worker_count() workers in order as the stage does: a stage's sessions, without its reading the data,
-    its reward maps and its workers' start."""
+    that divides TRAIN_EPISODES), in fp32 and, where the CPU has native bf16, in bf16 (train.cobot_grasp.precision:
+    the head's training forward under autocast), all in interleaved rounds. `stage_seconds` scales a round's
+    figures to the params' episode counts and hands the variants to worker_count() workers in order as the stage
+    does: a stage's sessions, without its reading the data, its reward maps and its workers' start."""
     from dataclasses import replace
 
     from pickbench.tasks.cobot_grasp.heads import QMapHead
@@ -64,9 +48,8 @@ def cobot_training(world, settings, depths: dict[str, int], map_size: int, repea
                 for precision in precisions:
                     with seeding.torch_init(0):
                         head = QMapHead(channels, mapping, *grids_for(world, yaws), settings.width)
-                    head = Bf16Forward(head) if precision == "bf16" else head
                     data = (maps[:TRAIN_SCENES], rewards[:TRAIN_SCENES], maps[TRAIN_SCENES:], rewards[TRAIN_SCENES:],
-                            short, np.random.default_rng(1), variant)
+                            replace(short, precision=precision), np.random.default_rng(1), variant)
                     for session in (1, 2):
                         recipes[(backbone, variant, precision, session)] = (
                             lambda head=head, session=session, data=data: run_session(head, session, *data))
@@ -103,7 +86,7 @@ def training_lines(out: dict) -> list[str]:
     lines = []
     for precision in dict.fromkeys(r["precision"] for r in t["runs"]):
         runs = [r for r in t["runs"] if r["precision"] == precision]
-        label = "fp32" if precision == "fp32" else f"{precision} autocast (not yet the stage's recipe)"
+        label = "fp32" if precision == "fp32" else f"{precision} autocast"
         lines.append(f"training: cobot_grasp in {label}, {t['what']}, scaled to {t['episodes']['session1']} + "
                      f"{t['episodes']['session2']} episodes on {t['workers']} workers: " + "; ".join(
                          f"{r['backbone']} ({r['channels']} channels) {r['stage_seconds']:.0f} s a stage ("

@@ -26,6 +26,7 @@ import torch.nn.functional as F
 
 from pickbench.core import seeding, store
 from pickbench.core.errors import DataError
+from pickbench.core.machine import resolve_precision
 from pickbench.core.pool import WorkerPool
 from pickbench.core.progress import Progress
 from pickbench.core.schema import REWARD_RADIUS
@@ -79,7 +80,10 @@ def run_session(head: QMapHead, session: int, maps: torch.Tensor, rewards: np.nd
                 val_rewards: np.ndarray, s, rng: np.random.Generator, desc: str,
                 progress=lambda episodes: None) -> tuple[list[dict], dict]:
     """One training session (1: from scratch, 2: reward shaping); returns its curve rows and timings.
-    progress(k) is called with every k episodes done."""
+    progress(k) is called with every k episodes done. Where s.precision resolves to bf16 the head's training
+    forward runs under bf16 autocast, its Q-values, loss, weights and Adam in float32; the held-out accuracy and
+    the evaluation decide in float32."""
+    bf16 = resolve_precision(s.precision) == "bf16"
     optimiser = torch.optim.Adam(head.parameters(), lr=s.lr, weight_decay=s.weight_decay)
     episodes = s.session1_episodes if session == 1 else s.session2_episodes
     n = len(maps)
@@ -91,7 +95,8 @@ def run_session(head: QMapHead, session: int, maps: torch.Tensor, rewards: np.nd
         scene = int(rng.integers(n))
         t0 = time.perf_counter()
         if session == 1:
-            q = head(maps[scene:scene + 1].float())[0].reshape(-1)
+            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+                q = head(maps[scene:scene + 1].float())[0].reshape(-1).float()
             if rng.random() < epsilon(episode, s):
                 action = int(rng.integers(q.numel()))
             else:
@@ -103,7 +108,8 @@ def run_session(head: QMapHead, session: int, maps: torch.Tensor, rewards: np.nd
         else:
             replay.append(scene)
             batch = rng.choice(np.array(replay), size=s.batch_size)
-            q = head(maps[batch].float())
+            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+                q = head(maps[batch].float()).float()
             shaped = torch.from_numpy(rewards[batch])
             target = q.detach() + s.alpha * (shaped - q.detach())
             weight = 1.0 + (s.positive_weight - 1.0) * (shaped > 0).float()
@@ -227,7 +233,8 @@ def train(demos_dir, features_dir, world: CobotWorld, s, seed: int, seeds: tuple
             "episodes": s.session1_episodes + s.session2_episodes,
             "final_loss": p["final_loss"], "train_success_rate": p["train_success_rate"],
             "forward_seconds": p["forward_seconds"], "backward_seconds": p["backward_seconds"],
-            "head": primary, "by_head": {v: trained[v]["metrics"] for v in s.heads},
+            "head": primary, "precision": resolve_precision(s.precision),
+            "by_head": {v: trained[v]["metrics"] for v in s.heads},
             "train_scenes": trained[primary]["train_scenes"], "val_scenes": trained[primary]["val_scenes"],
             "seconds": sum(trained[v]["metrics"]["seconds"] for v in s.heads),
             "curves": {v: trained[v]["curve"] for v in s.heads},

@@ -84,21 +84,28 @@ def denormalise(targets: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.nd
     return targets * (high - low) + low
 
 
+def projection_head(checkpoint: dict) -> ProjectionPickHead:
+    """A checkpoint's trained projection picking head, at the width it was trained with; its grids are loaded
+    with its weights."""
+    c = checkpoint
+    blank = torch.zeros(len(c["cells_x"]), len(c["cells_y"]), 2)
+    with seeding.torch_init(0):  # the initial weights are replaced by the checkpoint's; never a global draw
+        head = ProjectionPickHead(c["channels"] // 2, blank, blank, c["yaw_bins"], c["projection_width"])
+    head.load_state_dict(c["projection"])
+    return head.eval()
+
+
 class GuidePickPolicy:
     def __init__(self, checkpoint: dict, kinematics: xarm.Kinematics):
         c = checkpoint
         self.checkpoint = c
         self.kinematics = kinematics
         self.tuck = tuck_angles(kinematics)
-        rows, cols = len(c["cells_x"]), len(c["cells_y"])
-        blank = torch.zeros(rows, cols, 2)
         with seeding.torch_init(0):  # the initial weights are replaced by the checkpoint's; never a global draw
             self.net = GuidePickNet(c["channels"], tuple(c["pooled_size"]))
-            self.projection = ProjectionPickHead(c["channels"] // 2, blank, blank, c["yaw_bins"])
         self.net.load_state_dict(c["guide_net"])
         self.net.eval()
-        self.projection.load_state_dict(c["projection"])
-        self.projection.eval()
+        self.projection = projection_head(c)
         self.low, self.high = np.asarray(c["range_low"]), np.asarray(c["range_high"])
         self.cells_x, self.cells_y = np.asarray(c["cells_x"]), np.asarray(c["cells_y"])
 

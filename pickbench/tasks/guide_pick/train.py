@@ -30,11 +30,6 @@ from pickbench.tasks.guide_pick.world import world_settings
 
 STAGE, TASK = "train", "guide_pick"
 POOL_CHUNK = 64  # samples pooled at a time
-# The projection picking head's convolutions are most of the stage's time: it trains under bf16 autocast where
-# the CPU has native bf16 (`auto`, as features.precision decides the trunks'; 1.9x on AMX, train@guide_pick-resnet50
-# 301 s -> 154 s), with float32 weights, optimiser and loss; its decisions (the test metrics, the evaluation) are
-# taken in float32. A recipe, not yet a param: a new key in the params schema would rerun every stage of the matrix.
-PROJECTION_PRECISION = "auto"
 
 
 @dataclass
@@ -195,7 +190,7 @@ def train_projection_pick(data: Data, parts: Split, channels: int, camera, setti
     yaw and height at the true cell; (head, run, grid x, grid y, precision)."""
     xs, ys, grid_left, grid_right = floor_grid(camera, settings.grid_cell)
     with seeding.torch_init(seeding.torch_seed(seed, STAGE, TASK, 3, run)):
-        head = ProjectionPickHead(channels // 2, grid_left, grid_right, settings.yaw_bins)
+        head = ProjectionPickHead(channels // 2, grid_left, grid_right, settings.yaw_bins, settings.width)
     cell_i = np.clip(np.rint((data.grasp[:, 0] - xs[0]) / settings.grid_cell), 0, len(xs) - 1).astype(int)
     cell_j = np.clip(np.rint((data.grasp[:, 1] - ys[0]) / settings.grid_cell), 0, len(ys) - 1).astype(int)
     # A soft target around the true grasp (sd one cell), so that near misses cost less than far ones.
@@ -206,7 +201,10 @@ def train_projection_pick(data: Data, parts: Split, channels: int, camera, setti
     yaw_target = torch.from_numpy(yaw_soft_target(data.grasp[:, 3], settings.yaw_bins)).float()
     height_target = torch.from_numpy((data.grasp[:, 2] - xarm.FINGERTIP_DEPTH) * HEIGHT_SCALE).float()
     ci, cj = torch.from_numpy(cell_i), torch.from_numpy(cell_j)
-    precision = resolve_precision(PROJECTION_PRECISION)
+    # The head's convolutions are most of the stage's time: where the CPU has native bf16 its forward runs under
+    # bf16 autocast (settings.precision auto), with float32 weights, optimiser and loss; its decisions (the test
+    # metrics, the evaluation) are taken in float32.
+    precision = resolve_precision(settings.precision)
 
     def projection_loss(idx):
         with torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bf16"):
@@ -269,6 +267,7 @@ def train(data: Data, parts: Split, settings, camera, seed: int, run: int, meta:
         **meta, "channels": int(channels), "pooled_size": list(pooled_size), "primary": settings.pick_head,
         "guide_net": net.state_dict(), "projection": head.state_dict(), "range_low": low.tolist(),
         "range_high": high.tolist(), "cells_x": xs.tolist(), "cells_y": ys.tolist(), "yaw_bins": settings.yaw_bins,
+        "projection_width": settings.width,
     }
     by_head = pick_errors_on_test(checkpoint, net, head, data, parts, stop_pooled, settings, kinematics)
     kinematics.close()
