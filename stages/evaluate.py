@@ -8,7 +8,7 @@ found through the task registry).
 from pickbench.core import config, store, strips
 from pickbench.core.errors import DataError
 from pickbench.tasks import stage_module
-from pickbench.vision.backbones import Trunk, features_trunk
+from pickbench.vision.backbones import Trunk, params_trunk
 from pickbench.vision.features import load_stats
 from stages._main import run
 
@@ -17,8 +17,7 @@ def _trunk(backbone: str, params, checkpoint: dict) -> Trunk:
     """The trunk the features stage used (its params and batch), checked against the one the model was trained
     on: cobot_grasp encodes with it; guide_pick's workers build their own from the same params at batch 2."""
     f = params.features
-    settings = params.backbones[backbone]
-    trunk = features_trunk(backbone, settings.weights, f, params.seed, trunk_seed=settings.trunk_seed)
+    trunk = params_trunk(backbone, params)
     if (trunk.fingerprint, trunk.precision, f.layer) != (checkpoint["fingerprint"], checkpoint["precision"],
                                                          checkpoint["layer"]):
         raise DataError(f"the {backbone} trunk here ({trunk.weights_used} weights {trunk.fingerprint}, "

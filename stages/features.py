@@ -2,15 +2,14 @@
 
 from pickbench.core import config, store
 from pickbench.vision import features
-from pickbench.vision.backbones import features_trunk
+from pickbench.vision.backbones import params_trunk
 from stages._main import run
 
 
 def main(task: str, backbone: str) -> None:
     params = config.load(["seed", "features", "backbones"], backbones=(backbone,))
     f = params.features
-    settings = params.backbones[backbone]
-    trunk = features_trunk(backbone, settings.weights, f, params.seed, trunk_seed=settings.trunk_seed)
+    trunk = params_trunk(backbone, params)
     meta = {"task": task, "backbone": backbone, "weights": trunk.weights_used, "layer": f.layer,
             "precision": trunk.precision, "fingerprint": trunk.fingerprint}
     metrics = features.extract(f"data/demos/{task}", f"data/features/{task}/{backbone}", trunk, f.batch_size,

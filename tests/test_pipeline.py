@@ -102,12 +102,12 @@ def test_the_stored_features_are_the_trunk_s_maps_of_the_demo_images_in_order(re
 
     from pickbench.core import store
     from pickbench.vision import features
-    from pickbench.vision.backbones import features_trunk
+    from pickbench.vision.backbones import params_trunk
 
     backbone = "mobilenet_v2"
     params = config.load(["seed", "features", "backbones"], reproduced / "params.yaml", backbones=(backbone,))
     folder = reproduced / "data" / "features" / task / backbone
-    trunk = features_trunk(backbone, params.backbones[backbone].weights, params.features, params.seed)
+    trunk = params_trunk(backbone, params)
     assert trunk.fingerprint == store.read_manifest(folder)["fingerprint"]  # the stage's trunk, weights and all
     encoder = features.PairEncoder(trunk, features.load_stats(folder, trunk.channels), params.features.batch_size)
     pairs = store.read_all(reproduced / "data" / "demos" / task, ["images"])["images"]

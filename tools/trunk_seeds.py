@@ -21,7 +21,7 @@ import statistics
 from pickbench.core import store
 from pickbench.core.errors import DataError, ParamsError
 from pickbench.core.schema import CNN_BACKBONES
-from pickbench.results.tables import INTERVAL, cell
+from pickbench.results.tables import INTERVAL, cell, seed_rates
 from tools.sweeps import OUT, cli, dvc, experiments, queue_and_wait
 
 BACKBONES = ("vgg19", "mobilenet_v2")  # paper 1's best, and a light trunk
@@ -90,7 +90,7 @@ def table_rows(found: dict) -> list[dict]:
     for (backbone, k), (m, name) in sorted(found.items()):
         rows.append({"backbone": backbone, "trunk_seed": k, "success_rate": m["success_rate"], "trials": m["trials"],
                      "ci_low": m["ci95"][0], "ci_high": m["ci95"][1],
-                     "by_seed": " / ".join(f"{100 * s['success_rate']:.0f}" for s in m["by_seed"]),
+                     "by_seed": seed_rates(m),
                      "weights": m.get("weights", ""), "experiment": name})
     return rows
 

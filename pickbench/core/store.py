@@ -270,11 +270,11 @@ def save_seed_checkpoints(folder: str | Path, checkpoints: dict[int, dict]) -> N
 def load_seed_checkpoints(folder: str | Path) -> dict[int, dict]:
     """{training seed: checkpoint} of a pair's models folder, in ascending seed order."""
     folder = Path(folder)
-    files = sorted(folder.glob("seed*.pt"), key=lambda f: int(f.stem[4:])) if folder.is_dir() else []
+    files = {int(f.stem[4:]): f for f in folder.glob("seed*.pt")} if folder.is_dir() else {}
     if not files:
         raise DataError(f"{folder} holds no trained heads (seed<s>.pt); run the train stage that writes it "
                         f"(dvc repro)")
-    return {int(f.stem[4:]): load_torch(f) for f in files}
+    return {seed: load_torch(files[seed]) for seed in sorted(files)}
 
 
 def write_csv(path: str | Path, rows: list[dict]) -> None:

@@ -34,9 +34,14 @@ def p_text(p: float) -> str:
     return "p < 0.001" if p < 0.001 else f"p = {p:.3f}"
 
 
+def seed_rates(entry: dict) -> str:
+    """Each training seed's success in percent, in seed order: '67 / 100'."""
+    return " / ".join(f"{100 * s['success_rate']:.0f}" for s in entry["by_seed"])
+
+
 def seed_cell(entry: dict) -> str:
-    """Each training seed's success, in seed order: '67 / 100 %'."""
-    return " / ".join(f"{100 * s['success_rate']:.0f}" for s in entry["by_seed"]) + " %"
+    """seed_rates with its unit: '67 / 100 %'."""
+    return seed_rates(entry) + " %"
 
 
 def seeds_text(entry: dict) -> str:

@@ -116,6 +116,14 @@ def features_trunk(name: str, weights: str, features, seed: int, batch: int | No
                  trunk_seed=trunk_seed)
 
 
+def params_trunk(name: str, params, batch: int | None = None, features=None) -> "Trunk":
+    """The trunk the loaded params (seed, features, backbones) describe for backbone `name`: its weights and
+    random draw (backbones.<name>), at the features section's recipe, or that of `features` (another precision)."""
+    backbone = params.backbones[name]
+    return features_trunk(name, backbone.weights, features or params.features, params.seed, batch,
+                          trunk_seed=backbone.trunk_seed)
+
+
 def cached_weights_file(name: str) -> Path:
     """Where torchvision keeps the ImageNet file of a backbone (under TORCH_HOME)."""
     from torchvision.models import get_model_weights

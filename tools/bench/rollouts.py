@@ -8,7 +8,7 @@ import torch
 
 from pickbench.core import schema, seeding, store
 from pickbench.core.pool import WorkerPool
-from pickbench.vision.backbones import REGISTRY, features_trunk
+from pickbench.vision.backbones import REGISTRY, features_trunk, params_trunk
 from tools.bench import (CYCLE, MODELS, POOL_BACKBONE, POOL_TRIALS, POOL_WORKERS, PRECISION_PAIRS, ROLLOUT_STEPS,
                          STEREO_PAIRS)
 from tools.bench.profiles import profile_guide_trial, profile_summary, scene_grasps
@@ -103,7 +103,7 @@ def first_images(demos: Path, count: int) -> np.ndarray:
 
 def precision_agreement(name: str, params, pairs: int = PRECISION_PAIRS, root: Path = Path(".")) -> dict | None:
     """Do bf16 features change the trained heads' decisions? The first `pairs` demo pairs of each task (in the
-    checkout at `root`) through the pipeline's own trunk (features_trunk: the params' `features`, so at the
+    checkout at `root`) through the pipeline's own trunk (params_trunk: the params' backbone and `features`, so at the
     paper profile compiled with frozen weights, kept on disk) in bf16 and in fp32, then the pipeline's trained
     heads: guide_pick's motion (argmax), cobot_grasp's chosen grasp (same wrist angle and within eq. 3's 2 cm
     radius, where a grasp earns its reward) and greedy cell; and how far apart the two precisions' features are
@@ -136,8 +136,8 @@ def precision_agreement(name: str, params, pairs: int = PRECISION_PAIRS, root: P
         demos = root / "data" / "demos" / task
         images = first_images(demos, pairs)
         out[f"{task}_pairs"] = len(images)
-        maps = {p: PairEncoder(features_trunk(name, params.backbones[name].weights, replace(f, precision=p),
-                                              params.seed), stats, f.batch_size)(images) for p in ("bf16", "fp32")}
+        maps = {p: PairEncoder(params_trunk(name, params, features=replace(f, precision=p)), stats,
+                               f.batch_size)(images) for p in ("bf16", "fp32")}
         out[f"{task}_feature_difference"] = float((maps["bf16"] - maps["fp32"]).abs().mean())
         with torch.no_grad():
             if task == "guide_pick":

@@ -190,9 +190,10 @@ def evaluate(world: WorldSettings, spec: PolicySpec, settings, seed: int,
                                f"deterministic here")
     observed = {kind: strips.Strip(i, replay["outcomes"][primary], np.stack(replay["frames"]), replay["actions"])
                 for (kind, i), replay in zip(picked.items(), replays)}
-    metrics = {**_summary(rows, primary, seed), "pick_head": primary,
+    by_pick_head = {h: _summary(rows, h, seed) for h in heads}
+    metrics = {**by_pick_head[primary], "pick_head": primary,
                "drift_scale": settings.drift_scale,
-               "by_pick_head": {h: _summary(rows, h, seed) for h in heads},
+               "by_pick_head": by_pick_head,
                "steps_mean": sum(r["steps"] for r in rows) / len(rows), "seconds": time.perf_counter() - start}
     table = [{"seed": r["seed"], "trial": r["trial"], "distance": r["distance"], "object": r["object"],
               "bearing_deg": round(r["bearing_deg"], 3), "steps": r["steps"],
@@ -209,8 +210,9 @@ def stage(task: str, backbone: str, params, checkpoints: dict[int, dict], trunk:
           stats) -> tuple[dict, list, dict, str]:
     """evaluate@<task>-<backbone>: each training seed's closed-loop trials, each worker building the trunk from
     the same params at batch 2; (metrics, per-trial rows, observation strips, a summary by distance)."""
-    settings = params.backbones[backbone]
-    spec = PolicySpec(backbone, settings.weights, params.features, params.seed, stats, checkpoints, settings.trunk_seed)
+    trunk_settings = params.backbones[backbone]
+    spec = PolicySpec(backbone, trunk_settings.weights, params.features, params.seed, stats, checkpoints,
+                      trunk_settings.trunk_seed)
     settings = params.evaluate.guide_pick
     world = world_settings(params.guide_pick, settings.drift_scale)
     primary = next(iter(checkpoints.values()))["primary"]
