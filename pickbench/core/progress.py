@@ -42,6 +42,8 @@ class Progress(tqdm):
         shown = super().update(n)
         if self.n >= self.hold_at:
             print(f"pickbench: held at {self.desc} {self.n}/{self.total}", file=sys.stderr, flush=True)
-            while True:  # until a signal ends the process
-                time.sleep(60)
+            # Until a signal ends the process, in short sleeps: Ctrl-C delivered to another of the stage's threads
+            # (a pool's) only sets Python's flag, which the main thread acts on once its sleep returns.
+            while True:
+                time.sleep(0.1)
         return shown
