@@ -9,13 +9,13 @@ STAMP := $(VENV)/.installed
 
 setup: $(STAMP)
 
-# Reinstalls only when pyproject.toml changed (or the venv is missing or not a supported Python). The test
-# extra (pytest) comes with it: `make test` needs it, the pipeline does not.
+# Reinstalls only when pyproject.toml changed (or the venv is missing or not a supported Python). The test and
+# ray extras come with it: `make test` needs them (pytest; the pools on a local Ray instance), the pipeline does not.
 $(STAMP): pyproject.toml
 	@if [ -z "$(PYTHON)" ]; then echo "make setup: no python3.11, python3.12 or python3.13 on PATH" >&2; exit 1; fi
 	@if [ ! -x $(BIN)/python ] || ! $(BIN)/python -c 'import sys; assert (3, 11) <= sys.version_info[:2] <= (3, 13)' 2>/dev/null; then \
 		rm -rf $(VENV) && $(PYTHON) -m venv $(VENV); fi
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[test]'
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[test,ray]'
 	@touch $(STAMP)
 
 repro: setup

@@ -79,7 +79,7 @@ stages:
       deps: [data/params_checked.txt, stages/train.py, stages/_main.py, pickbench/core, pickbench/sim,
              pickbench/tasks/__init__.py, "pickbench/tasks/${item.family}", "data/demos/${item.task}",
              "data/features/${item.task}/${item.backbone}"]
-      params: [seed, "${item.task}", train.seeds, "train.${item.family}"]
+      params: [seed, "${item.task}", train.seeds, train.device, "train.${item.family}"]
       outs:
       - data/models/${item.task}/${item.backbone}
       - reports/metrics/train/${key}.json: {cache: false}

@@ -132,8 +132,10 @@ features:
   scale_images: 64
   compile: true
   trunk_batch: 0
+  device: auto
 train:
   seeds: 3
+  device: auto
   guide_pick:
     pick_head: projection
     target_range: train

@@ -5,5 +5,6 @@ features:
   scale_images: 64     # images whose per-channel spread sets the scale before float16
   compile: true        # compiled with frozen weights (about 3x eager), kept on disk: built once per machine, backbone,
                        # batch size and thread count (15-60 s), then loaded in milliseconds (pickbench/vision/trunk_cache.py)
-  trunk_batch: 0       # images per trunk pass; 0: by the CPU's flags: 32 with native bf16 (AMX), else 2 (on an AVX2
+  trunk_batch: 0       # images per trunk pass; 0: 64 on a GPU; on a CPU by its flags: 32 with native bf16, else 2 (AVX2
                        # EPYC the smaller the batch the faster: 2 beat 8 by 1.1-1.6x, 8 beat 32 by 1.04-1.7x; README)
+  device: auto         # auto: cuda where torch sees a CUDA GPU (trunks run eager there), else cpu

@@ -1,5 +1,6 @@
 train:
   seeds: 3                 # trainings per pair (a count: seeds 0, 1, 2; or a list); each seed's head has trials of its own
+  device: auto             # the heads' training: cuda where torch sees a CUDA GPU, else cpu
   guide_pick:
     pick_head: projection  # paper: joint angles by FC + sigmoid; projection: floor-cell map through the calibrated cameras, then IK
     target_range: train    # eq. 1's A_min / A_max: the training targets' range (train) or the joint limits

@@ -140,7 +140,7 @@ def test_trunk_recipe_runs_the_vggs_eager_one_image_a_pass_in_fp32():
 def test_features_trunk_builds_the_recipe(torch_home):
     from types import SimpleNamespace
 
-    features = SimpleNamespace(layer="stride16", precision="fp32", compile=True, trunk_batch=0)
+    features = SimpleNamespace(layer="stride16", precision="fp32", compile=True, trunk_batch=0, device="cpu")
     vgg = backbones.features_trunk("vgg16", "random", features, seed=0)
     assert (vgg.batch, vgg.compiled, vgg.precision) == (1, False, "fp32")
     # Any other trunk: the precision's batch, compiled as asked; a given batch replaces the batch only.
@@ -159,3 +159,18 @@ def test_precision_auto_follows_the_cpu_flags_and_a_given_precision_is_kept(monk
     monkeypatch.setattr(machine, "cpu", lambda: ("a cpu", flags))
     assert machine.resolve_precision("auto") == auto
     assert machine.resolve_precision("fp32") == "fp32" and machine.resolve_precision("bf16") == "bf16"
+
+
+def test_device_auto_is_the_gpu_where_torch_sees_one_and_cuda_without_one_is_refused():
+    has_gpu = torch.cuda.is_available()
+    assert machine.resolve_device("auto") == ("cuda" if has_gpu else "cpu") and machine.resolve_device("cpu") == "cpu"
+    if has_gpu:
+        assert machine.resolve_device("cuda") == "cuda"
+    else:
+        with pytest.raises(ParamsError, match="device: cuda, and torch sees no CUDA GPU on this machine .* auto or "):
+            machine.resolve_device("cuda")
+
+
+def test_on_a_gpu_a_trunk_runs_eager_at_the_gpu_batch():
+    assert backbones.trunk_recipe("resnet50", "auto", 0, True, "cuda") == (backbones.GPU_TRUNK_BATCH, False)
+    assert backbones.trunk_recipe("resnet50", "auto", 8, True, "cuda") == (8, False)

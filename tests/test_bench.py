@@ -565,7 +565,7 @@ def test_a_trunk_library_is_timed_against_torch_compile_as_the_features_stage_an
 
     build = trunk_cache.build
 
-    settings = SimpleNamespace(layer="stride16", precision="fp32", compile=True, trunk_batch=0)
+    settings = SimpleNamespace(layer="stride16", precision="fp32", compile=True, trunk_batch=0, device="cpu")
     images = np.random.default_rng(0).integers(0, 256, (4, 64, 64, 3), np.uint8)
     threads = torch.get_num_threads()
     out = trunks.trunk_library("mnasnet1_0", settings, 0, images, repeats=1)

@@ -14,7 +14,7 @@ import pytest
 import yaml
 
 from pickbench.core import config, strips
-from pickbench.core.machine import resolve_precision
+from pickbench.core.machine import resolve_device, resolve_precision
 from pickbench.core.schema import BACKBONES, CONTROLS  # every backbone runs on every task
 from pickbench.tasks import FAMILY, TASKS
 from pickbench.tasks.cobot_grasp import world as cobot_grasp
@@ -55,8 +55,11 @@ def test_features_train_and_evaluate_metrics(reproduced, backbone):
     for key in ("guide_accuracy", "pick_joint_mae_deg", "pick_mse", "epoch_seconds"):
         assert isinstance(t[key], float)
     assert 0.0 <= t["guide_accuracy"] <= 1.0
-    trains = config.load(["train"], reproduced / "params.yaml").train
-    assert t["projection_precision"] == resolve_precision(trains.guide_pick.precision)
+    params = config.load(["train", "features"], reproduced / "params.yaml")
+    trains = params.train
+    # On a machine without a GPU, `device: auto` trains and runs the trunks on the CPU, and says so.
+    assert f["device"] == resolve_device(params.features.device) and t["device"] == resolve_device(trains.device)
+    assert t["projection_precision"] == resolve_precision(trains.guide_pick.precision, t["device"])
     _trained_once_per_seed(reproduced, "guide_pick", backbone, t, "guide_accuracy")
     e = _metrics(reproduced, "evaluate", f"guide_pick-{backbone}")
     assert e["trials"] == 6 and set(e["by_distance"]) == {"0.5", "1.0", "1.5"}  # 2 seeds x 3 distances
@@ -134,8 +137,10 @@ def test_cobot_features_train_and_evaluate_metrics(reproduced, task, backbone):
     for key in ("episodes", "final_loss", "train_success_rate", "forward_seconds", "backward_seconds"):
         assert key in t
     assert t["episodes"] == 30 and t["head"] == "projection-rotation"
-    trains = config.load(["train"], reproduced / "params.yaml").train
-    assert t["precision"] == resolve_precision(trains.cobot_grasp.precision)
+    params = config.load(["train", "features"], reproduced / "params.yaml")
+    trains = params.train
+    assert f["device"] == resolve_device(params.features.device) and t["device"] == resolve_device(trains.device)
+    assert t["precision"] == resolve_precision(trains.cobot_grasp.precision, t["device"])
     assert set(t["by_head"]) == {"projection-rotation", "projection-fixed", "paper-fixed"}
     _trained_once_per_seed(reproduced, task, backbone, t, "train_success_rate")
     for seed in SEEDS:

@@ -42,7 +42,7 @@ def test_a_worker_that_dies_stops_the_pool_with_a_message():
 
 def test_an_error_in_the_stage_does_not_wait_for_running_jobs():
     with pytest.raises(KeyError), _pool() as workers:
-        workers.submit(time.sleep, 120)
+        workers.map(time.sleep, [120])  # started at once, as map starts its jobs
         time.sleep(1.0)  # the job is running
         processes = list(workers.executor._processes.values())
         raise KeyError("the stage's own error")

@@ -141,7 +141,7 @@ def test_guide_pick_s_evaluation_builds_its_workers_library_before_starting_them
     from pickbench.tasks.guide_pick.evaluate import PolicySpec
 
     monkeypatch.setenv(trunk_cache.CACHE_ENV, str(tmp_path))
-    features = SimpleNamespace(layer="stride16", precision="fp32", compile=True, trunk_batch=0)
+    features = SimpleNamespace(layer="stride16", precision="fp32", compile=True, trunk_batch=0, device="cpu")
     spec = PolicySpec(NAME, "random", features, 0, stats=None, checkpoints=None)
     threads = torch.get_num_threads()
     spec.prepare(64)

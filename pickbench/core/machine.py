@@ -1,12 +1,14 @@
-"""This machine's CPU: its model and flags, and the precision `auto` resolves to on it.
+"""This machine's CPU: its model and flags; the device and the precision `auto` resolve to on it.
 
-Precision is decided from the CPU's flags, never from timings, so the same machine class always runs the same
-recipe.
+Device and precision are decided from what the machine has (a CUDA GPU, the CPU's flags), never from timings, so
+the same machine class always runs the same recipe.
 """
 from __future__ import annotations
 
 import platform
 from pathlib import Path
+
+from pickbench.core.errors import ParamsError
 
 
 def cpu() -> tuple[str, set[str]]:
@@ -24,10 +26,27 @@ def cpu_has_bf16() -> bool:
     return bool({"avx512_bf16", "amx_bf16"} & cpu()[1])
 
 
-def resolve_precision(precision: str) -> str:
-    if precision == "auto":
-        return "bf16" if cpu_has_bf16() else "fp32"
-    return precision
+def resolve_device(device: str) -> str:
+    """`auto`: cuda where torch sees a CUDA GPU, else cpu. `cuda` without one stops with a message."""
+    import torch
+
+    if device == "auto":
+        return "cuda" if torch.cuda.is_available() else "cpu"
+    if device == "cuda" and not torch.cuda.is_available():
+        raise ParamsError("device: cuda, and torch sees no CUDA GPU on this machine (torch.cuda.is_available() "
+                          "is False); set it to auto or cpu")
+    return device
+
+
+def resolve_precision(precision: str, device: str = "cpu") -> str:
+    """`auto` on a resolved device: bf16 where it is native (AVX-512 BF16 or AMX; a GPU that has it), else fp32."""
+    if precision != "auto":
+        return precision
+    if device == "cuda":
+        import torch
+
+        return "bf16" if torch.cuda.is_bf16_supported() else "fp32"
+    return "bf16" if cpu_has_bf16() else "fp32"
 
 
 def machine_class(flags: set[str]) -> str:

@@ -1,5 +1,7 @@
 """The one way the stages run worker processes: spawned (pybullet and torch threads do not survive a fork), and
 a worker that dies stops the stage with a message. A pool of one worker runs its jobs in the stage's process.
+With $PICKBENCH_RAY set to a Ray cluster's address, the workers are Ray actors there instead (RayWorkers); the
+results are the same, bit for bit.
 
 multiprocessing.Pool replaces a worker killed from outside (the out-of-memory killer, a stray `kill`) with a
 fresh one, but the job it held never completes, so the stage waited forever. concurrent.futures marks the
@@ -15,7 +17,7 @@ import multiprocessing as mp
 import os
 import pickle
 import sys
-from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 
 from pickbench.core.errors import DataError, ParamsError, WorkerError
@@ -26,6 +28,12 @@ WORKERS_ENV = "PICKBENCH_WORKERS"
 # How long leaving a pool on an error waits for its management thread to finish (it takes milliseconds once the
 # workers are stopped): a bound, so that a thread stuck for any reason cannot hold the stage's error back.
 MANAGER_JOIN_SECONDS = 30
+# Where the workers run, not a param either: unset, local processes; else the address of a Ray cluster, as
+# ray.init takes it: `local` (a private instance for each stage), `auto` (the one `ray start --head` runs on this
+# machine) or `<head's host>:6379` (this machine a node of that cluster). Ray is the package's `ray` extra.
+RAY_ENV = "PICKBENCH_RAY"
+# What a Ray worker needs of the stage's environment (a cluster's workers have the environment of `ray start`).
+RAY_FORWARDED = ("TORCH_HOME", WORKERS_ENV)
 
 
 def _end_now() -> None:
@@ -65,7 +73,8 @@ def worker_count() -> int:
 
 
 class Workers:
-    """What `with WorkerPool(...)` gives: `submit`, and `map`, which yields the results in job order.
+    """What `with WorkerPool(...)` gives: `map`, which starts the jobs at once and yields the results in job
+    order, each job to the next free worker.
 
     Unlike Executor.map, this map cancels no job when a result raises. When WorkerPool then stops the workers,
     Python 3.11's pool management thread fails every job still pending, and calling set_exception on a job
@@ -74,9 +83,6 @@ class Workers:
 
     def __init__(self, executor: ProcessPoolExecutor):
         self.executor = executor
-
-    def submit(self, fn, /, *args):
-        return self.executor.submit(fn, *args)
 
     def map(self, fn, jobs):
         futures = [self.executor.submit(fn, job) for job in jobs]
@@ -96,25 +102,17 @@ def _as_sent(result):
 
 class InProcess:
     """Workers for a pool of one: the initializer and the jobs run in the stage's own process, as one worker
-    process would run them, without starting one (its imports took seconds, most of a tiny stage). `map` runs
-    each job as its result is asked for; `submit` runs it at once. A result comes through pickle, as from a
+    process would run them, without starting one (its imports took seconds, most of a tiny stage).  A result comes through pickle, as from a
     worker: objects it shares with the stage become its own copies, so what the stage saves from it (a
     checkpoint's pickle) is byte for byte what it saves from a worker's. torch's thread count, which
-    initializers set to one, is the stage's own again when the pool ends."""
+    initializers set to one, is the stage's own again when the pool ends. `map` runs each job as its result is
+    asked for."""
 
     def __init__(self, initializer, initargs: tuple):
         torch = sys.modules.get("torch")  # imported by the initializer's module if it uses torch at all
         self.restore = (torch.set_num_threads, torch.get_num_threads()) if torch else None
         if initializer is not None:
             initializer(*initargs)
-
-    def submit(self, fn, /, *args) -> Future:
-        future = Future()
-        try:
-            future.set_result(_as_sent(fn(*args)))
-        except Exception as error:  # raised again by result(), as a worker's error is
-            future.set_exception(error)
-        return future
 
     def map(self, fn, jobs):
         return (_as_sent(fn(job)) for job in jobs)
@@ -125,30 +123,152 @@ class InProcess:
             set_threads(threads)
 
 
+def ray_address() -> str | None:
+    """$PICKBENCH_RAY, or None where the pools run local processes."""
+    return os.environ.get(RAY_ENV, "").strip() or None
+
+
+def _ray():
+    """The ray module, connected to $PICKBENCH_RAY's cluster once per process. The connection ends with the
+    process: a `local` instance's processes end with it, and a cluster stops the actors of a driver that has gone
+    (a stage ends by os._exit, so atexit's ray.shutdown would not run)."""
+    try:
+        import ray
+    except ImportError:
+        raise ParamsError(f"{RAY_ENV}={ray_address()!r} asks for a Ray cluster, and ray is not installed: "
+                          f"`pip install -e '.[ray]'`, or unset {RAY_ENV} to run the workers as local "
+                          f"processes") from None
+    if not ray.is_initialized():
+        env = {name: os.environ[name] for name in RAY_FORWARDED if name in os.environ}
+        try:
+            ray.init(address=ray_address(), include_dashboard=False, logging_level="ERROR",
+                     runtime_env={"env_vars": env})
+        except ConnectionError as error:
+            raise ParamsError(f"{RAY_ENV}={ray_address()!r}: no Ray cluster there ({error}). Start one with "
+                              f"`ray start --head` (`auto` then finds it), or use `local` for a private instance") from None
+    return ray
+
+
+def shared_queue():
+    """A queue that a pool's workers put to and the stage gets from: Ray's where the pools run on Ray,
+    multiprocessing's otherwise."""
+    if ray_address():
+        _ray()
+        from ray.util.queue import Queue
+        return Queue(actor_options={"num_cpus": 0})
+    return mp.get_context("spawn").Queue()
+
+
+class RayWorker:
+    """A pool's worker as a Ray actor (RayWorkers): the initializer, then jobs one at a time. Jobs and results
+    travel as pickle bytes, as they do to and from a worker process, so a job gets writable arrays and the stage
+    gets back the same objects, down to a checkpoint's pickle structure (Ray's own serialization hands out
+    read-only arrays)."""
+
+    def start(self, sent: bytes) -> None:
+        initializer, initargs = pickle.loads(sent)
+        if initializer is not None:
+            initializer(*initargs)
+
+    def run(self, sent: bytes) -> bytes:
+        fn, job = pickle.loads(sent)
+        return pickle.dumps(fn(job), pickle.HIGHEST_PROTOCOL)
+
+
+class RayWorkers:
+    """Workers for a pool on a Ray cluster: one RayWorker actor (one CPU) per worker. `map` starts the jobs at
+    once, each to the next free actor, and yields the results in job order. A job's error is raised as itself,
+    an actor that dies as a WorkerError."""
+
+    def __init__(self, ray, actors: list, stage: str):
+        self.ray, self.actors, self.stage = ray, actors, stage
+
+    def get(self, ref):
+        try:
+            return self.ray.get(ref)
+        except self.ray.exceptions.RayTaskError as error:
+            raise error.cause from error  # the job's own exception, as a worker process's comes
+        except self.ray.exceptions.RayActorError as error:
+            reason = str(error).strip().splitlines()[0]
+            raise WorkerError(f"{self.stage}: one of its {len(self.actors)} Ray workers died ({reason}); nothing "
+                              f"was written. Rerun it; if memory ran out, set {WORKERS_ENV} below "
+                              f"{len(self.actors)}") from None
+
+    def start(self, initializer, initargs: tuple) -> None:
+        sent = pickle.dumps((initializer, initargs), pickle.HIGHEST_PROTOCOL)
+        for ref in [actor.start.remote(sent) for actor in self.actors]:
+            self.get(ref)
+
+    def map(self, fn, jobs):
+        jobs = [pickle.dumps((fn, job), pickle.HIGHEST_PROTOCOL) for job in jobs]
+        jobs.reverse()  # popped from the end: job 0 first
+        total, running, done, idle = len(jobs), {}, {}, list(self.actors)
+
+        def start_jobs():
+            while idle and jobs:
+                actor, index = idle.pop(), total - len(jobs)
+                running[actor.run.remote(jobs.pop())] = (index, actor)
+
+        def results():
+            for i in range(total):
+                while i not in done:
+                    [ref], _ = self.ray.wait(list(running), num_returns=1)
+                    k, actor = running.pop(ref)
+                    done[k] = self.get(ref)
+                    idle.append(actor)
+                    start_jobs()
+                yield pickle.loads(done.pop(i))  # popped, so that a result is freed once it has been used
+
+        start_jobs()
+        return results()
+
+    def close(self) -> None:
+        for actor in self.actors:
+            self.ray.kill(actor)  # running jobs included
+
+
 class WorkerPool:
-    """`with WorkerPool(...) as workers:` gives Workers (`workers.map` yields in job order, `workers.submit`),
-    or InProcess where the pool has one worker. Leaving the block on an error stops the workers at once,
-    running jobs included."""
+    """`with WorkerPool(...) as workers:` gives Workers (`workers.map` yields in job order), InProcess where the
+    pool has one worker, or RayWorkers where $PICKBENCH_RAY names a Ray cluster. Leaving the block on an error
+    stops the workers at once, running jobs included."""
 
     def __init__(self, initializer, initargs: tuple, stage: str, most: int | None = None):
-        """worker_count() processes, or `most` where that is fewer (a pool of jobs that are fewer than cores)."""
+        """worker_count() processes, or `most` where that is fewer (a pool of jobs that are fewer than cores);
+        on Ray, at most the cluster's CPUs."""
         self.stage = stage
         self.workers = worker_count() if most is None else min(worker_count(), most)
-        self.in_process = None
+        self.start, self.in_process, self.ray_workers = (initializer, initargs), None, None
+        if ray_address():
+            ray = _ray()
+            cpus = int(ray.cluster_resources().get("CPU", 1))
+            wanted = worker_count() if os.environ.get(WORKERS_ENV, "").strip() else cpus
+            self.workers = max(1, min(wanted, cpus, wanted if most is None else most))
+            actor = ray.remote(num_cpus=1)(RayWorker)
+            self.ray_workers = RayWorkers(ray, [actor.remote() for _ in range(self.workers)], stage)
+            return
         if self.workers == 1:
-            self.start = (initializer, initargs)
             return
         context = mp.get_context("spawn")
         self.executor = ProcessPoolExecutor(self.workers, mp_context=context, initializer=_start_worker,
                                             initargs=(initializer, initargs, context.Value("b", False)))
 
-    def __enter__(self) -> Workers | InProcess:
+    def __enter__(self) -> Workers | InProcess | RayWorkers:
+        if self.ray_workers is not None:
+            try:
+                self.ray_workers.start(*self.start)
+            except BaseException:
+                self.ray_workers.close()
+                raise
+            return self.ray_workers
         if self.workers == 1:
             self.in_process = InProcess(*self.start)
             return self.in_process
         return Workers(self.executor)
 
     def __exit__(self, kind, error, traceback) -> bool:
+        if self.ray_workers is not None:
+            self.ray_workers.close()
+            return False
         if self.workers == 1:
             if self.in_process is not None:
                 self.in_process.close()

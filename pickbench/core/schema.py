@@ -211,7 +211,8 @@ class Features:
     precision: str = choice("auto", "fp32", "bf16")  # auto: bf16 where the CPU has native bf16, else fp32
     scale_images: int = bounded(1, 100_000)  # images whose channel statistics set the float16 scale
     compile: bool = field()  # torch.compile with frozen weights
-    trunk_batch: int = bounded(0, 1024)  # images per trunk pass (the compiled shape); 0: chosen by the CPU
+    trunk_batch: int = bounded(0, 1024)  # images per trunk pass (the compiled shape); 0: chosen by the device
+    device: str = choice("auto", "cpu", "cuda")  # the trunks': auto is cuda where torch sees a GPU, else cpu
 
 
 @dataclass(frozen=True)
@@ -275,6 +276,7 @@ class Train:
     # Every pair's heads are trained once per seed, on the same features; each seed's head runs trials of its own
     # (the same for every backbone). A count n means seeds 0 .. n - 1.
     seeds: tuple[int, ...] = count_or_list(0, 2**31 - 1)
+    device: str = choice("auto", "cpu", "cuda")  # the heads' training: auto is cuda where torch sees a GPU, else cpu
     guide_pick: GuidePickTrain = field()
     cobot_grasp: CobotGraspTrain = field()
 

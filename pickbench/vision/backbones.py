@@ -96,12 +96,17 @@ TRUNK_BATCH = {"bf16": 32, "fp32": 2}
 # Trunks that run fp32 fastest as plain eager passes of one image: the VGGs' 3x3 convolutions are oneDNN's own
 # best case, and inductor's freezing only added overhead: they run at the fp32 matmul peak (docs/speed.md).
 EAGER_IN_FP32 = {"vgg16", "vgg19"}
+GPU_TRUNK_BATCH = 64
 
 
-def trunk_recipe(name: str, precision: str, trunk_batch: int, compile: bool) -> tuple[int, bool]:
-    """How a trunk runs on this CPU: (images a pass, compiled). features.trunk_batch is taken as given, 0 is the
-    CPU's choice for the resolved precision; the VGGs in fp32 run eager, one image a pass, whatever
-    features.compile says."""
+def trunk_recipe(name: str, precision: str, trunk_batch: int, compile: bool,
+                 device: str = "cpu") -> tuple[int, bool]:
+    """How a trunk runs on this machine's resolved device: (images a pass, compiled). features.trunk_batch is
+    taken as given, 0 is the device's choice for the resolved precision; the VGGs in fp32 on a CPU run eager, one
+    image a pass, whatever features.compile says. On a GPU a trunk runs eager (the compiled libraries are CPU
+    code), GPU_TRUNK_BATCH images a pass."""
+    if device == "cuda":
+        return trunk_batch or GPU_TRUNK_BATCH, False
     resolved = machine.resolve_precision(precision)
     eager_fp32 = resolved == "fp32" and name in EAGER_IN_FP32
     batch = trunk_batch or (1 if eager_fp32 else TRUNK_BATCH[resolved])
@@ -111,9 +116,10 @@ def trunk_recipe(name: str, precision: str, trunk_batch: int, compile: bool) -> 
 def features_trunk(name: str, weights: str, features, seed: int, batch: int | None = None,
                    trunk_seed: int = 0) -> "Trunk":
     """The trunk params.yaml's `features` section describes, at its trunk batch unless `batch` is given."""
-    recipe_batch, compiled = trunk_recipe(name, features.precision, features.trunk_batch, features.compile)
+    device = machine.resolve_device(features.device)
+    recipe_batch, compiled = trunk_recipe(name, features.precision, features.trunk_batch, features.compile, device)
     return Trunk(name, weights, features.layer, features.precision, seed, compiled, batch or recipe_batch,
-                 trunk_seed=trunk_seed)
+                 trunk_seed=trunk_seed, device=device)
 
 
 def params_trunk(name: str, params, batch: int | None = None, features=None) -> "Trunk":
@@ -174,11 +180,11 @@ def fingerprint(module: nn.Module) -> str:
 
 
 class Trunk:
-    """A frozen convolutional trunk: uint8 RGB images in, float32 feature maps out, `batch` images a pass (the
-    one shape a compiled trunk is compiled for)."""
+    """A frozen convolutional trunk: uint8 RGB images in, float32 feature maps out (in the CPU's memory), `batch`
+    images a pass (the one shape a compiled trunk is compiled for), on `device` (resolved: cpu or cuda)."""
 
     def __init__(self, name: str, weights: str, layer: str, precision: str, seed: int, compile: bool = False,
-                 batch: int = 32, on_disk: bool = True, trunk_seed: int = 0):
+                 batch: int = 32, on_disk: bool = True, trunk_seed: int = 0, device: str = "cpu"):
         model, self.weights_used = build(name, weights, seed, trunk_seed)
         self.name, self.layer, self.batch = name, layer, batch
         self.module = nn.Sequential(*REGISTRY[name].parts(model, layer)).eval()
@@ -186,10 +192,11 @@ class Trunk:
             parameter.requires_grad_(False)
         self.fingerprint = fingerprint(self.module)
         # The pixels control's pooling runs in float32 whatever autocast says: label it so.
-        self.precision = machine.resolve_precision(precision) if REGISTRY[name].torchvision else "fp32"
+        self.device = device
+        self.precision = machine.resolve_precision(precision, device) if REGISTRY[name].torchvision else "fp32"
         # bf16 as autocast over fp32 weights, compiled with the weights frozen (folded and pre-packed in bf16):
         # on the AMX machine 1.4x the same compiled on bf16 weights for resnet50 (make bench's anchors).
-        self.module = self.module.to(memory_format=torch.channels_last)
+        self.module = self.module.to(device, memory_format=torch.channels_last)
         # Compiled, a trunk runs one input shape (batches are padded to it): as a library kept on disk
         # (trunk_cache: built once, then loaded by every process in milliseconds, the same maps bit for bit), or
         # with on_disk=False through torch.compile, which compiles again in every process (inductor's on-disk
@@ -226,13 +233,13 @@ class Trunk:
     def _run(self, x: torch.Tensor) -> torch.Tensor:
         if self.compiled and self.on_disk:
             return self.library(x)(x)  # built under autocast where bf16
-        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=self.precision == "bf16"):
+        with torch.autocast(self.device, dtype=torch.bfloat16, enabled=self.precision == "bf16"):
             return (self._torch_compiled if self.compiled else self.module)(x)
 
     def preprocess(self, images: np.ndarray) -> torch.Tensor:
         x = torch.from_numpy(np.ascontiguousarray(images)).permute(0, 3, 1, 2).float().div_(255.0)
         x = (x - self._mean) / self._std
-        return x.contiguous(memory_format=torch.channels_last)
+        return x.contiguous(memory_format=torch.channels_last).to(self.device)
 
     @torch.inference_mode()
     def __call__(self, images: np.ndarray, batch_size: int | None = None) -> torch.Tensor:

@@ -116,6 +116,7 @@ def extract(demos_dir, out_dir, trunk: Trunk, batch_size: int, scale_images: int
     shape = [int(s) for s in half.shape[1:]]
     return {
         "weights": trunk.weights_used,
+        "device": trunk.device,
         "precision": trunk.precision,
         "compiled": trunk.compiled,
         "trunk_batch": trunk.batch,

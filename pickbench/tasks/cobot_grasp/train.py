@@ -16,7 +16,6 @@ Accuracy is measured as the paper did: every `accuracy_every` episodes, the gree
 from __future__ import annotations
 
 import math
-import multiprocessing as mp
 import threading
 import time
 
@@ -26,8 +25,8 @@ import torch.nn.functional as F
 
 from pickbench.core import seeding, store
 from pickbench.core.errors import DataError
-from pickbench.core.machine import resolve_precision
-from pickbench.core.pool import WorkerPool
+from pickbench.core.machine import resolve_device, resolve_precision
+from pickbench.core.pool import WorkerPool, shared_queue
 from pickbench.core.progress import Progress
 from pickbench.core.schema import REWARD_RADIUS
 from pickbench.core.training import check_made_from, step
@@ -72,7 +71,7 @@ def epsilon(episode: int, s) -> float:
 
 def _hits(head: QMapHead, maps: torch.Tensor, rewards: np.ndarray) -> np.ndarray:
     with torch.no_grad():
-        actions = greedy(head(maps.float()))
+        actions = greedy(head(maps.float()).cpu())
     return rewards[np.arange(len(actions)), actions[:, 0], actions[:, 1], actions[:, 2]] > 0
 
 
@@ -83,7 +82,8 @@ def run_session(head: QMapHead, session: int, maps: torch.Tensor, rewards: np.nd
     progress(k) is called with every k episodes done. Where s.precision resolves to bf16 the head's training
     forward runs under bf16 autocast, its Q-values, loss, weights and Adam in float32; the held-out accuracy and
     the evaluation decide in float32."""
-    bf16 = resolve_precision(s.precision) == "bf16"
+    device = maps.device.type
+    bf16 = resolve_precision(s.precision, device) == "bf16"
     optimiser = torch.optim.Adam(head.parameters(), lr=s.lr, weight_decay=s.weight_decay)
     episodes = s.session1_episodes if session == 1 else s.session2_episodes
     n = len(maps)
@@ -95,7 +95,7 @@ def run_session(head: QMapHead, session: int, maps: torch.Tensor, rewards: np.nd
         scene = int(rng.integers(n))
         t0 = time.perf_counter()
         if session == 1:
-            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+            with torch.autocast(device, dtype=torch.bfloat16, enabled=bf16):
                 q = head(maps[scene:scene + 1].float())[0].reshape(-1).float()
             if rng.random() < epsilon(episode, s):
                 action = int(rng.integers(q.numel()))
@@ -108,9 +108,9 @@ def run_session(head: QMapHead, session: int, maps: torch.Tensor, rewards: np.nd
         else:
             replay.append(scene)
             batch = rng.choice(np.array(replay), size=s.batch_size)
-            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+            with torch.autocast(device, dtype=torch.bfloat16, enabled=bf16):
                 q = head(maps[batch].float()).float()
-            shaped = torch.from_numpy(rewards[batch])
+            shaped = torch.from_numpy(rewards[batch]).to(device)
             target = q.detach() + s.alpha * (shaped - q.detach())
             weight = 1.0 + (s.positive_weight - 1.0) * (shaped > 0).float()
             loss = (weight * F.huber_loss(q, target, reduction="none")).mean()
@@ -145,12 +145,12 @@ def split(n: int, val_fraction: float, seed: int) -> tuple[np.ndarray, np.ndarra
 _worker: dict = {}
 
 
-def _init_worker(demos_dir, features_dir, world: CobotWorld, s, seed: int, progress) -> None:
+def _init_worker(demos_dir, features_dir, world: CobotWorld, s, seed: int, device: str, progress) -> None:
     # One thread per worker whatever their number, so that every head's arithmetic, and so its weights, are
     # the same with 1 or 3 workers. Nothing is read here: the data is read by the worker's first job (_data), so
     # that a missing or damaged file reaches the stage as that job's error, not as a worker that failed to start.
     torch.set_num_threads(1)
-    _worker.update(args=(demos_dir, features_dir), world=world, s=s, seed=seed, progress=progress)
+    _worker.update(args=(demos_dir, features_dir), world=world, s=s, seed=seed, device=device, progress=progress)
 
 
 def _data() -> dict:
@@ -159,7 +159,7 @@ def _data() -> dict:
     if "data" not in _worker:
         demos_dir, features_dir = _worker["args"]
         demos = store.read_all(demos_dir, ["centres", "narrow_yaws", "symmetries"])
-        maps = torch.from_numpy(store.read_all(features_dir, ["features"])["features"])
+        maps = torch.from_numpy(store.read_all(features_dir, ["features"])["features"]).to(_worker["device"])
         train_idx, val_idx = split(len(maps), _worker["s"].val_fraction, _worker["seed"])
         _worker["data"] = {"demos": demos, "train_idx": train_idx, "val_idx": val_idx, "channels": maps.shape[1] // 2,
                            "train_maps": maps[train_idx], "val_maps": maps[val_idx]}
@@ -179,7 +179,7 @@ def _train_variant(job: tuple[str, int]) -> dict:
     rewards = reward_maps(demos["centres"], demos["narrow_yaws"], demos["symmetries"], xs, ys, yaws, tolerance)
     train_rewards, val_rewards = rewards[d["train_idx"]], rewards[d["val_idx"]]
     with seeding.torch_init(seeding.torch_seed(seed, "train", f"{TASK}-{variant}", 0, run)):
-        head = QMapHead(d["channels"], mapping, *grids_for(world, yaws), s.width)
+        head = QMapHead(d["channels"], mapping, *grids_for(world, yaws), s.width).to(_worker["device"])
     rng = seeding.rng(seed, "train", f"{TASK}-{variant}", 0, run)
     t0 = time.perf_counter()
     data = (d["train_maps"], train_rewards, d["val_maps"], val_rewards, s, rng, variant, _worker["progress"].put)
@@ -191,6 +191,7 @@ def _train_variant(job: tuple[str, int]) -> dict:
         "final_loss": timing2["final_loss"], "forward_seconds": timing2["forward_seconds"],
         "backward_seconds": timing2["backward_seconds"], "seconds": time.perf_counter() - t0,
     }
+    head.cpu()  # a checkpoint holds CPU tensors, whatever trained it
     return {"variant": variant, "run": run, "state": head.state_dict(), "metrics": metrics, "curve": rows1 + rows2,
             "yaws": yaws.tolist(), "channels": d["channels"], "train_scenes": len(d["train_idx"]),
             "val_scenes": len(d["val_idx"])}
@@ -202,16 +203,16 @@ def _follow(progress, bar: Progress) -> None:
         bar.update(episodes)
 
 
-def train(demos_dir, features_dir, world: CobotWorld, s, seed: int, seeds: tuple[int, ...],
-          meta: dict) -> tuple[dict, dict]:
+def train(demos_dir, features_dir, world: CobotWorld, s, seed: int, seeds: tuple[int, ...], meta: dict,
+          device: str = "cpu") -> tuple[dict, dict]:
     """Sessions 1 and 2 for every head variant of s.heads (mapping-action) and every training seed, each in a
     worker process (they share nothing but the data); returns ({seed: checkpoint}, {seed: metrics})."""
     check_made_from(store.read_manifest(features_dir), store.read_manifest(demos_dir), features_dir, demos_dir)
     primary = f"{s.mapping}-{s.action}"
     jobs = [(head, run) for run in seeds for head in s.heads]
-    progress = mp.get_context("spawn").Queue()  # episodes done, from every worker: one bar over all heads
+    progress = shared_queue()  # episodes done, from every worker: one bar over all heads
     # The jobs in order, each to the next free worker: a seed's primary (rotation: 4 wrist angles) is its longest.
-    with WorkerPool(_init_worker, (demos_dir, features_dir, world, s, seed, progress), f"train {TASK}",
+    with WorkerPool(_init_worker, (demos_dir, features_dir, world, s, seed, device, progress), f"train {TASK}",
                     most=len(jobs)) as workers, \
             Progress(total=len(jobs) * (s.session1_episodes + s.session2_episodes), desc=f"train {TASK}",
                      unit="episode") as bar:
@@ -219,8 +220,7 @@ def train(demos_dir, features_dir, world: CobotWorld, s, seed: int, seeds: tuple
         # processes or, in a pool of one, here as they are submitted (pickbench/core/pool.py's InProcess).
         follower = threading.Thread(target=_follow, args=(progress, bar), daemon=True)
         follower.start()
-        pending = [workers.submit(_train_variant, job) for job in jobs]
-        done = {(r["variant"], r["run"]): r for r in (p.result() for p in pending)}  # a worker's error is raised here
+        done = {(r["variant"], r["run"]): r for r in workers.map(_train_variant, jobs)}  # a worker's error too
         progress.put(None)
         follower.join()
         bar.update(bar.total - bar.n)
@@ -233,7 +233,7 @@ def train(demos_dir, features_dir, world: CobotWorld, s, seed: int, seeds: tuple
             "episodes": s.session1_episodes + s.session2_episodes,
             "final_loss": p["final_loss"], "train_success_rate": p["train_success_rate"],
             "forward_seconds": p["forward_seconds"], "backward_seconds": p["backward_seconds"],
-            "head": primary, "precision": resolve_precision(s.precision),
+            "head": primary, "precision": resolve_precision(s.precision, device), "device": device,
             "by_head": {v: trained[v]["metrics"] for v in s.heads},
             "train_scenes": trained[primary]["train_scenes"], "val_scenes": trained[primary]["val_scenes"],
             "seconds": sum(trained[v]["metrics"]["seconds"] for v in s.heads),
@@ -254,7 +254,8 @@ def stage(task: str, features_dir: str, meta: dict, params) -> tuple[dict, dict,
     """train@<task>-<backbone>: ({seed: checkpoint}, {seed: metrics}, {seed: learning curves by head}, a
     one-line summary)."""
     checkpoints, metrics = train(f"data/demos/{task}", features_dir, task_world(params, task),
-                                 params.train.cobot_grasp, params.seed, params.train.seeds, meta)
+                                 params.train.cobot_grasp, params.seed, params.train.seeds, meta,
+                                 resolve_device(params.train.device))
     curves = {run: m.pop("curves") for run, m in metrics.items()}
     summary = ", ".join(f"seed {run}: {m['head']} greedy hit rate on held-out scenes {m['train_success_rate']:.1%}"
                         for run, m in metrics.items())

@@ -17,6 +17,7 @@ import numpy as np
 import torch
 
 from pickbench.core import seeding, stats, strips
+from pickbench.core.machine import resolve_device
 from pickbench.core.pool import WorkerPool
 from pickbench.core.progress import Progress
 from pickbench.core.schema import Features
@@ -59,7 +60,7 @@ class PolicySpec:
         once). Where the cache has it already, this only loads it; an eager trunk has none (answered before the
         trunk's model is built)."""
         if not trunk_recipe(self.backbone, self.features.precision, self.features.trunk_batch,
-                            self.features.compile)[1]:
+                            self.features.compile, resolve_device(self.features.device))[1]:
             return
         trunk = self.trunk()
         threads = torch.get_num_threads()

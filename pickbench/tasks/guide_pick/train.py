@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +18,7 @@ import torch.nn.functional as F
 
 from pickbench.core import seeding, store
 from pickbench.core.errors import DataError
-from pickbench.core.machine import resolve_precision
+from pickbench.core.machine import resolve_device, resolve_precision
 from pickbench.core.training import check_made_from, fit
 from pickbench.sim import experts, xarm
 from pickbench.sim.objects import CATALOGUE
@@ -42,6 +42,11 @@ class Data:
     angles: np.ndarray  # (s, 6) the expert's joint angles
     grasp: np.ndarray  # (s, 4) the expert's grasp: link 7 x, y, z and yaw in the robot frame
     symmetry: np.ndarray  # (s,) the object's grasp symmetry (rad), for the yaw error
+
+    def to(self, device: str) -> "Data":
+        """The tensors on `device` (the same tensors where they are there already)."""
+        return replace(self, pooled=self.pooled.to(device), motion=self.motion.to(device),
+                       stop_maps=self.stop_maps.to(device))
 
 
 def pooled_float(maps: torch.Tensor) -> torch.Tensor:
@@ -158,7 +163,7 @@ def train_guide(net: GuidePickNet, data: Data, parts: Split, settings, generator
         predicted = net.motion_logits(x[parts.test].float()).argmax(1)
     accuracy = float((predicted == data.motion[parts.test]).float().mean())
     confusion = np.zeros((len(MOTIONS), len(MOTIONS)), int)
-    np.add.at(confusion, (data.motion[parts.test].numpy(), predicted.numpy()), 1)
+    np.add.at(confusion, (data.motion[parts.test].cpu().numpy(), predicted.cpu().numpy()), 1)
     return run, accuracy, confusion
 
 
@@ -168,7 +173,7 @@ def train_paper_pick(net: GuidePickNet, data: Data, parts: Split, settings, kine
     on eq. 1's scaled angles; (run, test MSE, A_min, A_max, the pooled stop-pose maps)."""
     low, high = joint_ranges(data.angles[parts.stop_part == 0], settings.target_range, kinematics)
     full = np.c_[np.full(len(data.angles), xarm.GRIPPER_CLOSED), data.angles]
-    targets = torch.from_numpy((full - low) / (high - low)).float()
+    targets = torch.from_numpy((full - low) / (high - low)).float().to(data.pooled.device)
     stop_pooled = pooled_float(data.stop_maps)
     with torch.no_grad():
         shared = net.shared(stop_pooled)
@@ -197,21 +202,23 @@ def train_projection_pick(data: Data, parts: Split, channels: int, camera, setti
     d2 = ((xs[None, :, None] - data.grasp[:, 0, None, None]) ** 2
           + (ys[None, None, :] - data.grasp[:, 1, None, None]) ** 2)
     soft = np.exp(-d2 / (2 * settings.grid_cell ** 2))
-    soft = torch.from_numpy(soft / soft.sum((1, 2), keepdims=True)).float()
-    yaw_target = torch.from_numpy(yaw_soft_target(data.grasp[:, 3], settings.yaw_bins)).float()
-    height_target = torch.from_numpy((data.grasp[:, 2] - xarm.FINGERTIP_DEPTH) * HEIGHT_SCALE).float()
-    ci, cj = torch.from_numpy(cell_i), torch.from_numpy(cell_j)
+    device = data.stop_maps.device
+    head.to(device)
+    soft = torch.from_numpy(soft / soft.sum((1, 2), keepdims=True)).float().to(device)
+    yaw_target = torch.from_numpy(yaw_soft_target(data.grasp[:, 3], settings.yaw_bins)).float().to(device)
+    height_target = torch.from_numpy((data.grasp[:, 2] - xarm.FINGERTIP_DEPTH) * HEIGHT_SCALE).float().to(device)
+    ci, cj = torch.from_numpy(cell_i).to(device), torch.from_numpy(cell_j).to(device)
     # The head's convolutions are most of the stage's time: where the CPU has native bf16 its forward runs under
     # bf16 autocast (settings.precision auto), with float32 weights, optimiser and loss; its decisions (the test
     # metrics, the evaluation) are taken in float32.
-    precision = resolve_precision(settings.precision)
+    precision = resolve_precision(settings.precision, device.type)
 
     def projection_loss(idx):
-        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bf16"):
+        with torch.autocast(device.type, dtype=torch.bfloat16, enabled=precision == "bf16"):
             logits, attributes = head(data.stop_maps[idx].float())
         logits, attributes = logits.float(), attributes.float()
         position = -(soft[idx] * torch.log_softmax(logits.reshape(len(idx), -1), 1).reshape_as(logits)).sum((1, 2))
-        at = attributes[torch.arange(len(idx)), :, ci[idx], cj[idx]]
+        at = attributes[torch.arange(len(idx), device=device), :, ci[idx], cj[idx]]
         yaw = -(yaw_target[idx] * torch.log_softmax(at[:, : settings.yaw_bins], 1)).sum(1)
         height = (at[:, -1] - height_target[idx]) ** 2
         return (position + yaw + height).mean()
@@ -230,9 +237,9 @@ def pick_errors_on_test(checkpoint: dict, net: GuidePickNet, head: ProjectionPic
     xs, ys = np.asarray(checkpoint["cells_x"]), np.asarray(checkpoint["cells_y"])
     policy = GuidePickPolicy(checkpoint, kinematics)
     truth = data.angles[parts.stop_test.numpy()]
-    with torch.no_grad():
-        paper_angles = denormalise(net.pick_targets(stop_pooled[parts.stop_test]).numpy(), low, high)[:, 1:]
-        logits, attributes = head(data.stop_maps[parts.stop_test].float())
+    with torch.no_grad():  # net and head are back on the CPU: their inputs too
+        paper_angles = denormalise(net.pick_targets(stop_pooled[parts.stop_test].cpu()).numpy(), low, high)[:, 1:]
+        logits, attributes = head(data.stop_maps[parts.stop_test].cpu().float())
     grasps = decode_projection(logits, attributes, xs, ys, settings.yaw_bins)
     projection_angles = np.array([kinematics.inverse(g[:3], xarm.top_down(g[3]), seed=policy.tuck).angles
                                   for g in grasps])
@@ -257,12 +264,13 @@ def train(data: Data, parts: Split, settings, camera, seed: int, run: int, meta:
                   patience=settings.patience)
     generator = seeding.torch_generator(seed, STAGE, TASK, 1, run)
     with seeding.torch_init(seeding.torch_seed(seed, STAGE, TASK, 2, run)):
-        net = GuidePickNet(channels, pooled_size)
+        net = GuidePickNet(channels, pooled_size).to(data.pooled.device)
         guide_run, guide_accuracy, confusion = train_guide(net, data, parts, settings, generator, common)
         paper_run, pick_mse, low, high, stop_pooled = train_paper_pick(net, data, parts, settings, kinematics,
                                                                        generator, common)
         head, projection_run, xs, ys, precision = train_projection_pick(data, parts, channels, camera, settings,
                                                                          seed, run, generator, common)
+    net.cpu(), head.cpu()  # a checkpoint holds CPU tensors, whatever trained it
     checkpoint = {
         **meta, "channels": int(channels), "pooled_size": list(pooled_size), "primary": settings.pick_head,
         "guide_net": net.state_dict(), "projection": head.state_dict(), "range_low": low.tolist(),
@@ -278,6 +286,7 @@ def train(data: Data, parts: Split, settings, camera, seed: int, run: int, meta:
         "epoch_seconds": guide_run["epoch_seconds"],
         "pick_head": settings.pick_head,
         "projection_precision": precision,
+        "device": data.pooled.device.type,
         "by_pick_head": by_head,
         "guide_confusion": {"labels": list(MOTIONS), "matrix": confusion.tolist()},
         "samples": {"train": len(parts.train), "validation": len(parts.val), "test": len(parts.test),
@@ -301,7 +310,8 @@ def stage(task: str, features_dir: str, meta: dict, params) -> tuple[dict, dict,
     """train@<task>-<backbone>: the heads of every training seed on the same features and split; ({seed:
     checkpoint}, {seed: metrics}, {seed: learning curves by head}, a one-line summary)."""
     s = params.train.guide_pick
-    data = load(Path(f"data/demos/{task}"), Path(features_dir), params.guide_pick.objects)
+    device = resolve_device(params.train.device)
+    data = load(Path(f"data/demos/{task}"), Path(features_dir), params.guide_pick.objects).to(device)
     parts = split(data, s, params.seed)
     camera = world_settings(params.guide_pick).camera
     checkpoints, metrics, curves = {}, {}, {}
