@@ -24,7 +24,7 @@ from pickbench.core.schema import CNN_BACKBONES
 from pickbench.results.tables import INTERVAL, cell, seed_rates
 from tools.sweeps import OUT, cli, dvc, experiments, queue_and_wait
 
-BACKBONES = ("vgg19", "mobilenet_v2")  # paper 1's best, and a light trunk
+BACKBONES = ("mobilenet_v2", "mnasnet1_0")  # light trunks of two families (vgg19 takes several times longer)
 TRUNK_SEEDS = (1, 2)  # beside the committed draw 0: three draws per backbone
 KEY = re.compile(r"^backbones\.(.+)\.trunk_seed$")
 
