@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import copy
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import torch
@@ -212,7 +212,10 @@ def stage(task: str, backbone: str, params, checkpoints: dict[int, dict], trunk:
     """evaluate@<task>-<backbone>: each training seed's closed-loop trials, each worker building the trunk from
     the same params at batch 2; (metrics, per-trial rows, observation strips, a summary by distance)."""
     trunk_settings = params.backbones[backbone]
-    spec = PolicySpec(backbone, trunk_settings.weights, params.features, params.seed, stats, checkpoints,
+    # The workers' trunks on the device this process resolved: a worker that cannot see it (a Ray actor gets no
+    # GPU unless it asks for one) stops with resolve_device's message rather than run on another device.
+    features = replace(params.features, device=trunk.device)
+    spec = PolicySpec(backbone, trunk_settings.weights, features, params.seed, stats, checkpoints,
                       trunk_settings.trunk_seed)
     settings = params.evaluate.guide_pick
     world = world_settings(params.guide_pick, settings.drift_scale)
