@@ -102,11 +102,11 @@ def _as_sent(result):
 
 class InProcess:
     """Workers for a pool of one: the initializer and the jobs run in the stage's own process, as one worker
-    process would run them, without starting one (its imports took seconds, most of a tiny stage).  A result comes through pickle, as from a
-    worker: objects it shares with the stage become its own copies, so what the stage saves from it (a
-    checkpoint's pickle) is byte for byte what it saves from a worker's. torch's thread count, which
-    initializers set to one, is the stage's own again when the pool ends. `map` runs each job as its result is
-    asked for."""
+    process would run them, without starting one (its imports took seconds, most of a tiny stage). `map` runs
+    each job as its result is asked for. A result comes through pickle, as from a worker: objects it shares
+    with the stage become its own copies, so what the stage saves from it (a checkpoint's pickle) is byte for
+    byte what it saves from a worker's. torch's thread count, which initializers set to one, is the stage's own
+    again when the pool ends."""
 
     def __init__(self, initializer, initargs: tuple):
         torch = sys.modules.get("torch")  # imported by the initializer's module if it uses torch at all
@@ -145,7 +145,8 @@ def _ray():
                      runtime_env={"env_vars": env})
         except ConnectionError as error:
             raise ParamsError(f"{RAY_ENV}={ray_address()!r}: no Ray cluster there ({error}). Start one with "
-                              f"`ray start --head` (`auto` then finds it), or use `local` for a private instance") from None
+                              f"`ray start --head` (`auto` then finds it), or use `local` for a private "
+                              f"instance") from None
     return ray
 
 
@@ -187,6 +188,8 @@ class RayWorkers:
         try:
             return self.ray.get(ref)
         except self.ray.exceptions.RayTaskError as error:
+            if error.cause is None:  # an exception Ray could not send back: its traceback says what it was
+                raise
             raise error.cause from error  # the job's own exception, as a worker process's comes
         except self.ray.exceptions.RayActorError as error:
             reason = str(error).strip().splitlines()[0]
