@@ -32,8 +32,9 @@ MANAGER_JOIN_SECONDS = 30
 # ray.init takes it: `local` (a private instance for each stage), `auto` (the one `ray start --head` runs on this
 # machine) or `<head's host>:6379` (this machine a node of that cluster). Ray is the package's `ray` extra.
 RAY_ENV = "PICKBENCH_RAY"
-# What a Ray worker needs of the stage's environment (a cluster's workers have the environment of `ray start`).
-RAY_FORWARDED = ("TORCH_HOME", WORKERS_ENV)
+# What a Ray worker needs of the stage's environment (a cluster's workers have the environment of `ray start`):
+# where the ImageNet files are, for the trunks that guide_pick's evaluation workers build.
+RAY_FORWARDED = ("TORCH_HOME",)
 
 
 def _end_now() -> None:
@@ -61,11 +62,11 @@ def _start_worker(initializer, initargs: tuple, reported) -> None:
         os._exit(1)
 
 
-def worker_count() -> int:
-    """$PICKBENCH_WORKERS, else the number of cores this process may run on."""
+def worker_count(default: int | None = None) -> int:
+    """$PICKBENCH_WORKERS, else `default`, else the number of cores this process may run on."""
     value = os.environ.get(WORKERS_ENV, "").strip()
     if not value:
-        return len(os.sched_getaffinity(0))
+        return default or len(os.sched_getaffinity(0))
     if not value.isdigit() or int(value) < 1:
         raise ParamsError(f"{WORKERS_ENV}={value!r}: expected the number of worker processes, a whole number of 1 "
                           f"or more (unset: one per core)")
@@ -244,8 +245,7 @@ class WorkerPool:
         if ray_address():
             ray = _ray()
             cpus = int(ray.cluster_resources().get("CPU", 1))
-            wanted = worker_count() if os.environ.get(WORKERS_ENV, "").strip() else cpus
-            self.workers = max(1, min(wanted, cpus, wanted if most is None else most))
+            self.workers = max(1, min(worker_count(default=cpus), cpus, cpus if most is None else most))
             actor = ray.remote(num_cpus=1)(RayWorker)
             self.ray_workers = RayWorkers(ray, [actor.remote() for _ in range(self.workers)], stage)
             return

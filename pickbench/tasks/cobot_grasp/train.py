@@ -204,7 +204,7 @@ def _follow(progress, bar: Progress) -> None:
 
 
 def train(demos_dir, features_dir, world: CobotWorld, s, seed: int, seeds: tuple[int, ...], meta: dict,
-          device: str = "cpu") -> tuple[dict, dict]:
+          device: str) -> tuple[dict, dict]:
     """Sessions 1 and 2 for every head variant of s.heads (mapping-action) and every training seed, each in a
     worker process (they share nothing but the data); returns ({seed: checkpoint}, {seed: metrics})."""
     check_made_from(store.read_manifest(features_dir), store.read_manifest(demos_dir), features_dir, demos_dir)

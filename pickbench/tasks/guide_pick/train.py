@@ -270,7 +270,8 @@ def train(data: Data, parts: Split, settings, camera, seed: int, run: int, meta:
                                                                        generator, common)
         head, projection_run, xs, ys, precision = train_projection_pick(data, parts, channels, camera, settings,
                                                                          seed, run, generator, common)
-    net.cpu(), head.cpu()  # a checkpoint holds CPU tensors, whatever trained it
+    net.cpu()  # a checkpoint holds CPU tensors, whatever trained them
+    head.cpu()
     checkpoint = {
         **meta, "channels": int(channels), "pooled_size": list(pooled_size), "primary": settings.pick_head,
         "guide_net": net.state_dict(), "projection": head.state_dict(), "range_low": low.tolist(),
