@@ -13,6 +13,7 @@ guide_pick:
     pitch_deg: 25.0
     fov_deg: 60.0
     size: 224
+    renderer: tiny
   step_length: 0.1
   turn_deg: 10.0
   move_seconds: 0.25
@@ -57,6 +58,7 @@ cobot_grasp:
     size: 224
     depth_near: 0.4
     depth_far: 1.0
+    renderer: tiny
 cobot_grasp_hard:
   world:
     seen:
@@ -88,6 +90,7 @@ cobot_grasp_hard:
       size: 224
       depth_near: 0.4
       depth_far: 1.0
+      renderer: tiny
   look:
     texture: true
     lighting: true

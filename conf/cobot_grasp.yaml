@@ -20,3 +20,4 @@ cobot_grasp:
     size: 224
     depth_near: 0.4      # depth reaches the trunk as 8 bits over [depth_near, depth_far] m, on 3 channels
     depth_far: 1.0
+    renderer: tiny       # tiny (TinyRenderer, CPU) or egl (pybullet's EGL plugin: docs/speed.md); pixels differ

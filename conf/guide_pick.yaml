@@ -8,6 +8,7 @@ guide_pick:
     pitch_deg: 25.0
     fov_deg: 60.0
     size: 224
+    renderer: tiny   # tiny (TinyRenderer, CPU) or egl (pybullet's EGL plugin: docs/speed.md); pixels differ
   step_length: 0.10  # m per forward/backward/left/right command
   turn_deg: 10.0     # per turn command
   move_seconds: 0.25

@@ -83,6 +83,10 @@ def _edited(paper_params, tmp_path, edit):
     (lambda d: d["train"]["cobot_grasp"].update(heads=["paper-fixed"]), ["train"],
      ["train.cobot_grasp.heads", "projection-rotation"]),
     (lambda d: d["train"]["cobot_grasp"].update(mapping="learned"), ["train"], ["mapping", "paper", "projection"]),
+    (lambda d: d["guide_pick"]["camera"].update(renderer="opengl"), ["guide_pick"],
+     ["guide_pick.camera.renderer", "tiny, egl"]),
+    (lambda d: d["cobot_grasp_hard"]["world"]["camera"].update(renderer="egl"), ["cobot_grasp_hard"],
+     ["cobot_grasp_hard", "look.lighting", "cobot_grasp.camera.renderer: tiny"]),
 ])
 def test_bad_params_are_refused_with_the_key_and_what_is_valid(paper_params, tmp_path, edit, sections, words):
     path = _edited(paper_params, tmp_path, edit)

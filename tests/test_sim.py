@@ -275,8 +275,9 @@ def _same(a, b) -> bool:
 
 def test_a_pick_ends_as_it_would_in_a_fresh_process_whatever_was_picked_before(world):
     """The paper head's pick of that trial, alone in a new scene and after the projection head's pick of the same
-    trial: the same outcome to the last bit. While a scene kept its physics client from episode to episode, the
-    first ended "dropped" and the second "success"."""
+    trial: the same outcome to the last bit. While a scene kept its world from episode to episode (the object
+    removed, the robot placed again) instead of emptying its client, the first ended "dropped" and the second
+    "success"."""
     from pickbench.tasks.guide_pick.world import GuidePickScene
 
     fresh, used = GuidePickScene(world), GuidePickScene(world)
@@ -309,7 +310,7 @@ def _arm_draws_its_visual_meshes(scene) -> bool:
 
 
 def test_the_tucked_arm_is_out_of_view_so_the_robot_observes_without_its_visual_shapes_to_the_same_bits(world):
-    """An observing robot loads its arm without the visual shapes when tucked_arm_links_in_view finds no link
+    """An observing robot loads its arm without the visual shapes when observed_arm_visuals finds no link
     of the tucked arm in either camera's widened view: every stereo pair is the one the full arm gives, at its
     start, after driving (the motors hold the tuck) and placed off a stop pose as the demos' extra views are."""
     from pickbench.tasks.guide_pick.world import GuidePickScene

@@ -19,6 +19,9 @@ BACKBONES = CNN_BACKBONES + CONTROLS
 OBJECTS = ("duck", "cube", "cylinder", "random_003", "random_009", "screwdriver", "marker", "bar", "block")
 MAX_OBJECTS = 3  # arrays of a scene's objects are padded to this many
 REWARD_RADIUS = 0.02  # eq. 3 of paper 2: R = 1 / (d + 1) within 2 cm, else 0
+# Which of pybullet's renderers draws a camera's pictures (pickbench/sim/render.py): TinyRenderer on the CPU, or
+# the EGL plugin (a GPU's OpenGL, or Mesa's llvmpipe). Their pixels differ: a change is a rerun.
+RENDERERS = ("tiny", "egl")
 COBOT_VARIANTS = ("paper-fixed", "paper-rotation", "projection-fixed", "projection-rotation")  # mapping-action
 
 
@@ -43,6 +46,7 @@ class Camera:
     pitch_deg: float = bounded(0.0, 89.0)  # tilt down
     fov_deg: float = bounded(10.0, 170.0)
     size: int = bounded(32, 1024)  # pixels, square
+    renderer: str = choice(*RENDERERS)
 
 
 @dataclass(frozen=True)
@@ -109,6 +113,7 @@ class RGBDCamera:
     size: int = bounded(32, 1024)
     depth_near: float = bounded(0.05, 5.0)  # depth is handed to the trunk as 8 bits over [near, far] (m)
     depth_far: float = bounded(0.05, 5.0)
+    renderer: str = choice(*RENDERERS)
 
     def __post_init__(self):
         if self.depth_near >= self.depth_far:
@@ -167,6 +172,13 @@ class SceneLook:
 class CobotGraspHard:
     world: CobotGraspWorld = field()  # conf/cobot_grasp_hard.yaml: the cobot_grasp section itself
     look: SceneLook = field()
+
+    def __post_init__(self):
+        if self.world.camera.renderer == "egl" and self.look.lighting:
+            fail("cobot_grasp_hard", "its world's camera.renderer is egl (the world follows cobot_grasp's), and "
+                 "the EGL renderer draws only a light's direction, not the colours, shares and shadows that "
+                 "look.lighting draws: set cobot_grasp.camera.renderer: tiny, or cobot_grasp_hard.look.lighting: "
+                 "false")
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,5 @@
-"""A stereo pair of pinhole cameras fixed to a robot's frame, rendered with pybullet's TinyRenderer."""
+"""A stereo pair of pinhole cameras fixed to a robot's frame, rendered with pybullet's TinyRenderer or its EGL
+plugin (render.py)."""
 from __future__ import annotations
 
 import math
@@ -7,17 +8,21 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
+from pickbench.sim import render
+
 NEAR, FAR = 0.02, 6.0
 
 
 @dataclass(frozen=True)
 class Pinhole:
-    """One camera: eye in the robot's frame, looking along the robot's x axis, pitched down."""
+    """One camera: eye in the robot's frame, looking along the robot's x axis, pitched down; `renderer`, which of
+    render.RENDERERS its client draws with."""
 
     eye: tuple[float, float, float]
     pitch_deg: float
     fov_deg: float
     size: int
+    renderer: str = "tiny"
 
     def view(self, base_position, base_yaw: float) -> np.ndarray:
         """The 4x4 world-to-camera (OpenGL) matrix for the robot at a planar pose."""
@@ -49,11 +54,11 @@ class Pinhole:
         return pixels
 
     def _image_call(self, client: int, base_position, base_yaw: float) -> dict:
-        """getCameraImage's arguments for this camera's image from a robot pose, in TinyRenderer."""
+        """getCameraImage's arguments for this camera's image from a robot pose."""
         return {"width": self.size, "height": self.size,
                 "viewMatrix": self.view(base_position, base_yaw).flatten(order="F").tolist(),
                 "projectionMatrix": self.projection().flatten(order="F").tolist(),
-                "renderer": p.ER_TINY_RENDERER, "physicsClientId": client}
+                "renderer": render.flag(client, self.renderer), "physicsClientId": client}
 
     def segmentation(self, client: int, base_position, base_yaw: float) -> tuple[np.ndarray, np.ndarray]:
         """The body unique id and the link index seen at each pixel (-1 for a body's base), int (size, size)
@@ -72,7 +77,8 @@ class Pinhole:
                     light: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
         """An RGB image, uint8 (size, size, 3), and the depth along the optical axis in metres, float32
         (size, size), from the same pose and field of view (one render call). `light`: TinyRenderer's light
-        keywords (appearance.light); none keeps the renderer's default light."""
+        keywords (appearance.light; the EGL renderer draws only their direction, so schema refuses the two
+        together); none keeps the renderer's default light."""
         _, _, rgba, buffer, _ = p.getCameraImage(**self._image_call(client, base_position, base_yaw),
                                                  flags=p.ER_NO_SEGMENTATION_MASK, **(light or {}))
         rgb = np.asarray(rgba, dtype=np.uint8).reshape(self.size, self.size, 4)[:, :, :3]
@@ -91,16 +97,17 @@ class StereoCamera:
     pitch_deg: float
     fov_deg: float
     size: int
+    renderer: str = "tiny"
 
     @property
     def left(self) -> Pinhole:
         x, y, z = self.centre
-        return Pinhole((x, y + self.baseline / 2, z), self.pitch_deg, self.fov_deg, self.size)
+        return Pinhole((x, y + self.baseline / 2, z), self.pitch_deg, self.fov_deg, self.size, self.renderer)
 
     @property
     def right(self) -> Pinhole:
         x, y, z = self.centre
-        return Pinhole((x, y - self.baseline / 2, z), self.pitch_deg, self.fov_deg, self.size)
+        return Pinhole((x, y - self.baseline / 2, z), self.pitch_deg, self.fov_deg, self.size, self.renderer)
 
     def render(self, client: int, base_position, base_yaw: float) -> np.ndarray:
         """The stereo pair, uint8 (2, size, size, 3): left then right."""

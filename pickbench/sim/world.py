@@ -4,6 +4,8 @@ from __future__ import annotations
 import pybullet as p
 import pybullet_data
 
+from pickbench.sim import render
+
 TIME_STEP = 1.0 / 240.0
 SOLVER_ITERATIONS = 80
 
@@ -15,19 +17,27 @@ def data_path(name: str) -> str:
     return os.path.join(pybullet_data.getDataPath(), name)
 
 
-def connect() -> int:
-    """A new headless physics client with gravity, the time step and solver settings set."""
+def connect(renderer: str = "tiny") -> int:
+    """A new headless physics client with gravity, the time step and solver settings set, whose pictures
+    `renderer` draws (render.RENDERERS)."""
     client = p.connect(p.DIRECT)
+    render.load(client, renderer)
+    reset(client)
+    return client
+
+
+def reset(client: int, solver_iterations: int = SOLVER_ITERATIONS) -> None:
+    """Empty the client's world (every body and constraint, the solver's state) and set gravity, the time step and
+    the solver's iterations again: a world built on it afterwards is as in a new client."""
     p.resetSimulation(physicsClientId=client)
     p.setGravity(0, 0, -9.81, physicsClientId=client)
     p.setTimeStep(TIME_STEP, physicsClientId=client)
-    p.setPhysicsEngineParameter(numSolverIterations=SOLVER_ITERATIONS, physicsClientId=client)
-    return client
+    p.setPhysicsEngineParameter(numSolverIterations=solver_iterations, physicsClientId=client)
 
 
 def disconnect(client: int) -> None:
     if p.isConnected(client):
-        p.disconnect(client)
+        render.disconnect(client)
 
 
 def seconds_to_steps(seconds: float) -> int:

@@ -14,6 +14,7 @@ from pickbench.core import seeding, store
 from pickbench.core.pool import WorkerPool
 from pickbench.core.progress import Progress
 from pickbench.core.schema import MAX_OBJECTS
+from pickbench.sim import render
 from pickbench.tasks.cobot_grasp.world import CobotScene, CobotWorld, GraspOutcome, oracle_yaw, task_world
 
 TASK = "cobot_grasp"
@@ -137,4 +138,5 @@ def stage_sections(task: str) -> list[str]:
 def stage(task: str, params) -> dict:
     """demos@<task>: the rendered scenes, each grasped by the oracle, into data/demos/<task>/; the metrics."""
     world = task_world(params, task, params.cobot_grasp_physics)
-    return record(world, params.demos.cobot_grasp, params.seed, f"data/demos/{task}")
+    metrics = record(world, params.demos.cobot_grasp, params.seed, f"data/demos/{task}")
+    return metrics | {"renderer": render.description(world.camera.renderer)}

@@ -15,6 +15,7 @@ import torch
 
 from pickbench.core import seeding, stats, strips
 from pickbench.core.progress import Progress
+from pickbench.sim import render
 from pickbench.tasks.cobot_grasp.demos import TASK, grasp_job, pool, render_job
 from pickbench.tasks.cobot_grasp.policy import choose, heads_from_checkpoint
 from pickbench.tasks.cobot_grasp.world import CobotWorld, task_world
@@ -121,5 +122,6 @@ def stage(task: str, backbone: str, params, checkpoints: dict[int, dict], trunk,
         heads[run] = {primary: trained[primary]} | {v: h for v, h in trained.items() if v != primary}
     metrics, rows, observed = evaluate(world, encoder, heads, checkpoints, params.evaluate.cobot_grasp,
                                        params.evaluate.seed, primary)
+    metrics["renderer"] = render.description(world.camera.renderer)
     by = ", ".join(f"{s} {v['success_rate']:.0%}" for s, v in metrics["by_object_set"].items())
     return metrics, rows, observed, by

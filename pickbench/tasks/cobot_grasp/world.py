@@ -21,7 +21,7 @@ import pybullet as p
 from pickbench.sim import objects, xarm
 from pickbench.sim.camera import Pinhole
 from pickbench.sim.experts import fold
-from pickbench.sim.world import TIME_STEP, connect, data_path, disconnect
+from pickbench.sim.world import connect, data_path, disconnect, reset
 from pickbench.tasks.cobot_grasp import appearance
 
 TABLE_POSITION = (0.5, 0.0, 0.0)
@@ -136,9 +136,10 @@ def _home_arm_links_in_view(camera: Pinhole, camera_base, home: tuple[float, ...
 def rendered_arm_visuals(world: CobotWorld, home: np.ndarray) -> bool | frozenset[str]:
     """Which of the arm's links a scene to be rendered loads with their visual shapes (xarm.urdf_path): those
     that can show from the camera at the home pose, where the arm is whenever the scene is observed (found
-    once per camera and pose, cached: link_base alone with the paper's camera), or all of them where the
-    world's look lights the scene (appearance.light), whose shadows fall from links out of view."""
-    if world.look is not None and world.look.lighting:
+    once per camera and pose, cached: link_base alone with the paper's camera), or all of them where shadows
+    fall from links out of view: where the world's look lights the scene (appearance.light), and in the EGL
+    renderer, whose default light casts shadows."""
+    if world.look is not None and world.look.lighting or world.camera.renderer == "egl":
         return True
     return _home_arm_links_in_view(world.camera, world.camera_base, tuple(float(a) for a in home))
 
@@ -148,7 +149,7 @@ class CobotScene:
 
     def __init__(self, world: CobotWorld):
         self.world = world
-        self.client = connect()
+        self.client = connect(world.camera.renderer)
         self.kinematics = xarm.Kinematics(ARM_BASE)
         self.home = self.kinematics.inverse(HOME_TARGET, xarm.top_down(0.0), seed=np.zeros(6)).angles
         # Without the visual shapes of the links out of view a scene resets and renders in about half the time,
@@ -178,10 +179,7 @@ class CobotScene:
         # the arm loaded (90 ms of a 107 ms reset, before xarm.urdf_path's hulls) settled a scene 3e-5 m apart
         # after others; with the broadphase's pairs sorted to fix that, the oracle dropped 13 of 800 objects
         # instead of 4.
-        p.resetSimulation(physicsClientId=c)
-        p.setGravity(0, 0, -9.81, physicsClientId=c)
-        p.setTimeStep(TIME_STEP, physicsClientId=c)
-        p.setPhysicsEngineParameter(numSolverIterations=SOLVER_ITERATIONS, physicsClientId=c)
+        reset(c, SOLVER_ITERATIONS)
         p.loadURDF(data_path("plane.urdf"), physicsClientId=c)
         self.table = p.loadURDF(data_path("table/table.urdf"), TABLE_POSITION, physicsClientId=c)
         p.changeVisualShape(self.table, -1, rgbaColor=[*rng.uniform(0.1, 0.9, 3), 1.0], physicsClientId=c)
@@ -328,7 +326,7 @@ def world_settings(section, look=None, physics=None) -> CobotWorld:
         area_side=section.work_area.side, placement_margin=section.work_area.margin,
         grid_cells=section.grid_cells, wrist_angles=section.wrist_angles,
         angle_tolerance_deg=section.angle_tolerance_deg, grasp_height=section.grasp_height,
-        camera=Pinhole(eye, cam.pitch_deg, cam.fov_deg, cam.size), depth_near=cam.depth_near,
+        camera=Pinhole(eye, cam.pitch_deg, cam.fov_deg, cam.size, cam.renderer), depth_near=cam.depth_near,
         depth_far=cam.depth_far,
         look=None if look is None else appearance.LookSettings(
             texture=look.texture, lighting=look.lighting, patches_max=look.patches_max,

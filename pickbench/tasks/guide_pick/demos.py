@@ -14,6 +14,7 @@ import numpy as np
 from pickbench.core import seeding, store
 from pickbench.core.pool import WorkerPool
 from pickbench.core.progress import Progress
+from pickbench.sim import render
 from pickbench.tasks.guide_pick.mobile import MOTIONS, to_world
 from pickbench.tasks.guide_pick.world import GuidePickScene, WorldSettings, world_settings
 
@@ -151,4 +152,6 @@ def stage_sections(task: str) -> list[str]:
 
 def stage(task: str, params) -> dict:
     """demos@<task>: the expert's episodes into data/demos/<task>/; returns the stage's metrics."""
-    return record(world_settings(params.guide_pick), params.demos.guide_pick, params.seed, f"data/demos/{task}")
+    world = world_settings(params.guide_pick)
+    metrics = record(world, params.demos.guide_pick, params.seed, f"data/demos/{task}")
+    return metrics | {"renderer": render.description(world.camera.renderer)}

@@ -21,7 +21,7 @@ from pickbench.core.machine import resolve_device
 from pickbench.core.pool import WorkerPool
 from pickbench.core.progress import Progress
 from pickbench.core.schema import Features
-from pickbench.sim import xarm
+from pickbench.sim import render, xarm
 from pickbench.tasks.guide_pick.mobile import ARM_MOUNT
 from pickbench.tasks.guide_pick.policy import PICK_HEADS, GuidePickPolicy
 from pickbench.tasks.guide_pick.world import GuidePickScene, WorldSettings, world_settings
@@ -221,5 +221,6 @@ def stage(task: str, backbone: str, params, checkpoints: dict[int, dict], trunk:
     world = world_settings(params.guide_pick, settings.drift_scale)
     primary = next(iter(checkpoints.values()))["primary"]
     metrics, rows, observed = evaluate(world, spec, settings, params.evaluate.seed, primary)
+    metrics["renderer"] = render.description(world.camera.renderer)
     by = ", ".join(f"{d} m {v['success_rate']:.0%}" for d, v in metrics["by_distance"].items())
     return metrics, rows, observed, by

@@ -47,11 +47,14 @@ def _tucked_arm_links_in_view(camera: StereoCamera, tuck: tuple[float, ...]) -> 
     return xarm.links_in_view(place, [(pinhole, (0.0, 0.0, 0.0), 0.0) for pinhole in (camera.left, camera.right)])
 
 
-def tucked_arm_links_in_view(camera: StereoCamera, tuck: np.ndarray) -> frozenset[str]:
-    """The links of the tucked arm that can show in either camera's image (xarm.links_in_view), found once per
-    camera and tuck (cached): the paper's camera sees none. The arm is tucked whenever the robot observes
-    (place tucks it; driving holds it, to within millimetres), and the cameras render in TinyRenderer's default
-    light, which casts no shadows, so the other links' visual meshes change no pixel and can be left out."""
+def observed_arm_visuals(camera: StereoCamera, tuck: np.ndarray) -> bool | frozenset[str]:
+    """The links of the tucked arm whose visual shapes a world to be observed loads (xarm.urdf_path): those that
+    can show in either camera's image (xarm.links_in_view), found once per camera and tuck (cached; the paper's
+    camera sees none). The arm is tucked whenever the robot observes (place tucks it; driving holds it, to
+    within millimetres), and TinyRenderer's default light casts no shadows, so the other links' visual meshes
+    change no pixel and can be left out. The EGL renderer's light casts shadows: there every link keeps them."""
+    if camera.renderer == "egl":
+        return True
     return _tucked_arm_links_in_view(camera, tuple(float(a) for a in tuck))
 
 
@@ -76,7 +79,7 @@ class MobileManipulator:
         """tuck: the arm's driving pose (tuck_angles, solved once by whoever builds robots again and again).
         visuals=False: a robot that cannot observe, its arm without its visual shapes (xarm.load). arm_visuals:
         which of an observing robot's arm links have them (xarm.urdf_path): all, or those that can show
-        (tucked_arm_links_in_view); the others change no pixel and cost most of a render."""
+        (observed_arm_visuals); the others change no pixel and cost most of a render."""
         self.client = client
         self.camera = camera
         shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=BASE_HALF_EXTENTS, physicsClientId=client)

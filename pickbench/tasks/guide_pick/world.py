@@ -10,9 +10,9 @@ import pybullet as p
 from pickbench.core.errors import ParamsError
 from pickbench.sim import experts, objects, xarm
 from pickbench.sim.camera import StereoCamera
-from pickbench.sim.world import connect, data_path, disconnect
+from pickbench.sim.world import connect, data_path, disconnect, reset
 from pickbench.tasks.guide_pick.mobile import (ARM_MOUNT, REACH_X, REACH_Y, MobileManipulator, to_base, tuck_angles,
-                                               tucked_arm_links_in_view)
+                                               observed_arm_visuals)
 
 LIFT_HEIGHT = 0.15  # how far the gripper rises after closing
 PREGRASP_HEIGHT = 0.10
@@ -41,13 +41,15 @@ class PickOutcome:
 
 
 class GuidePickScene:
-    """The world of one episode at a time: every reset builds it in a new physics client.
+    """The world of one episode at a time: every reset empties the physics client (world.reset) and builds it
+    again.
 
     A world kept from episode to episode (the object removed, the robot placed again) carried the solver's
     state from one pick into the next: the same pick from the same stop pose, bit-identical in every pose,
     ended "success" or "dropped" depending on the picks before it in the process, so a result could depend on
-    the trials a worker ran before it. A new client is
-    built by the same loads in the same order, so an episode is a function of its generator alone."""
+    the trials a worker ran before it. An emptied client is built by the same loads in the same order, so an
+    episode is a function of its generator alone (tests/test_determinism.py). The client is kept, not made
+    anew, for the EGL renderer, whose plugin takes a third of a second to load in a client."""
 
     def __init__(self, settings: WorldSettings):
         self.settings = settings
@@ -55,7 +57,7 @@ class GuidePickScene:
         self.tuck = tuck_angles(self.kinematics)
         # The arm's links whose visual shapes an observed world needs: none while the tucked arm is out of view,
         # and without them a stereo pair renders in under half the time, to the same bits (tests/test_sim.py).
-        self.arm_visuals = tucked_arm_links_in_view(settings.camera, self.tuck)
+        self.arm_visuals = observed_arm_visuals(settings.camera, self.tuck)
         self.client = None
         self.robot = None
         self.object = None
@@ -67,9 +69,10 @@ class GuidePickScene:
             disconnect(self.client)
 
     def _new_world(self, visuals: bool) -> None:
-        if self.client is not None:
-            disconnect(self.client)
-        self.client = connect()
+        if self.client is None:
+            self.client = connect(self.settings.camera.renderer)
+        else:
+            reset(self.client)
         p.loadURDF(data_path("plane.urdf"), physicsClientId=self.client)
         self.robot = MobileManipulator(self.client, self.settings.camera, self.tuck, visuals, self.arm_visuals)
 
@@ -186,7 +189,8 @@ def world_settings(world, drift_scale: float = 1.0) -> WorldSettings:
     band = world.stop_band
     return WorldSettings(
         objects=world.objects,
-        camera=StereoCamera((cam.forward, 0.0, cam.height), cam.baseline, cam.pitch_deg, cam.fov_deg, cam.size),
+        camera=StereoCamera((cam.forward, 0.0, cam.height), cam.baseline, cam.pitch_deg, cam.fov_deg, cam.size,
+                            cam.renderer),
         step_length=world.step_length, turn_deg=world.turn_deg, move_seconds=world.move_seconds,
         drift=(drift_scale * world.drift.length, drift_scale * world.drift.heading_deg,
                drift_scale * world.drift.yaw_deg),
