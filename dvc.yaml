@@ -45,7 +45,8 @@ vars:
 stages:
   check_params:  # every param checked first; its output never changes, so it reruns nothing downstream
     cmd: python -m stages.check_params
-    deps: [stages/check_params.py, stages/_main.py, pickbench/core, pickbench/tasks/__init__.py]
+    deps: [stages/check_params.py, stages/_main.py, pickbench/core, pickbench/sim, pickbench/tasks/__init__.py,
+           pickbench/tasks/cobot_grasp]
     params: [seed, profile, guide_pick, cobot_grasp, cobot_grasp_hard, cobot_grasp_physics, demos, features,
              train, evaluate, report, backbones]
     outs: [data/params_checked.txt]

@@ -40,6 +40,31 @@ cobot_grasp:
   - screwdriver
   - bar
   - block
+  wide:
+  - random_000
+  - random_004
+  - random_007
+  - random_010
+  - random_011
+  - random_012
+  - random_014
+  - random_018
+  - random_020
+  - random_021
+  - random_022
+  - random_023
+  - random_024
+  - random_027
+  - random_030
+  - random_032
+  - random_033
+  - random_034
+  - random_035
+  - random_037
+  - random_039
+  - random_041
+  - random_042
+  - random_045
   objects_min: 1
   objects_max: 3
   min_separation: 0.1
@@ -72,6 +97,31 @@ cobot_grasp_hard:
     - screwdriver
     - bar
     - block
+    wide:
+    - random_000
+    - random_004
+    - random_007
+    - random_010
+    - random_011
+    - random_012
+    - random_014
+    - random_018
+    - random_020
+    - random_021
+    - random_022
+    - random_023
+    - random_024
+    - random_027
+    - random_030
+    - random_032
+    - random_033
+    - random_034
+    - random_035
+    - random_037
+    - random_039
+    - random_041
+    - random_042
+    - random_045
     objects_min: 1
     objects_max: 3
     min_separation: 0.1
@@ -190,6 +240,7 @@ evaluate:
   cobot_grasp:
     seen_episodes: 67
     unseen_episodes: 34
+    wide_episodes: 34
 report:
   decimals: 1
 backbones:

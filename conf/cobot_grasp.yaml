@@ -2,6 +2,11 @@
 cobot_grasp:
   seen: [duck, cube, cylinder, marker, random_003, random_009]  # demos, training, the seen evaluation
   unseen: [screwdriver, bar, block]                     # the unseen evaluation only (screwdriver: 15 x 1.8 cm)
+  # The wide evaluation only: pybullet_data's random_urdfs by number, the first 24 outside the other sets that
+  # the oracle lifts in 8 of 8 tries (`python -m tools.wide_set` applies that rule and prints this list).
+  wide: [random_000, random_004, random_007, random_010, random_011, random_012, random_014, random_018,
+         random_020, random_021, random_022, random_023, random_024, random_027, random_030, random_032,
+         random_033, random_034, random_035, random_037, random_039, random_041, random_042, random_045]
   objects_min: 1
   objects_max: 3
   min_separation: 0.10   # m between object centres

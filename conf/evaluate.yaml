@@ -8,3 +8,4 @@ evaluate:
   cobot_grasp:
     seen_episodes: 67      # per training seed: 3 x 67 = 201 (paper: 200, rubber duck)
     unseen_episodes: 34    # per training seed: 3 x 34 = 102 (paper: 100, screwdriver)
+    wide_episodes: 34      # per training seed: 3 x 34 = 102 scenes of the wide set (cobot_grasp.wide)

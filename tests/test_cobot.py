@@ -169,21 +169,23 @@ def test_a_grasp_runs_on_the_grasp_physics_params_and_the_next_scene_s_picture_d
         untouched.close()
 
 
-def test_the_unseen_scenes_do_not_move_when_the_seen_count_changes(world):
-    few, few_sets = scene_jobs(world, SimpleNamespace(seen_episodes=3, unseen_episodes=4), 0, (0,))
-    many, many_sets = scene_jobs(world, SimpleNamespace(seen_episodes=5, unseen_episodes=4), 0, (0,))
-    assert few_sets == ["seen"] * 3 + ["unseen"] * 4 and many_sets == ["seen"] * 5 + ["unseen"] * 4
+def test_the_other_sets_scenes_do_not_move_when_the_seen_count_changes(world):
+    few, few_sets = scene_jobs(world, SimpleNamespace(seen_episodes=3, unseen_episodes=4, wide_episodes=2), 0, (0,))
+    many, many_sets = scene_jobs(world, SimpleNamespace(seen_episodes=5, unseen_episodes=4, wide_episodes=2), 0, (0,))
+    assert few_sets == ["seen"] * 3 + ["unseen"] * 4 + ["wide"] * 2
+    assert many_sets == ["seen"] * 5 + ["unseen"] * 4 + ["wide"] * 2
     assert few[3:] == many[5:] and few[:3] == many[:3]
     assert len({job[:3] for job in many}) == len(many)  # no two scenes share a seed
+    assert {job[3] for job in many[9:]} == {world.wide}
 
 
 def test_each_training_seed_has_scenes_of_its_own_and_adding_one_moves_none():
-    world = SimpleNamespace(seen=("duck",), unseen=("bar",))
-    settings = SimpleNamespace(seen_episodes=2, unseen_episodes=1)
+    world = SimpleNamespace(seen=("duck",), unseen=("bar",), wide=("random_000",))
+    settings = SimpleNamespace(seen_episodes=2, unseen_episodes=1, wide_episodes=1)
     two, sets = scene_jobs(world, settings, 0, (0, 1))
     three, _ = scene_jobs(world, settings, 0, (0, 1, 2))
-    assert sets == ["seen", "seen", "unseen"] * 2 and [job[4] for job in two] == [0, 0, 0, 1, 1, 1]
-    assert three[:6] == two
+    assert sets == ["seen", "seen", "unseen", "wide"] * 2 and [job[4] for job in two] == [0] * 4 + [1] * 4
+    assert three[:8] == two
     streams = {tuple(seeding.rng(seed, stage, TASK, index, run).integers(0, 2**62, 4))
                for seed, stage, index, _, run in three}
     assert len(streams) == len(three)

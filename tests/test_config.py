@@ -115,7 +115,29 @@ def test_stage_refuses_unknown_names_without_a_traceback(root, args, words):
     assert "Traceback" not in done.stderr
 
 
-def test_the_params_accept_exactly_the_objects_the_simulator_can_spawn():
-    from pickbench.sim.objects import CATALOGUE
+def test_object_names_cover_pybullet_data_and_files_of_ones_own_and_others_are_refused(paper_params, tmp_path,
+                                                                                        monkeypatch):
+    from pickbench.core import catalogue
 
-    assert schema.OBJECTS == tuple(CATALOGUE), "schema.OBJECTS and sim/objects.py's CATALOGUE must list the same names"
+    own = tmp_path / "mine" / "box.urdf"
+    own.parent.mkdir()
+    own.write_text('<robot name="box"><link name="box"><inertial><mass value="0.1"/><inertia ixx="1e-4" ixy="0" '
+                   'ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial><collision><geometry><box size="0.04 0.04 '
+                   '0.04"/></geometry></collision></link></robot>')
+    monkeypatch.chdir(tmp_path)  # a file of one's own is named from the repository's root: the working folder
+    for name, urdf in (("random_042", "random_urdfs/042/042.urdf"), ("teddy_vhacd", "teddy_vhacd.urdf"),
+                       ("objects/mug", "objects/mug.urdf"), ("lego", "lego/lego.urdf"),
+                       ("mine/box.urdf", str(own))):
+        assert catalogue.kind(name).urdf == catalogue.data_path(urdf), name
+    assert catalogue.kind("duck") is catalogue.BUILT["duck"]
+    path = _edited(paper_params, tmp_path, lambda d: d["cobot_grasp"].update(wide=["random_042", "mine/box.urdf"]))
+    assert config.load(["cobot_grasp"], path).cobot_grasp.wide == ("random_042", "mine/box.urdf")
+    for wrong, words in ((["duk"], ["cobot_grasp.wide[0]", "'duk' names no object", "did you mean 'duck'",
+                                    "random_000 to random_999"]),
+                         (["random_1000"], ["'random_1000' names no object"]),
+                         (["mine/ball.urdf"], ["cobot_grasp.wide[0]", "no such file: 'mine/ball.urdf'"])):
+        path = _edited(paper_params, tmp_path, lambda d: d["cobot_grasp"].update(wide=wrong))
+        with pytest.raises(ParamsError) as error:
+            config.load(["cobot_grasp"], path)
+        for word in words:
+            assert word in str(error.value), (wrong, str(error.value))

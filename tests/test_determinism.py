@@ -130,7 +130,7 @@ def test_cobot_evaluation_scenes_never_repeat_a_demo_scene(paper_params):
                 for i in range(params.demos.cobot_grasp.episodes)}
         # The evaluation's own jobs, the unseen scenes' among them.
         jobs, sets = cobot_rollout.scene_jobs(world, params.evaluate.cobot_grasp, evaluate_seed, (0, 1, 2))
-        assert set(sets) == {"seen", "unseen"}
+        assert set(sets) == {"seen", "unseen", "wide"}
         scenes = {tuple(seeding.rng(seed, stage, cobot_scenes.TASK, index, run).integers(0, 2**62, 4))
                   for seed, stage, index, _, run in jobs}
         assert len(scenes) == len(jobs) and not demo & scenes

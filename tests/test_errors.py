@@ -98,6 +98,11 @@ CASES = {
     "objects in both sets": Case([DEMOS, "cobot_grasp"],
                                  "params: cobot_grasp: the seen and unseen object sets share duck; they must not mix",
                                  {"cobot_grasp.unseen": ["duck"]}),
+    "unknown object": Case(["stages.check_params"], "params: cobot_grasp.wide[0]: 'duk' names no object (did you "
+                           "mean 'duck'?)", {"cobot_grasp.wide": ["duk"]}),
+    "object that cannot be grasped": Case(["stages.check_params"], "random_036 (cobot_grasp.unseen): the oracle's "
+                                          "grasp from above lifted it in only 4 of 8 tries (dropped 4); 7 are needed",
+                                          {"cobot_grasp.unseen": ["screwdriver", "random_036"]}),
     "grid too coarse": Case([DEMOS, "cobot_grasp"], "params: cobot_grasp.grid_cells: 8 cells over ",
                             {"cobot_grasp.grid_cells": 8}),
     "look range reversed": Case([DEMOS, "cobot_grasp_hard"], "params: cobot_grasp_hard.look.patch_side: expected "

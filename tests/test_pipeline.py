@@ -146,8 +146,13 @@ def test_cobot_features_train_and_evaluate_metrics(reproduced, task, backbone):
     for seed in SEEDS:
         curve = reproduced / "reports" / "plots" / "train" / f"{task}-{backbone}" / f"seed{seed}" / "projection-rotation.csv"
         assert curve.read_text().splitlines()[0] == "session,episode,loss,accuracy,epsilon"
-    e = _metrics(reproduced, "evaluate", f"{task}-{backbone}")  # 2 seeds x (2 seen + 1 unseen)
-    assert e["trials"] == 6 and e["by_object_set"]["seen"]["trials"] == 4 and e["by_object_set"]["unseen"]["trials"] == 2
+    e = _metrics(reproduced, "evaluate", f"{task}-{backbone}")  # 2 seeds x (2 seen + 1 unseen + 1 wide)
+    assert e["trials"] == 8 and {name: s["trials"] for name, s in e["by_object_set"].items()} == {
+        "seen": 4, "unseen": 2, "wide": 2}
+    world = config.load(["cobot_grasp"], reproduced / "params.yaml").cobot_grasp
+    assert e["object_sets"] == {name: list(getattr(world, name)) for name in ("seen", "unseen", "wide")}
+    failed = [reason for reason in e["failures"] for _ in range(e["failures"][reason])]
+    assert sorted(r for f in e["failures_by_object"].values() for r, n in f.items() for _ in range(n)) == sorted(failed)
     assert set(e["failures"]) <= set(cobot_grasp.REASONS) - {"success"}
     assert set(e["by_head"]) == set(t["by_head"])
     assert np.isfinite(t["final_loss"]) and 0 <= t["train_success_rate"] <= 1
@@ -220,8 +225,8 @@ def test_report_shows_every_backbone_beside_the_paper(reproduced):
         assert f"### Which gaps are real ({task})" in text
         assert f"**What a CNN adds ({task}).** The pixels control" in text
     for name in ("comparison_success_vs_cost", "guide_pick_success_by_distance", "guide_pick_confusion",
-                 "cobot_grasp_seen_unseen", "cobot_grasp_learning_curves", "guide_pick_observations",
-                 "cobot_grasp_observations", "cobot_grasp_hard_seen_unseen", "cobot_grasp_hard_learning_curves",
+                 "cobot_grasp_object_sets", "cobot_grasp_learning_curves", "guide_pick_observations",
+                 "cobot_grasp_observations", "cobot_grasp_hard_object_sets", "cobot_grasp_hard_learning_curves",
                  "cobot_grasp_hard_observations", "seeds_by_backbone"):
         assert (reproduced / "reports" / "figures" / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
         assert f"figures/{name}.png" in text
@@ -289,7 +294,7 @@ def test_the_hard_variant_ran_the_plain_variant_s_trials_and_the_report_compares
     assert "## cobot_grasp_hard: the same task in harder scenes" in text
     assert ("beside up to 4 flat distractor patches, up to 2 solid distractor boxes (9-14 cm wide, too wide to "
             "grasp, 2-5 cm tall, clear of the targets), with depth noise (4 mm sd)") in text  # from the look params
-    assert "| cobot_grasp_hard seen / unseen | success | rank |" in text
+    assert "| cobot_grasp_hard seen / unseen / wide | success | rank |" in text
     boxes = _metrics(reproduced, "demos", "cobot_grasp_hard")["distractors_per_scene"]
     assert sum(boxes.values()) == _metrics(reproduced, "demos", "cobot_grasp_hard")["episodes"]
     assert "Distractor boxes per scene: " in text and "distractors_per_scene" not in _metrics(

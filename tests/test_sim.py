@@ -229,7 +229,7 @@ def test_the_xarm_with_precomputed_hulls_collides_as_pybullet_datas_does():
     mesh."""
     import pybullet as p
 
-    from pickbench.sim.world import data_path
+    from pickbench.core.catalogue import data_path
 
     client = p.connect(p.DIRECT)
     try:

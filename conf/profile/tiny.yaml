@@ -35,3 +35,4 @@ evaluate:
   cobot_grasp:
     seen_episodes: 2
     unseen_episodes: 1
+    wide_episodes: 1

@@ -8,12 +8,14 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import os
 import types
 import typing
 from pathlib import Path
 
 import yaml
 
+from pickbench.core import catalogue
 from pickbench.core.errors import ParamsError
 from pickbench.core.schema import BACKBONES, SECTIONS, Backbone, fail
 from pickbench.tasks import TASKS
@@ -55,6 +57,9 @@ def _parse_value(kind, value, key: str, meta):
     elif kind is str:
         if not isinstance(value, str):
             fail(key, f"expected a string, got {value!r}")
+    if meta.get("objects") and not catalogue.exists(value):
+        fail(key, f"no such file: {value!r} (from {os.getcwd()})" if value.endswith(".urdf") else
+             f"{value!r} names no object{did_you_mean(value, catalogue.BUILT)}; {catalogue.NAMES_HELP}")
     choices = meta.get("choices")
     if choices and value not in choices:
         fail(key, f"{value!r} is not one of the valid choices{did_you_mean(value, choices)}: "

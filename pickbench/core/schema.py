@@ -13,20 +13,26 @@ CNN_BACKBONES = ("resnet50", "vgg16", "vgg19", "mobilenet_v2", "densenet121", "r
 # The control: the same heads on the downsampled images themselves, no CNN (backbones.PixelGrid).
 CONTROLS = ("pixels",)
 BACKBONES = CNN_BACKBONES + CONTROLS
-# The objects the worlds can spawn: sim/objects.py's CATALOGUE (a test holds the two to the same names). Named
-# here, as are cobot_grasp's fixed limits below, so that checking params imports no simulator: a stage that
-# reads no world (features) depends on no sim code.
-OBJECTS = ("duck", "cube", "cylinder", "random_003", "random_009", "screwdriver", "marker", "bar", "block")
+# cobot_grasp's fixed limits are named here, and the objects' names checked by catalogue.py, so that checking
+# params imports no simulator: a stage that reads no world (features) depends on no sim code.
 MAX_OBJECTS = 3  # arrays of a scene's objects are padded to this many
 REWARD_RADIUS = 0.02  # eq. 3 of paper 2: R = 1 / (d + 1) within 2 cm, else 0
 # Which of pybullet's renderers draws a camera's pictures (pickbench/sim/render.py): TinyRenderer on the CPU, or
 # the EGL plugin (a GPU's OpenGL, or Mesa's llvmpipe). Their pixels differ: a change is a rerun.
 RENDERERS = ("tiny", "egl")
+# The cobot evaluation's object sets, in order: the seen set (demos and training), paper 2's kind of unseen
+# objects, and the wide set of many others (cobot_grasp.wide).
+COBOT_OBJECT_SETS = ("seen", "unseen", "wide")
 COBOT_VARIANTS = ("paper-fixed", "paper-rotation", "projection-fixed", "projection-rotation")  # mapping-action
 
 
 def choice(*values, **kw):
     return field(metadata={"choices": values}, **kw)
+
+
+def object_names(**kw):
+    """A list of object names, each one catalogue.py knows (a hand-made object, a pybullet_data URDF, a file)."""
+    return field(metadata={"objects": True}, **kw)
 
 
 def bounded(low=None, high=None, **kw):
@@ -71,7 +77,7 @@ class StopBand:
 
 @dataclass(frozen=True)
 class GuidePickWorld:
-    objects: tuple[str, ...] = choice(*OBJECTS)
+    objects: tuple[str, ...] = object_names()
     camera: Camera = field()
     step_length: float = bounded(0.01, 0.5)  # m per translation command
     turn_deg: float = bounded(1.0, 90.0)  # per turn command
@@ -122,8 +128,10 @@ class RGBDCamera:
 
 @dataclass(frozen=True)
 class CobotGraspWorld:
-    seen: tuple[str, ...] = choice(*OBJECTS)  # demonstrations, training and the seen evaluation
-    unseen: tuple[str, ...] = choice(*OBJECTS)  # the unseen evaluation only
+    seen: tuple[str, ...] = object_names()  # demonstrations, training and the seen evaluation
+    unseen: tuple[str, ...] = object_names()  # the unseen evaluation only: paper 2's kind of unseen objects
+    wide: tuple[str, ...] = object_names()  # the wide evaluation only: many objects of another kind (the rule:
+    # tools/wide_set.py)
     objects_min: int = bounded(1, MAX_OBJECTS)
     objects_max: int = bounded(1, MAX_OBJECTS)
     min_separation: float = bounded(0.0, 0.3)  # m between object centres
@@ -135,9 +143,10 @@ class CobotGraspWorld:
     camera: RGBDCamera = field()
 
     def __post_init__(self):
-        shared = sorted(set(self.seen) & set(self.unseen))
-        if shared:
-            fail("cobot_grasp", f"the seen and unseen object sets share {', '.join(shared)}; they must not mix")
+        for other in ("unseen", "wide"):
+            shared = sorted(set(self.seen) & set(getattr(self, other)))
+            if shared:
+                fail("cobot_grasp", f"the seen and {other} object sets share {', '.join(shared)}; they must not mix")
         if self.objects_min > self.objects_max:
             fail("cobot_grasp", f"objects_min ({self.objects_min}) must not exceed objects_max ({self.objects_max})")
         cell = self.work_area.side / self.grid_cells
@@ -309,6 +318,7 @@ class GuidePickEvaluate:
 class CobotGraspEvaluate:  # scenes per training seed
     seen_episodes: int = bounded(1, 1_000_000)
     unseen_episodes: int = bounded(1, 1_000_000)
+    wide_episodes: int = bounded(1, 1_000_000)
 
 
 @dataclass(frozen=True)

@@ -1,10 +1,12 @@
-"""cobot_grasp's sections of reports/README.md (plain and harder scenes): success on seen and unseen objects
-beside paper 2's real robot, the learning curves, the head variants; paper 2's numbers are the constants below."""
+"""cobot_grasp's sections of reports/README.md (plain and harder scenes): success on the seen, unseen and wide
+object sets beside paper 2's real robot, by object, the learning curves, the head variants; paper 2's numbers are
+the constants below."""
 from __future__ import annotations
 
 from pathlib import Path
 
 from pickbench.core.errors import DataError
+from pickbench.core.schema import COBOT_OBJECT_SETS
 from pickbench.results import compare
 from pickbench.results.tables import (INTERVAL, cell, features_table, p_text, percent, plt, ranked_by_success,
                                       save_figure, seed_cell, seeds_text)
@@ -29,28 +31,37 @@ COBOT_HEADS = {
 }
 
 
+def sets_text(by_object_set: dict, decimals: int) -> str:
+    """'seen / unseen / wide' success of one head, the sets it was evaluated on."""
+    return " / ".join(percent(by_object_set[name]["success_rate"], decimals) for name in COBOT_OBJECT_SETS
+                      if name in by_object_set)
+
+
+SETS_HEADER = " / ".join(COBOT_OBJECT_SETS)
+
+
 def cobot_sets_figure(task: str, metrics: dict, path: Path) -> None:
-    """Seen / unseen success per backbone (primary head) with bars of the interval over training seeds and trials,
-    beside the paper's real robot."""
+    """Success on each object set per backbone (primary head) with bars of the interval over training seeds and
+    trials, beside the paper's real robot (seen and unseen)."""
     ev = metrics["evaluate"]
-    fig, ax = plt.subplots(figsize=(10, 4))
-    width = 0.38
-    for k, name in enumerate(("seen", "unseen")):
-        xs = [i + (k - 0.5) * width for i in range(len(ev))]
+    fig, ax = plt.subplots(figsize=(11, 4))
+    names = [name for name in COBOT_OBJECT_SETS if name in next(iter(ev.values()))["by_object_set"]]
+    width = 0.8 / len(names)
+    for k, name in enumerate(names):
+        xs = [i + (k - (len(names) - 1) / 2) * width for i in range(len(ev))]
         entries = [ev[b]["by_object_set"][name] for b in ev]
         rates = [100 * e["success_rate"] for e in entries]
         errors = [[100 * (e["success_rate"] - e["ci95"][0]) for e in entries],
                   [100 * (e["ci95"][1] - e["success_rate"]) for e in entries]]
         ax.bar(xs, rates, width, yerr=errors, capsize=3, label=f"{name} objects (ours)")
-        tested = [(x, b) for x, b in zip(xs, ev) if b in PAPER_COBOT]
+        tested = [(x, b) for x, b in zip(xs, ev) if b in PAPER_COBOT and name in PAPER_COBOT[b]]
         ax.scatter([x for x, _ in tested], [100 * PAPER_COBOT[b][name] for _, b in tested], marker="_", s=400,
                    color="black", zorder=3, label="paper 2, real robot" if k == 0 else None)
     ax.set_xticks(range(len(ev)), [f"{b}\n({metrics['features'][b]['weights']})" for b in ev], fontsize=8)
     ax.set_ylabel("grasp success (%)")
     ax.set_ylim(0, 105)
     ax.legend(fontsize=8, loc="lower left")
-    ax.set_title(f"{task}: success on seen and unseen objects, head {next(iter(ev.values()))['head']}\n({INTERVAL})",
-                 fontsize=10)
+    ax.set_title(f"{task}: success by object set, head {next(iter(ev.values()))['head']}\n({INTERVAL})", fontsize=10)
     save_figure(fig, path)
 
 
@@ -130,30 +141,31 @@ def cobot_section(task: str, metrics: dict, scenes: str, held: float, decimals: 
     lines = [f"## {task}: {COBOT_TITLES[task]}", ""]
     hold = "a second" if held == 1 else f"{held:g} s"
     lines += [f"Each backbone's heads trained with {seeds} training seeds, each seed's heads on "
-              f"{sets['seen']['trials'] // seeds} fresh scenes of seen objects and "
-              f"{sets['unseen']['trials'] // seeds} of unseen objects of its own (scene i of a seed the same for "
+              f"{sets['seen']['trials'] // seeds} fresh scenes of seen objects, "
+              f"{sets['unseen']['trials'] // seeds} of unseen objects and {sets['wide']['trials'] // seeds} of the "
+              f"wide set's (many other shapes), each of its own (scene i of a seed the same for "
               f"every backbone), {first['trials']} per backbone in all ({scenes}); the policy sees only the RGB "
               f"and depth images; every grasp is executed in physics and counts only when an object is lifted "
               f"and still held {hold} later. Evaluated head: {COBOT_HEADS[primary]}. Success is pooled over the seeds' "
               f"scenes; brackets: {INTERVAL}; per seed: each training seed's success.", ""]
     ranked = ranked_by_success(ev)
-    lines += [f"| backbone | weights | seen | unseen | total | per seed ({seeds_text(first)}) | paper 2, real robot: "
-              "seen / unseen |", "|---|---|---|---|---|---|---|"]
+    lines += [f"| backbone | weights | seen | unseen | wide | total | per seed ({seeds_text(first)}) | paper 2, real "
+              "robot: seen / unseen |", "|---|---|---|---|---|---|---|---|"]
     rows = []
     for b in ranked:
         by = ev[b]["by_object_set"]
         ref = PAPER_COBOT.get(b)
         lines.append(f"| {b} | {feats[b]['weights']} | {cell(by['seen'], decimals)} | {cell(by['unseen'], decimals)} "
-                     f"| {cell(ev[b], decimals)} | {seed_cell(ev[b])} | "
+                     f"| {cell(by['wide'], decimals)} | {cell(ev[b], decimals)} | {seed_cell(ev[b])} | "
                      + (f"{percent(ref['seen'], 1)} / {percent(ref['unseen'], 1)} (ImageNet)" if ref else "not tested")
                      + " |")
         rows += [{"backbone": b, "weights": feats[b]["weights"], "head": primary, "object_set": name,
                   "success_rate": by[name]["success_rate"], "trials": by[name]["trials"],
                   "ci_low": by[name]["ci95"][0], "ci_high": by[name]["ci95"][1]} for name in by]
-    lines += ["", f"![seen and unseen](figures/{task}_seen_unseen.png)", ""]
+    lines += ["", f"![success by object set](figures/{task}_object_sets.png)", ""]
 
     heads = list(first["by_head"])
-    lines += ["### Every head on the same scenes (seen / unseen)", "",
+    lines += [f"### Every head on the same scenes ({SETS_HEADER})", "",
               "Each scene is rebuilt from its seed for every head's grasp, so every head grasps the same trial. "
               "The paper's action space is a fixed wrist; the rotation variant chooses among "
               "wrist angles as well (one Q-map per angle).", "",
@@ -161,9 +173,7 @@ def cobot_section(task: str, metrics: dict, scenes: str, held: float, decimals: 
     for b in ranked:
         cells = []
         for h in heads:
-            by = ev[b]["by_head"][h]["by_object_set"]
-            cells.append(f"{percent(by['seen']['success_rate'], decimals)} / "
-                         f"{percent(by['unseen']['success_rate'], decimals)}")
+            cells.append(sets_text(ev[b]["by_head"][h]["by_object_set"], decimals))
         lines.append(f"| {b} | " + " | ".join(cells) + " |")
 
     lines += ["", "### Why grasps failed", "", "| backbone | " + " | ".join(COBOT_HEADS[h] for h in heads) + " |",
@@ -172,12 +182,21 @@ def cobot_section(task: str, metrics: dict, scenes: str, held: float, decimals: 
         cells = [", ".join(f"{k} {v}" for k, v in ev[b]["by_head"][h]["failures"].items()) or "none" for h in heads]
         lines.append(f"| {b} | " + " | ".join(cells) + " |")
 
-    objects = sorted({o for b in ranked for o in ev[b]["by_object"]})
     lines += ["", f"### Success by object ({primary}; the object nearest the chosen grasp)", "",
-              "| backbone | " + " | ".join(objects) + " |", "|---|" + "---|" * len(objects)]
-    for b in ranked:
-        by = ev[b]["by_object"]
-        lines.append(f"| {b} | " + " | ".join(cell(by[o], decimals) if o in by else "" for o in objects) + " |")
+              "Objects in the order of their sets; a blank cell: no grasp of that backbone went for the object. The "
+              "last column counts the failures of every backbone's evaluated head on that object, by reason.", "",
+              "| object | set | " + " | ".join(ranked) + " | why it failed (every backbone) |",
+              "|---|---|" + "---|" * (len(ranked) + 1)]
+    for name, members in first["object_sets"].items():
+        for o in members:
+            failures: dict[str, int] = {}
+            for b in ranked:
+                for reason, n in ev[b]["failures_by_object"].get(o, {}).items():
+                    failures[reason] = failures.get(reason, 0) + n
+            why = ", ".join(f"{reason} {n}" for reason, n in sorted(failures.items(), key=lambda kv: -kv[1]))
+            lines.append(f"| {o} | {name} | " + " | ".join(cell(ev[b]["by_object"][o], decimals)
+                                                          if o in ev[b]["by_object"] else "" for b in ranked)
+                         + f" | {why} |")
 
     trained = next(iter(train.values()))
     variants = list(trained["by_head"])
@@ -231,15 +250,13 @@ def variants_lines(root: Path, plain: dict, hard: dict, decimals: int) -> tuple[
              "bootstrap (training seeds, then trials), with Holm's correction over the backbones; **bold** where "
              "the change is significant. The per-trial McNemar columns of `plots/report/cobot_grasp_variants.csv` "
              "ignore training variation. Ranked by the harder variant.", "",
-             "| backbone | plain: seen / unseen | plain total | hard: seen / unseen | hard total | change, points "
+             f"| backbone | plain: {SETS_HEADER} | plain total | hard: {SETS_HEADER} | hard total | change, points "
              "(adjusted p) |", "|---|---|---|---|---|---|"]
     rows = []
     for b, test, p_holm, mcnemar_holm in zip(ranked, tests, adjusted, per_trial):
         e, h = plain["evaluate"][b], hard["evaluate"][b]
         shift = f"{100 * test['difference']:+.{decimals}f} ({p_text(p_holm)})"
-        split = {k: f"{percent(m['by_object_set']['seen']['success_rate'], decimals)} / "
-                    f"{percent(m['by_object_set']['unseen']['success_rate'], decimals)}"
-                 for k, m in (("plain", e), ("hard", h))}
+        split = {k: sets_text(m["by_object_set"], decimals) for k, m in (("plain", e), ("hard", h))}
         lines.append(f"| {b} | {split['plain']} | {cell(e, decimals)} | {split['hard']} | {cell(h, decimals)} | "
                      + (f"**{shift}**" if p_holm < compare.ALPHA else shift) + " |")
         rows.append({"backbone": b, "plain_success_rate": e["success_rate"], "hard_success_rate": h["success_rate"],

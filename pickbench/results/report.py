@@ -17,8 +17,8 @@ from pickbench.core import store, strips
 from pickbench.core.errors import DataError
 from pickbench.core.schema import BACKBONES, CONTROLS
 from pickbench.results import compare
-from pickbench.results.cobot_grasp import (PAPER_COBOT, PAPER_COBOT_RANKING, cobot_curves_figure, cobot_scenes,
-                                           cobot_section, cobot_sets_figure, variants_lines)
+from pickbench.results.cobot_grasp import (PAPER_COBOT, PAPER_COBOT_RANKING, SETS_HEADER, cobot_curves_figure,
+                                           cobot_scenes, cobot_section, cobot_sets_figure, sets_text, variants_lines)
 from pickbench.results.guide_pick import (PAPER_GUIDE_PICK, PAPER_GUIDE_PICK_RANKING, confusion_figure,
                                           guide_pick_section, success_figure)
 from pickbench.results.tables import (INTERVAL, cell, load_metrics, order_text, p_text, percent, plt,
@@ -243,7 +243,7 @@ def comparison_section(tasks: dict[str, dict], decimals: int) -> tuple[list[str]
              "(`make bench` times this machine's trunks). Paper columns: the backbones each paper compared (real "
              "robot, ImageNet weights).", "",
              "| backbone | weights | precision | "
-             + " | ".join(f"{t} {'seen / unseen | ' if t != 'guide_pick' else ''}success | rank" for t in tasks)
+             + " | ".join(f"{t} {SETS_HEADER + ' | ' if t != 'guide_pick' else ''}success | rank" for t in tasks)
              + " | mean rank | images / s (" + " / ".join(tasks) + ") | in paper |",
              "|---|---|---|" + "---|" * (sum(3 if t != "guide_pick" else 2 for t in tasks) + 3)]
     rows = []
@@ -256,9 +256,7 @@ def comparison_section(tasks: dict[str, dict], decimals: int) -> tuple[list[str]
         for t, m in tasks.items():
             e = m["evaluate"][b]
             if t != "guide_pick":
-                sets = e["by_object_set"]
-                cells.append(f"{percent(sets['seen']['success_rate'], decimals)} / "
-                             f"{percent(sets['unseen']['success_rate'], decimals)}")
+                cells.append(sets_text(e["by_object_set"], decimals))
             cells += [cell(e, decimals), str(ranks[t][b])]
             row |= {f"{t}_success_rate": e["success_rate"], f"{t}_rank": ranks[t][b],
                     f"{t}_images_per_second": feats[t]["images_per_second"]}
@@ -358,7 +356,7 @@ def write(root: Path, settings, profile: str, look, physics) -> None:
     cobot_lines, scenes = [], cobot_scenes(look, (int(counts.min()), int(counts.max())))
     for task, metrics in (("cobot_grasp", cobot), ("cobot_grasp_hard", hard)):
         lines, rows = cobot_section(task, metrics, scenes[task], physics.moves.lifted_hold, settings.decimals)
-        cobot_sets_figure(task, metrics, figures / f"{task}_seen_unseen.png")
+        cobot_sets_figure(task, metrics, figures / f"{task}_object_sets.png")
         cobot_curves_figure(root, task, metrics, figures / f"{task}_learning_curves.png")
         store.write_csv(plots / f"{task}_by_object_set.csv", rows)
         if task == "cobot_grasp_hard":

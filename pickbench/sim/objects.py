@@ -1,47 +1,18 @@
-"""The small graspable objects: where they come from, how they stand, and their narrowest width."""
+"""The small graspable objects in the simulator: put on a surface, where they are, and their narrowest width.
+Which objects there are, by name: pickbench/core/catalogue.py."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 import pybullet as p
 
-from pickbench.sim.world import data_path
+from pickbench.core import catalogue
 
 MASS = 0.1
 FRICTION = 1.0
 TUNNEL_DEPTH = 0.02  # m below the floor plane: an object's centre there has gone through it
 FALL_DEPTH = 0.1  # m below the surface it was put on: an object's centre there has fallen off
-
-
-@dataclass(frozen=True)
-class ObjectKind:
-    urdf: str | None  # a pybullet_data URDF, or None for a primitive built here
-    upright: tuple[float, float, float] = (0.0, 0.0, 0.0)  # euler that stands it on the floor
-    # A primitive built here: ("cylinder", radius, height), ("capsule", radius, length) or ("box", x, y, z)
-    # (full sizes). Capsules and cylinders stand along z; `upright` lays them down.
-    primitive: tuple | None = None
-    # Turning the object by this much about z leaves its grasp the same (pi: any two-finger grasp; pi/2: a
-    # square; 0: round, every yaw is as good). The expert picks the equivalent yaw nearest zero, so that
-    # symmetric objects get consistent labels.
-    symmetry: float = math.pi
-
-
-# The duck stands with euler (pi/2, 0, 0); the random_urdfs 003 and 009 fit the 8 cm opening from above.
-# The screwdriver is the 15 cm x 1.8 cm capsule of GUIDE §8, lying down: elongated, like paper 2's unseen object;
-# the marker (10 x 2.2 cm) is a shorter, thicker one for the seen set.
-CATALOGUE: dict[str, ObjectKind] = {
-    "duck": ObjectKind("duck_vhacd.urdf", upright=(math.pi / 2, 0.0, 0.0)),
-    "cube": ObjectKind("cube_small.urdf", symmetry=math.pi / 2),
-    "cylinder": ObjectKind(None, primitive=("cylinder", 0.02, 0.07), symmetry=0.0),
-    "random_003": ObjectKind("random_urdfs/003/003.urdf"),
-    "random_009": ObjectKind("random_urdfs/009/009.urdf"),
-    "screwdriver": ObjectKind(None, upright=(math.pi / 2, 0.0, 0.0), primitive=("capsule", 0.009, 0.132)),
-    "marker": ObjectKind(None, upright=(math.pi / 2, 0.0, 0.0), primitive=("capsule", 0.011, 0.08)),
-    "bar": ObjectKind(None, primitive=("box", 0.025, 0.11, 0.03)),
-    "block": ObjectKind(None, primitive=("box", 0.04, 0.065, 0.035)),
-}
 
 
 def _primitive(client: int, primitive: tuple, orientation) -> int:
@@ -61,10 +32,10 @@ def _primitive(client: int, primitive: tuple, orientation) -> int:
 def spawn(client: int, name: str, xy, yaw: float, colour, floor: float = 0.0) -> int:
     """Put an object on a surface at height `floor` (the floor, or a table top) at xy, turned by yaw, resting
     rather than dropped."""
-    kind = CATALOGUE[name]
+    kind = catalogue.kind(name)
     orientation = p.getQuaternionFromEuler((kind.upright[0], kind.upright[1], kind.upright[2] + yaw))
     if kind.urdf is not None:
-        body = p.loadURDF(data_path(kind.urdf), [0, 0, 1], orientation, physicsClientId=client)
+        body = p.loadURDF(kind.urdf, [0, 0, 1], orientation, physicsClientId=client)
     else:
         body = _primitive(client, kind.primitive, orientation)
     p.changeDynamics(body, -1, mass=MASS, lateralFriction=FRICTION, spinningFriction=0.001,
@@ -102,7 +73,7 @@ def narrow_axis_yaw(client: int, body: int, name: str) -> float:
     Measured on the object's own shape: its extents in its upright pose tell which of its horizontal axes is
     narrower; the current orientation turns that axis into the world.
     """
-    kind = CATALOGUE[name]
+    kind = catalogue.kind(name)
     extents = _upright_extents(name)
     local_axis = np.array([1.0, 0.0, 0.0]) if extents[0] <= extents[1] else np.array([0.0, 1.0, 0.0])
     _, orientation = p.getBasePositionAndOrientation(body, physicsClientId=client)

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import pybullet as p
-import pybullet_data
 
 from pickbench.sim import render
 
@@ -10,11 +9,6 @@ TIME_STEP = 1.0 / 240.0
 SOLVER_ITERATIONS = 80
 
 
-def data_path(name: str) -> str:
-    """Path of a file in pybullet_data (robots, the duck, the table, random_urdfs)."""
-    import os
-
-    return os.path.join(pybullet_data.getDataPath(), name)
 
 
 def connect(renderer: str = "tiny") -> int:

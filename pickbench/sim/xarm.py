@@ -19,8 +19,9 @@ import numpy as np
 import pybullet as p
 
 from pickbench.core import store
+from pickbench.core.catalogue import data_path
 from pickbench.sim.camera import Pinhole
-from pickbench.sim.world import connect, data_path, disconnect, eased_fractions, seconds_to_steps
+from pickbench.sim.world import connect, disconnect, eased_fractions, seconds_to_steps
 
 URDF = "xarm/xarm6_with_gripper.urdf"
 PACKAGES = {"package://xarm_description/": "xarm/xarm_description/", "package://xarm_gripper/": "xarm/xarm_gripper/"}

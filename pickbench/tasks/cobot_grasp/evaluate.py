@@ -1,7 +1,8 @@
 """cobot_grasp evaluation: fresh scenes, the frozen policy, every grasp executed in physics.
 
 Three passes, so that the trunk runs batched while physics runs in worker processes:
-1. the workers render each scene (for every training seed, the seen set, then the unseen set) from its own seed;
+1. the workers render each scene (for every training seed, the seen set, the unseen set, then the wide set) from
+   its own seed;
 2. the trunk and every head of the scene's training seed choose their actions from the RGB and depth images alone;
 3. the workers rebuild each scene from the same seed for every head's grasp (cobot_scenes.grasp_job), so
    the heads are compared on identical trials.
@@ -15,6 +16,7 @@ import torch
 
 from pickbench.core import seeding, stats, strips
 from pickbench.core.progress import Progress
+from pickbench.core.schema import COBOT_OBJECT_SETS
 from pickbench.sim import render
 from pickbench.tasks.cobot_grasp.demos import TASK, grasp_job, pool, render_job
 from pickbench.tasks.cobot_grasp.policy import choose, heads_from_checkpoint
@@ -26,22 +28,24 @@ STAGE = "evaluate"
 
 def scene_jobs(world: CobotWorld, settings, seed: int, runs: tuple[int, ...]) -> tuple[list[tuple], list[str]]:
     """The evaluation's scenes, as render and grasp jobs, and the object set of each: for each training seed in
-    `runs`, settings.seen_episodes of the seen set, then settings.unseen_episodes of the unseen set, drawn from
-    streams of that seed's own (the same for every backbone). The unseen scenes are seeded apart from the seen
-    ones, so that changing how many seen scenes run leaves every unseen scene as it was."""
+    `runs`, settings.<set>_episodes scenes of each of COBOT_OBJECT_SETS in turn, drawn from streams of that seed's own
+    (the same for every backbone). Each set's scenes are seeded apart from the others', so that changing how many
+    scenes of one set run leaves every scene of the others as it was."""
     jobs, sets = [], []
     for run in runs:
-        jobs += ([(seed, STAGE, i, world.seen, run) for i in range(settings.seen_episodes)]
-                 + [(seed, f"{STAGE}-unseen", i, world.unseen, run) for i in range(settings.unseen_episodes)])
-        sets += ["seen"] * settings.seen_episodes + ["unseen"] * settings.unseen_episodes
+        for name in COBOT_OBJECT_SETS:
+            stage = STAGE if name == "seen" else f"{STAGE}-{name}"
+            count = getattr(settings, f"{name}_episodes")
+            jobs += [(seed, stage, i, getattr(world, name), run) for i in range(count)]
+            sets += [name] * count
     return jobs, sets
 
 
 def evaluate(world: CobotWorld, encoder: PairEncoder, heads: dict[int, dict], checkpoints: dict[int, dict],
              settings, seed: int, primary: str) -> tuple[dict, list[dict], dict]:
-    """For every training seed s, settings.seen_episodes scenes of the seen set and settings.unseen_episodes of
-    the unseen set; every head in heads[s] ({variant: QMapHead}, primary first) grasps each of them. Returns
-    (metrics, per-episode rows, the observation strips of the primary head's first success and first failure)."""
+    """For every training seed s, the scenes of scene_jobs; every head in heads[s] ({variant: QMapHead}, primary
+    first) grasps each of them. Returns (metrics, per-episode rows, the observation strips of the primary head's
+    first success and first failure)."""
     start = time.perf_counter()
     runs = tuple(heads)
     jobs, sets = scene_jobs(world, settings, seed, runs)
@@ -74,7 +78,7 @@ def evaluate(world: CobotWorld, encoder: PairEncoder, heads: dict[int, dict], ch
             raise RuntimeError(f"scene {k} was not rebuilt identically for its grasps: the simulation is not "
                                f"deterministic here")
         run = jobs[k][4]
-        object_set = world.seen if sets[k] == "seen" else world.unseen
+        object_set = getattr(world, sets[k])
         row = {"seed": run, "episode": episode[run], "object_set": sets[k], "objects": int(scene["count"])}
         episode[run] += 1
         for v, outcome in zip(variants, result):
@@ -98,7 +102,14 @@ def evaluate(world: CobotWorld, encoder: PairEncoder, heads: dict[int, dict], ch
                                       [f"grasp at ({x:.3f}, {y:.3f}) m, wrist {np.degrees(yaw):.0f} deg"],
                                       world.table_pixels(np.array([[x, y]])))
     seconds = time.perf_counter() - start
+    failures_by_object: dict[str, dict[str, int]] = {}  # the primary head's, for the report's per-object table
+    for name, reason in zip(targets[primary], outcomes[primary]):
+        if reason != "success":
+            failures_by_object.setdefault(name, {}).setdefault(reason, 0)
+            failures_by_object[name][reason] += 1
     metrics = {**by_head[primary], "head": primary, "by_head": by_head,
+               "object_sets": {name: list(getattr(world, name)) for name in COBOT_OBJECT_SETS},
+               "failures_by_object": {name: dict(sorted(f.items())) for name, f in sorted(failures_by_object.items())},
                "policy_seconds_per_scene": policy_seconds / len(jobs), "seconds": seconds,
                "episodes_per_second": len(jobs) / seconds}
     return metrics, rows, observed

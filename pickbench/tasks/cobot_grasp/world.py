@@ -21,7 +21,9 @@ import pybullet as p
 from pickbench.sim import objects, xarm
 from pickbench.sim.camera import Pinhole
 from pickbench.sim.experts import fold
-from pickbench.sim.world import connect, data_path, disconnect, reset
+from pickbench.core import catalogue
+from pickbench.core.catalogue import data_path
+from pickbench.sim.world import connect, disconnect, reset
 from pickbench.tasks.cobot_grasp import appearance
 
 TABLE_POSITION = (0.5, 0.0, 0.0)
@@ -64,6 +66,7 @@ class CobotWorld:
 
     seen: tuple[str, ...]
     unseen: tuple[str, ...]
+    wide: tuple[str, ...]
     objects_min: int
     objects_max: int
     min_separation: float
@@ -214,7 +217,7 @@ class CobotScene:
             "centres": np.array([objects.centre(self.client, b) for b in self.bodies]).reshape(-1, 3),
             "narrow_yaws": np.array([objects.narrow_axis_yaw(self.client, b, n)
                                      for b, n in zip(self.bodies, self.names)]),
-            "symmetries": np.array([objects.CATALOGUE[n].symmetry for n in self.names]),
+            "symmetries": np.array([catalogue.kind(n).symmetry for n in self.names]),
         }
 
     def observe(self) -> tuple[np.ndarray, np.ndarray]:
@@ -321,7 +324,8 @@ def world_settings(section, look=None, physics=None) -> CobotWorld:
     # The camera stands `distance` from the work area's centre, pitched down at it, on the side facing the robot.
     eye = (-cam.distance * math.cos(pitch), 0.0, cam.distance * math.sin(pitch))
     return CobotWorld(
-        seen=section.seen, unseen=section.unseen, objects_min=section.objects_min, objects_max=section.objects_max,
+        seen=section.seen, unseen=section.unseen, wide=section.wide, objects_min=section.objects_min,
+        objects_max=section.objects_max,
         min_separation=section.min_separation, area_centre_x=section.work_area.centre_x,
         area_side=section.work_area.side, placement_margin=section.work_area.margin,
         grid_cells=section.grid_cells, wrist_angles=section.wrist_angles,

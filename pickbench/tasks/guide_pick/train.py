@@ -16,12 +16,11 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from pickbench.core import seeding, store
+from pickbench.core import catalogue, seeding, store
 from pickbench.core.errors import DataError
 from pickbench.core.machine import resolve_device, resolve_precision
 from pickbench.core.training import check_made_from, fit
 from pickbench.sim import experts, xarm
-from pickbench.sim.objects import CATALOGUE
 from pickbench.tasks.guide_pick.heads import GuidePickNet, ProjectionPickHead, SharedPart
 from pickbench.tasks.guide_pick.mobile import ARM_MOUNT, MOTIONS
 from pickbench.tasks.guide_pick.policy import (HEIGHT_SCALE, GuidePickPolicy, decode_projection, denormalise,
@@ -80,7 +79,7 @@ def load(demos_dir: Path, features_dir: Path, object_names: tuple[str, ...]) -> 
     labels = [{k: v[keep] if k.startswith("pick") or k == "object" else v for k, v in label.items()} | {"keep": keep}
               for label, keep in zip(labels, keeps)]
     cat = {k: np.concatenate([lab[k] for lab in labels]) for k in labels[0]}
-    symmetry = np.array([CATALOGUE[object_names[i]].symmetry for i in cat["object"]])
+    symmetry = np.array([catalogue.kind(object_names[i]).symmetry for i in cat["object"]])
     return Data(pooled, torch.from_numpy(cat["motion"].astype(np.int64)), cat["episode"], stop_maps,
                 cat["episode"][cat["keep"]], cat["pick_angles"].astype(np.float64),
                 cat["pick_grasp"].astype(np.float64), symmetry)

@@ -7,10 +7,12 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
+from pickbench.core import catalogue
+from pickbench.core.catalogue import data_path
 from pickbench.core.errors import ParamsError
 from pickbench.sim import experts, objects, xarm
 from pickbench.sim.camera import StereoCamera
-from pickbench.sim.world import connect, data_path, disconnect, reset
+from pickbench.sim.world import connect, disconnect, reset
 from pickbench.tasks.guide_pick.mobile import (ARM_MOUNT, REACH_X, REACH_Y, MobileManipulator, to_base, tuck_angles,
                                                observed_arm_visuals)
 
@@ -174,7 +176,7 @@ class GuidePickScene:
 
     def expert_grasp(self) -> experts.Grasp:
         narrow = objects.narrow_axis_yaw(self.client, self.object, self.object_name) - self.robot.yaw
-        symmetry = objects.CATALOGUE[self.object_name].symmetry
+        symmetry = catalogue.kind(self.object_name).symmetry
         return experts.grasp(self.object_in_base(), narrow, symmetry, xarm.FINGERTIP_DEPTH)
 
     def grasp_angles(self, grasp: experts.Grasp) -> xarm.IKResult:
