@@ -41,7 +41,7 @@ def data_path(name: str) -> str:
     return os.path.join(pybullet_data.getDataPath(), name)
 
 
-# The duck stands with euler (pi/2, 0, 0); the random_urdfs 003 and 009 fit the 8 cm opening from above.
+# The duck stands with euler (pi/2, 0, 0).
 # The screwdriver is the 15 cm x 1.8 cm capsule of GUIDE §8, lying down: elongated, like paper 2's unseen object;
 # the marker (10 x 2.2 cm) is a shorter, thicker one for the seen set.
 BUILT: dict[str, ObjectKind] = {
