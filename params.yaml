@@ -42,8 +42,8 @@ cobot_grasp:
   - block
   wide:
   - random_000
-  - random_004
   - random_007
+  - random_008
   - random_010
   - random_011
   - random_012
@@ -55,16 +55,16 @@ cobot_grasp:
   - random_023
   - random_024
   - random_027
-  - random_030
+  - random_029
   - random_032
   - random_033
   - random_034
   - random_035
   - random_037
-  - random_039
+  - random_038
+  - random_040
   - random_041
   - random_042
-  - random_045
   objects_min: 1
   objects_max: 3
   min_separation: 0.1
@@ -75,7 +75,7 @@ cobot_grasp:
   grid_cells: 32
   wrist_angles: 4
   angle_tolerance_deg: 45.0
-  grasp_height: 0.012
+  grasp_height: 0.006
   camera:
     distance: 0.7
     pitch_deg: 45.0
@@ -99,8 +99,8 @@ cobot_grasp_hard:
     - block
     wide:
     - random_000
-    - random_004
     - random_007
+    - random_008
     - random_010
     - random_011
     - random_012
@@ -112,16 +112,16 @@ cobot_grasp_hard:
     - random_023
     - random_024
     - random_027
-    - random_030
+    - random_029
     - random_032
     - random_033
     - random_034
     - random_035
     - random_037
-    - random_039
+    - random_038
+    - random_040
     - random_041
     - random_042
-    - random_045
     objects_min: 1
     objects_max: 3
     min_separation: 0.1
@@ -132,7 +132,7 @@ cobot_grasp_hard:
     grid_cells: 32
     wrist_angles: 4
     angle_tolerance_deg: 45.0
-    grasp_height: 0.012
+    grasp_height: 0.006
     camera:
       distance: 0.7
       pitch_deg: 45.0

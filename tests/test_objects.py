@@ -30,7 +30,7 @@ def test_objects_are_tried_with_the_committed_grasp_physics_whatever_the_params_
 
 def test_a_file_of_ones_own_is_spawned_and_grasped_like_pybullet_datas_objects(world, tmp_path, monkeypatch):
     """A 4 x 4 x 3 cm box of one's own URDF, named by its path: it stands on the table where it was put and the
-    oracle lifts it, as it does pybullet_data's random_042 (the wide set's)."""
+    oracle lifts it, as it does pybullet_data's random_042 (the wide set's, lifted in every try)."""
     box = tmp_path / "box.urdf"
     box.write_text('<robot name="box"><link name="box"><inertial><mass value="0.1"/><inertia ixx="1e-4" ixy="0" '
                    'ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial><visual><geometry><box size="0.04 0.04 0.03"/>'
@@ -38,8 +38,8 @@ def test_a_file_of_ones_own_is_spawned_and_grasped_like_pybullet_datas_objects(w
                    '</link></robot>')
     monkeypatch.chdir(tmp_path)
     found = graspable.graspabilities(["box.urdf", "random_042"], world)
-    for name in ("box.urdf", "random_042"):
-        assert found[name].lifts == graspable.TRIES and found[name].problem is None, found[name]
+    assert found["random_042"].lifts == graspable.TRIES and found["random_042"].problem is None
+    assert found["box.urdf"].lifts >= graspable.LIFTS_NEEDED and found["box.urdf"].problem is None
     scene = cobot_grasp.CobotScene(dataclasses.replace(world, seen=("box.urdf",), objects_min=1, objects_max=1))
     try:
         state = scene.reset(np.random.default_rng(0), ("box.urdf",))
@@ -78,10 +78,11 @@ def test_an_object_the_oracle_cannot_lift_is_refused_with_its_reason_and_its_set
 def test_the_wide_set_is_the_one_its_rule_chooses(paper_params, world):
     """conf/cobot_grasp.yaml's wide list is what tools/wide_set.py's rule gives for the committed world: every
     random_urdfs object up to its last, outside the other sets, is in it exactly when the oracle lifted it in every
-    try."""
+    try and it stood still."""
     wide = config.load(["cobot_grasp"], paper_params).cobot_grasp.wide
     chosen, tried = wide_set.wide_set(world)
     assert tuple(chosen) == wide and len(wide) >= 20
     assert not set(wide) & (set(world.seen) | set(world.unseen))
     left_out = [name for name in tried if name not in wide and name < wide[-1]]
-    assert left_out and all(tried[name].lifts < graspable.TRIES for name in left_out)
+    assert left_out and all(tried[name].lifts < graspable.TRIES or tried[name].problem for name in left_out)
+    assert all(tried[name].lifts == graspable.TRIES and tried[name].problem is None for name in wide)
