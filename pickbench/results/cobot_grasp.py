@@ -3,6 +3,7 @@ object sets beside paper 2's real robot, by object, the learning curves, the hea
 the constants below."""
 from __future__ import annotations
 
+from collections import Counter
 from pathlib import Path
 
 from pickbench.core.errors import DataError
@@ -189,11 +190,10 @@ def cobot_section(task: str, metrics: dict, scenes: str, held: float, decimals: 
               "|---|---|" + "---|" * (len(ranked) + 1)]
     for name, members in first["object_sets"].items():
         for o in members:
-            failures: dict[str, int] = {}
+            failures = Counter()
             for b in ranked:
-                for reason, n in ev[b]["failures_by_object"].get(o, {}).items():
-                    failures[reason] = failures.get(reason, 0) + n
-            why = ", ".join(f"{reason} {n}" for reason, n in sorted(failures.items(), key=lambda kv: -kv[1]))
+                failures.update(ev[b]["failures_by_object"].get(o, {}))
+            why = ", ".join(f"{reason} {n}" for reason, n in failures.most_common())
             lines.append(f"| {o} | {name} | " + " | ".join(cell(ev[b]["by_object"][o], decimals)
                                                           if o in ev[b]["by_object"] else "" for b in ranked)
                          + f" | {why} |")

@@ -10,6 +10,7 @@ Three passes, so that the trunk runs batched while physics runs in worker proces
 from __future__ import annotations
 
 import time
+from collections import Counter, defaultdict
 
 import numpy as np
 import torch
@@ -102,10 +103,9 @@ def evaluate(world: CobotWorld, encoder: PairEncoder, heads: dict[int, dict], ch
                                       [f"grasp at ({x:.3f}, {y:.3f}) m, wrist {np.degrees(yaw):.0f} deg"],
                                       world.table_pixels(np.array([[x, y]])))
     seconds = time.perf_counter() - start
-    failures_by_object: dict[str, dict[str, int]] = {}  # the primary head's, for the report's per-object table
+    failures_by_object = defaultdict(Counter)  # the primary head's, for the report's per-object table
     for name, reason in zip(targets[primary], outcomes[primary]):
         if reason != "success":
-            failures_by_object.setdefault(name, {}).setdefault(reason, 0)
             failures_by_object[name][reason] += 1
     metrics = {**by_head[primary], "head": primary, "by_head": by_head,
                "object_sets": {name: list(getattr(world, name)) for name in COBOT_OBJECT_SETS},

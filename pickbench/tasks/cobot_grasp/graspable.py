@@ -10,6 +10,7 @@ object, and does not change which objects are valid.
 """
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import re
@@ -72,9 +73,16 @@ def _key(name: str, world: CobotWorld) -> str:
     parts = [name, repr(kind), metadata.version("pybullet"), repr(world.grasp_height), repr(world.physics),
              repr((world.area_centre_x, world.area_side, world.placement_margin))]
     digest = hashlib.sha256("\n".join(parts).encode())
-    for path in CODE + (_files_of(kind.urdf) if kind.urdf else []):
+    digest.update(_code_digest())
+    for path in _files_of(kind.urdf) if kind.urdf else []:
         digest.update(path.read_bytes())
     return digest.hexdigest()[:24]
+
+
+@functools.cache
+def _code_digest() -> bytes:
+    """The digest of the CODE files, read once per process."""
+    return hashlib.sha256(b"".join(path.read_bytes() for path in CODE)).digest()
 
 
 def trial_world(world) -> CobotWorld:
