@@ -8,6 +8,7 @@ import json
 import os
 import random
 import re
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -173,6 +174,24 @@ def test_no_stage_draws_from_a_global_generator(stage, task, backbone, inputs, r
     main = importlib.import_module(f"stages.{stage}").main
     with global_rngs_untouched():
         main(task, backbone)
+
+
+def test_guide_pick_heads_do_not_depend_on_the_thread_count(reproduced, root, env, tmp_path):
+    """train@guide_pick with torch's default thread count set to 1 and to 3 (OMP_NUM_THREADS, as on machines with
+    that many cores) writes the tiny run's checkpoints byte for byte: each seed trains on one thread of its own."""
+    pair = "data/models/guide_pick/mobilenet_v2"
+
+    def digests(repo: Path) -> dict[str, str]:
+        return {f.name: store.file_sha256(f) for f in sorted((repo / pair).glob("seed*.pt"))}
+
+    expected = digests(reproduced)
+    assert expected
+    for threads in ("1", "3"):
+        copy = tmp_path / f"threads{threads}"
+        copy_paths(reproduced, copy, ["data/demos/guide_pick", "data/features/guide_pick/mobilenet_v2", "params.yaml"])
+        run([sys.executable, "-m", "stages.train", "guide_pick", "mobilenet_v2"], copy,
+            {**env, "OMP_NUM_THREADS": threads, "PYTHONPATH": str(root)})
+        assert digests(copy) == expected, f"{threads} threads"
 
 
 # One branch of each task.

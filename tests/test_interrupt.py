@@ -22,12 +22,17 @@ from pickbench.core.progress import HOLD_ENV
 
 from conftest import run, stage_result, untimed
 
-# (stage, the progress bar it holds at): one of each kind of stage, with worker pools (demos, evaluate) and
-# without (features).
-STAGES = [("demos@cobot_grasp", "demos cobot_grasp"),
-          ("features@cobot_grasp-densenet121", "features densenet121"),
-          ("evaluate@cobot_grasp-mobilenet_v2", "evaluate cobot_grasp: render")]
-
+# (stage, the progress bar it holds at, the signal): every kind of stage of both task families, with worker pools
+# (demos, evaluate, cobot_grasp's train) and without (features, guide_pick's train); each family gets Ctrl-C on
+# two of its kinds and SIGKILL on the other two.
+STAGES = [("demos@cobot_grasp", "demos cobot_grasp", signal.SIGKILL),
+          ("features@cobot_grasp-densenet121", "features densenet121", signal.SIGINT),
+          ("train@cobot_grasp-mnasnet1_0", "train cobot_grasp", signal.SIGKILL),
+          ("evaluate@cobot_grasp-mobilenet_v2", "evaluate cobot_grasp: render", signal.SIGINT),
+          ("demos@guide_pick", "demos guide_pick", signal.SIGINT),
+          ("features@guide_pick-vgg16", "features vgg16", signal.SIGKILL),
+          ("train@guide_pick-mobilenet_v2", "train guiding head", signal.SIGINT),
+          ("evaluate@guide_pick-resnet50", "evaluate guide_pick", signal.SIGKILL)]
 
 def _interrupt(repo, env, stage: str, bar: str, sig: int, share: float, log) -> None:
     """Run the stage (forced), held once `share` of its progress bar `bar` is done, and send `sig` to its whole
@@ -47,8 +52,7 @@ def _interrupt(repo, env, stage: str, bar: str, sig: int, share: float, log) -> 
     assert proc.wait(timeout=120) != 0
 
 
-@pytest.mark.parametrize("stage,bar", STAGES)
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["SIGINT", "SIGKILL"])
+@pytest.mark.parametrize("stage,bar,sig", STAGES, ids=[f"{sig.name}-{stage}" for stage, _, sig in STAGES])
 def test_an_interrupted_stage_is_rerun_and_gives_the_same_result(reproduced_copy, env, stage, bar, sig, tmp_path):
     reproduced, env = reproduced_copy, {**env, WORKERS_ENV: "2"}
     before = stage_result(reproduced, stage)

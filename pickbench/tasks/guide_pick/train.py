@@ -19,6 +19,7 @@ import torch.nn.functional as F
 from pickbench.core import catalogue, seeding, store
 from pickbench.core.errors import DataError
 from pickbench.core.machine import resolve_device, resolve_precision
+from pickbench.core.pool import WorkerPool
 from pickbench.core.training import check_made_from, fit
 from pickbench.sim import experts, xarm
 from pickbench.tasks.guide_pick.heads import GuidePickNet, ProjectionPickHead, SharedPart
@@ -306,18 +307,45 @@ def stage_sections(task: str) -> list[str]:
     return ["seed", "guide_pick", "train"]
 
 
+_worker: dict = {}
+
+
+def _init_worker(demos_dir: Path, features_dir: Path, object_names, settings, camera, seed: int, meta: dict,
+                 device: str) -> None:
+    # One thread per worker, so that a seed's arithmetic, and so its heads, do not depend on the machine's core
+    # count (torch's default thread count) or on the number of workers. Nothing is read here: the worker's first
+    # job reads the data (_data), so that a missing or damaged file reaches the stage as that job's error.
+    torch.set_num_threads(1)
+    _worker.update(args=(demos_dir, features_dir, object_names), settings=settings, camera=camera, seed=seed,
+                   meta=meta, device=device)
+
+
+def _data() -> tuple[Data, Split]:
+    """The worker's data and its split, read once per worker."""
+    if "data" not in _worker:
+        data = load(*_worker["args"]).to(_worker["device"])
+        _worker["data"] = data, split(data, _worker["settings"], _worker["seed"])
+    return _worker["data"]
+
+
+def _train_seed(run: int) -> tuple[int, dict, dict]:
+    """Every head of training seed `run`, in a worker process: (run, checkpoint, metrics)."""
+    data, parts = _data()
+    w = _worker
+    return run, *train(data, parts, w["settings"], w["camera"], w["seed"], run, w["meta"])
+
+
 def stage(task: str, features_dir: str, meta: dict, params) -> tuple[dict, dict, dict, str]:
-    """train@<task>-<backbone>: the heads of every training seed on the same features and split; ({seed:
-    checkpoint}, {seed: metrics}, {seed: learning curves by head}, a one-line summary)."""
-    s = params.train.guide_pick
-    device = resolve_device(params.train.device)
-    data = load(Path(f"data/demos/{task}"), Path(features_dir), params.guide_pick.objects).to(device)
-    parts = split(data, s, params.seed)
-    camera = world_settings(params.guide_pick).camera
+    """train@<task>-<backbone>: the heads of every training seed on the same features and split, each seed in a
+    worker process; ({seed: checkpoint}, {seed: metrics}, {seed: learning curves by head}, a one-line summary)."""
+    s, seeds = params.train.guide_pick, params.train.seeds
+    args = (Path(f"data/demos/{task}"), Path(features_dir), params.guide_pick.objects, s,
+            world_settings(params.guide_pick).camera, params.seed, meta, resolve_device(params.train.device))
     checkpoints, metrics, curves = {}, {}, {}
-    for run in params.train.seeds:
-        checkpoints[run], metrics[run] = train(data, parts, s, camera, params.seed, run, meta)
-        curves[run] = metrics[run].pop("history")
+    with WorkerPool(_init_worker, args, f"train {TASK}", most=len(seeds)) as workers:
+        for run, checkpoint, m in workers.map(_train_seed, seeds):
+            checkpoints[run], metrics[run] = checkpoint, m
+            curves[run] = m.pop("history")
     summary = ", ".join(f"seed {run}: guiding {m['guide_accuracy']:.1%}, picking ({m['pick_head']}) "
                         f"{m['pick_joint_mae_deg']:.2f} deg" for run, m in metrics.items())
     return checkpoints, metrics, curves, summary
