@@ -1,7 +1,7 @@
 """reports/README.md, its figures and tables: generated from the stages' outputs, the papers' numbers beside.
 
 Every number of ours in the report is read from reports/metrics/ and the per-trial rows in reports/plots/ (the
-observation strips from data/strips/); the papers' numbers are constants of each task's section (guide_pick.py,
+observation strips' images from data/strips/); the papers' numbers are constants of each task's section (guide_pick.py,
 cobot_grasp.py beside this file), labelled as the papers' real-robot results. Each pair is trained with several
 training seeds: success is pooled over every seed's trials, its intervals and the tests of which gaps are real
 hold the variation between training runs (compare.py), and each seed's own success is shown beside.
@@ -273,23 +273,28 @@ def comparison_section(tasks: dict[str, dict], decimals: int) -> tuple[list[str]
     return lines, rows
 
 
-def strips_lines(root: Path, task: str, backbone: str, figures: Path) -> list[str]:
-    """The best backbone's observation strips as a figure, and the line that shows it."""
-    observed = strips.load(root / "data" / "strips" / task / f"{backbone}.npz")
-    if not observed:
-        return []
+def strips_lines(root: Path, task: str, backbone: str, head: str, figures: Path, draw: bool) -> list[str]:
+    """The best backbone's observation strips as a figure (where draw), and the line that shows it. The line is
+    read from the per-trial rows: the trials are chosen from them as the evaluate stage chose them (strips.pick,
+    by the evaluated head's outcomes, guide_pick's by steps taken), and data/strips must hold those trials."""
     # A strip's trial is its row in the evaluation's order: by training seed, then trial (the table's order).
-    table, column = compare.trials(root, task, backbone), compare.TRIALS[FAMILY[task]]["trial"]
-    if any(strip.trial >= len(table) for strip, _ in observed.values()):
-        raise DataError(f"data/strips/{task}/{backbone}.npz names a trial beyond the {len(table)} of its per-trial "
-                        f"table; rerun evaluate@{task}-{backbone}")
-    labels = {kind: f"seed {table['seed'][strip.trial]}, {column} {table[column][strip.trial]}"
-              for kind, (strip, _) in observed.items()}
+    spec = compare.TRIALS[FAMILY[task]]
+    table, column = compare.trials(root, task, backbone), spec["trial"]
+    outcomes = list(table[spec["outcome"](head)])
+    picked = strips.pick(outcomes, list(table["steps"]) if FAMILY[task] == "guide_pick" else None)
+    labels = {kind: f"seed {table['seed'][i]}, {column} {table[column][i]}" for kind, i in picked.items()}
     name = f"{task}_observations"
-    strips_figure(task, backbone, observed, labels, figures / f"{name}.png")
+    if draw:
+        path = root / "data" / "strips" / task / f"{backbone}.npz"
+        observed = strips.load(path)
+        stored = {kind: (strip.trial, strip.outcome) for kind, (strip, _) in observed.items()}
+        if stored != {kind: (i, outcomes[i]) for kind, i in picked.items()}:
+            raise DataError(f"{path.relative_to(root)} holds trials {stored}, not the ones the per-trial table "
+                            f"picks ({picked}); rerun evaluate@{task}-{backbone}")
+        strips_figure(task, backbone, observed, labels, figures / f"{name}.png")
     which = "longest" if task == "guide_pick" else "first"
     shown = " and ".join(f"the {which} {'successful' if kind == 'success' else 'failed'} trial (training "
-                         f"{labels[kind]}: {strip.outcome})" for kind, (strip, _) in observed.items())
+                         f"{labels[kind]}: {outcomes[i]})" for kind, i in picked.items())
     return [f"What the best backbone's policy ({backbone}, evaluated head) saw and did, in {shown}:", "",
             f"![observations](figures/{name}.png)", ""]
 
@@ -324,9 +329,11 @@ def summary(tasks: dict[str, dict]) -> dict:
     return out
 
 
-def write(root: Path, settings, profile: str, look, physics) -> None:
+def write(root: Path, settings, profile: str, look, physics, draw_strips: bool = True) -> None:
     """The report from the metrics, with the run's cobot_grasp_hard.look and cobot_grasp_physics params, which
-    say how the harder scenes look and how long a lifted object must stay held."""
+    say how the harder scenes look and how long a lifted object must stay held. With draw_strips False the
+    observation figures are left as they are: their strips (data/strips) are DVC-cached, not in git, and every
+    other output is written from files git holds, so a clean clone can check the committed report."""
     root = Path(root)
     figures, plots = root / "reports" / "figures", root / "reports" / "plots" / "report"
     guide = load_metrics(root, "guide_pick", BACKBONES)
@@ -350,7 +357,8 @@ def write(root: Path, settings, profile: str, look, physics) -> None:
     guide_lines += lines + ["Guiding confusion of the best backbone on held-out episodes (the mean of its training "
                             "seeds' counts):", "",
                             "![guiding confusion](figures/guide_pick_confusion.png)", ""]
-    guide_lines += strips_lines(root, "guide_pick", ranked[0], figures)
+    guide_lines += strips_lines(root, "guide_pick", ranked[0], guide["evaluate"][ranked[0]]["pick_head"], figures,
+                                draw_strips)
 
     counts = compare.trials(root, "cobot_grasp", BACKBONES[0])["objects"]
     cobot_lines, scenes = [], cobot_scenes(look, (int(counts.min()), int(counts.max())))
@@ -366,7 +374,8 @@ def write(root: Path, settings, profile: str, look, physics) -> None:
         compared, ranked = task_comparison(root, task, metrics["evaluate"], "head", PAPER_COBOT_RANKING,
                                            "paper 2's real robot (accuracy over its seen and unseen episodes)",
                                            random_weights, settings, plots)
-        cobot_lines += lines + compared + strips_lines(root, task, ranked[0], figures)
+        cobot_lines += lines + compared + strips_lines(root, task, ranked[0], metrics["evaluate"][ranked[0]]["head"],
+                                                       figures, draw_strips)
 
     lines = ["# pickbench results", "",
              f"Generated by `dvc repro` (stage `report`) from `reports/metrics/` and the per-trial outcomes in "

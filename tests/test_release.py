@@ -1,0 +1,48 @@
+"""The committed results are what the committed code produces: reports/ is what the report stage writes from
+the metrics and per-trial rows git holds, so that a clean clone can check it."""
+from __future__ import annotations
+
+import pytest
+
+from conftest import copy_paths
+from pickbench.core import store
+from pickbench.core.errors import DataError
+from stages import report
+
+# What the report stage reads (all held by git), and what it writes that git holds byte for byte. Its figures
+# are compared by name only: a PNG's bytes follow the matplotlib and FreeType builds.
+INPUTS = ["params.yaml", "reports/metrics/demos", "reports/metrics/features", "reports/metrics/train",
+          "reports/metrics/evaluate", "reports/plots/train", "reports/plots/evaluate"]
+WRITTEN = ["reports/README.md", "reports/metrics/summary.json"]
+TABLES = "reports/plots/report"
+FIGURES = "reports/figures"
+
+
+def rewritten_report(source, dest) -> list[str]:
+    """The report written again at dest from source's inputs, its strips' images left out (they are DVC-cached
+    data, not in git); the names of the outputs that differ from source's, and of figures only one side has."""
+    copy_paths(source, dest, INPUTS)
+    report.write(dest, draw_strips=False)
+    tables = sorted(p.relative_to(source).as_posix() for p in (source / TABLES).iterdir())
+    differ = [name for name in WRITTEN + tables
+              if not (dest / name).is_file() or (dest / name).read_bytes() != (source / name).read_bytes()]
+    written = {p.name for p in (dest / TABLES).iterdir()}
+    differ += [f"{TABLES}/{name} (not in source)" for name in written - {name.rsplit("/", 1)[1] for name in tables}]
+    figures = {p.name for p in (source / FIGURES).iterdir()}
+    drawn = {p.name for p in (dest / FIGURES).iterdir()} | {n for n in figures if n.endswith("_observations.png")}
+    return differ + [f"{FIGURES}/{name} (on one side only)" for name in sorted(figures ^ drawn)]
+
+
+def test_the_report_s_words_and_tables_need_no_strips(reproduced, tmp_path):
+    """On the tiny run: written without data/strips, the report is the one the stage wrote with them."""
+    assert rewritten_report(reproduced, tmp_path) == []
+
+
+
+def test_strips_of_other_trials_than_the_per_trial_rows_pick_stop_the_report(reproduced, tmp_path):
+    copy_paths(reproduced, tmp_path, INPUTS + ["data/strips"])
+    for path in (tmp_path / "data/strips/guide_pick").glob("*.npz"):
+        arrays = store.load_arrays(path)  # each stored trial moved on by one
+        store.save_arrays(path, arrays | {k: v + 1 for k, v in arrays.items() if k.endswith("_trial")})
+    with pytest.raises(DataError, match=r"data/strips/guide_pick/\w+\.npz holds trials .*rerun evaluate@guide_pick-"):
+        report.write(tmp_path)
