@@ -173,8 +173,9 @@ def tiny_run_started(request, root, env, tmp_path_factory):
         return
     repo = fresh_copy(root, folder / "pickbench")
     with open(folder / "log.txt", "w") as log:
-        build = subprocess.Popen(["sh", "-c", "dvc repro && touch ../done || touch ../failed"], cwd=repo, env=env,
-                                 stdout=log, stderr=subprocess.STDOUT)
+        # make repro's command: dvc repro, its wall time recorded (tools/repro.py)
+        build = subprocess.Popen(["sh", "-c", "python -m tools.repro && touch ../done || touch ../failed"], cwd=repo,
+                                 env=env, stdout=log, stderr=subprocess.STDOUT)
     yield
     if request.session.shouldfail or request.session.shouldstop:
         build.terminate()

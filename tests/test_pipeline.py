@@ -18,7 +18,7 @@ from pickbench.core.machine import resolve_device, resolve_precision
 from pickbench.core.schema import BACKBONES, CONTROLS  # every backbone runs on every task
 from pickbench.tasks import FAMILY, TASKS
 from pickbench.tasks.cobot_grasp import world as cobot_grasp
-from tools import sweeps
+from tools import repro, sweeps
 
 from conftest import copy_repo, run
 
@@ -185,6 +185,22 @@ def test_evaluate_keeps_what_the_policy_saw_in_a_success_and_a_failure(reproduce
             assert trials["steps"][strip.trial] == max(same_kind)  # the longest trial of its kind
         else:  # the chosen cell marked inside the image
             assert ((0 <= strip.marks) & (strip.marks < side)).all()
+
+
+def test_make_repro_records_its_wall_time_and_a_later_call_adds_to_it(reproduced_copy, env):
+    """The tiny run is make repro's command (tools/repro.py): one call from nothing, timed past the stages' own
+    seconds; a second call, with nothing left to run, adds its time to the same repro."""
+    runs = repro.read_runs(reproduced_copy / repro.RUNS)
+    stages = sum(json.loads(path.read_text()).get("seconds", 0.0)
+                 for path in (reproduced_copy / "reports" / "metrics").glob("*/*.json"))
+    assert [(r["returncode"], r["data_empty"], r["dvc_cache_empty"], r["profile"]) for r in runs] == \
+        [(0, True, True, "tiny")]
+    assert runs[0]["lock"] == repro.lock_md5(reproduced_copy / "dvc.lock") and runs[0]["seconds"] > stages
+    run([sys.executable, "-m", "tools.repro"], reproduced_copy, env)
+    runs = repro.read_runs(reproduced_copy / repro.RUNS)
+    assert len(runs) == 2 and not runs[1]["data_empty"] and runs[1]["lock"] == runs[0]["lock"]
+    timed = repro.timed_repro(runs, repro.lock_md5(reproduced_copy / "dvc.lock"))
+    assert timed["calls"] == 2 and timed["minutes"] == pytest.approx(sum(r["seconds"] for r in runs) / 60)
 
 
 def test_the_summary_holds_each_pair_s_headline_results(reproduced):

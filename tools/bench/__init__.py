@@ -104,7 +104,8 @@ LOCK = "dvc.lock"
 TESTS_RUN = ".pytest_cache/d/pickbench/make_test.json"
 # The pipeline figures that come from the last repro's own stage times, not from this run's rates.
 REPRO_KEYS = ("paper_repro_minutes", "stage_minutes", "stage_minutes_total", "head_change_minutes",
-              "cobot_train_seconds", "seeds", "issue_pairs_repro_minutes", "missing")
+              "cobot_train_seconds", "seeds", "issue_pairs_repro_minutes", "missing", "paper_repro_source",
+              "paper_repro_timed", "wall_over_stage_sum")
 # Issue 6's "all 14 pairs", whose full repro its 30-minute and floor goals are about: the metrics files of the
 # seven CNN trunks on the two papers' tasks and of those tasks' demos, by stage.
 ISSUE_TASKS = ("guide_pick", "cobot_grasp")
@@ -115,4 +116,5 @@ ISSUE_PAIRS = {"demos": ISSUE_TASKS,
 DENSE_TRUNKS = ("resnet50", "resnext50_32x4d", "vgg16", "vgg19")
 GOALS = {"ratio_vs_best_anchor": 1.0, "efficiency": 0.85, "amx_resnet50_speedup": 15.0, "pool_speedup": 1.8,
          "amx_repro_minutes": 30.0, "floor_ratio": 1.3, "head_change_minutes": 2.0, "cobot_train_seconds": 60.0,
-         "tests_minutes": 12.0}  # the last: issue 44's, on the developer's machine
+         "tests_minutes": 12.0, "wall_over_stage_sum": 1.05}  # the last two: issue 44's (make test on the
+# developer's machine; a timed make repro's wall time against the sum of its stages' own)

@@ -9,6 +9,7 @@ import yaml
 from pickbench.core import store
 from pickbench.core.errors import DataError
 from pickbench.tasks import FAMILY
+from tools import repro
 from tools.bench import ISSUE_PAIRS, METRICS, REPRO_KEYS, TESTS_RUN
 
 
@@ -41,7 +42,7 @@ def pipeline_floor(metrics_dir, image_rates: dict, guide_pick_images_per_second:
     paper_repro_minutes = (sum of the top-level "seconds" of every demos, features, train and evaluate
     metrics file) / 60; files without "seconds" are listed under `missing` (they add nothing).
     stage_minutes = the same sum by stage and task ({stage: {task: minutes}}): where the time goes;
-    stage_minutes_total its sum (paper_repro_minutes too, until a repro is timed end to end: issue 44).
+    stage_minutes_total its sum (pipeline_entry makes paper_repro_minutes the wall time of a timed make repro).
     head_change_minutes = per train section (guide_pick; cobot_grasp, read by both cobot variants), the same sum over
     the train and evaluate files of the tasks that read it: what a head-only change reruns.
     cobot_train_seconds = {task-backbone: seconds} of the cobot_grasp family's train files.
@@ -141,17 +142,27 @@ def lock_outputs_missing(lock) -> list[str]:
             if not Path(out["path"]).exists()]
 
 
-def pipeline_entry(pipeline: dict, lock) -> tuple[dict, str | None]:
+def pipeline_entry(pipeline: dict, lock, runs: list[dict] | None = None) -> tuple[dict, str | None]:
     """`pipeline` (pipeline_floor's) as this run can stand by it, and a note where it cannot: whole where this
     checkout holds every output `lock` records, else the floor alone, as the stage times may be another
-    machine's."""
+    machine's. paper_repro_minutes is the wall time of the `make repro` calls that left this lock
+    (tools/repro.py's records, `runs`: RUNS where not given), with `paper_repro_timed` saying how it was timed
+    and `wall_over_stage_sum` its ratio to the stages' own time; without such calls it stays the stages' own
+    seconds summed (`paper_repro_source` says which)."""
     missing = lock_outputs_missing(lock)
-    if not missing:
-        return pipeline, None
-    return ({k: v for k, v in pipeline.items() if k not in REPRO_KEYS},
-            f"{len(missing)} of the outputs in {lock} are not in this checkout ({missing[0]} among them): the "
-            f"stage times in {METRICS} come from whichever machine ran the last repro, so only the floor is "
-            f"given, that repro's image counts at this run's rates")
+    if missing:
+        return ({k: v for k, v in pipeline.items() if k not in REPRO_KEYS},
+                f"{len(missing)} of the outputs in {lock} are not in this checkout ({missing[0]} among them): the "
+                f"stage times in {METRICS} come from whichever machine ran the last repro, so only the floor is "
+                f"given, that repro's image counts at this run's rates")
+    timed = repro.timed_repro(repro.read_runs() if runs is None else runs, repro.lock_md5(Path(lock)))
+    if timed is None:
+        return (pipeline | {"paper_repro_source": "the stages' own seconds summed"},
+                f"no `make repro` that started from nothing left this {lock} (tools/repro.py times one), so "
+                f"paper_repro_minutes is the stages' own seconds summed, not a wall time")
+    return (pipeline | {"paper_repro_minutes": timed["minutes"], "paper_repro_timed": timed,
+                        "paper_repro_source": f"make repro's wall time ({timed['calls']} calls from {timed['start']})",
+                        "wall_over_stage_sum": timed["minutes"] / pipeline["stage_minutes_total"]}, None)
 
 
 def write_make_test(path, minutes: float, tests: int) -> None:

@@ -112,7 +112,8 @@ def run_table(out: dict) -> str:
                         f"{a['cobot_grasp_output_shift']:.3f} spreads" if "guide_pick_output_shift" in a else ""))
     p = out.get("pipeline")
     if p:
-        repro = f"last repro {p['paper_repro_minutes']:.1f} min, " if "paper_repro_minutes" in p else ""
+        source = f" ({p['paper_repro_source']})" if "paper_repro_source" in p else ""
+        repro = f"last repro {p['paper_repro_minutes']:.1f} min{source}, " if "paper_repro_minutes" in p else ""
         split = (f"features {p['floor_features_minutes']:.1f} + renders {p['floor_render_minutes']:.1f}; "
                  if "floor_features_minutes" in p else "")
         seconds = f"missing seconds: {', '.join(p['missing']) or 'none'}; " if "missing" in p else ""
@@ -240,6 +241,12 @@ def goal_cells(run: dict) -> list[str]:
         minutes = p["paper_repro_minutes"]
         repro = (f"{_verdict(minutes, GOALS['amx_repro_minutes'], True)}: {minutes:.1f} min" if amx else
                  f"{minutes:.1f} min (not a goal on this class)")
+        if "wall_over_stage_sum" in p:  # a timed make repro (pipeline_entry)
+            repro += (f", make repro's wall time, {p['paper_repro_timed']['calls']} calls; wall "
+                      f"{_verdict(p['wall_over_stage_sum'], GOALS['wall_over_stage_sum'], True)}: "
+                      f"{p['wall_over_stage_sum']:.2f}x the stage sum")
+        elif "paper_repro_source" in p:
+            repro += f" ({p['paper_repro_source']})"
         to_floor = (f"{_verdict(minutes / p['floor_minutes'], GOALS['floor_ratio'], True)}: "
                     f"{minutes / p['floor_minutes']:.2f}x ({floor})")
         if "issue_pairs_repro_minutes" in p:
