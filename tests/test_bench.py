@@ -342,15 +342,15 @@ def test_stage_times_stand_only_where_every_dvc_lock_output_is_here(tmp_path, mo
     assert pipeline.lock_outputs_missing(lock) == ["data/demos/guide_pick"]  # a fresh clone: metrics, no data
     whole = {"floor_minutes": 2.0, "unmeasured": [], "paper_repro_minutes": 9.0, "missing": [],
              "stage_minutes": {}, "head_change_minutes": {}}
-    floor, note = pipeline.pipeline_entry(whole, lock)
+    floor, note = pipeline.pipeline_entry(whole, lock, "amx")
     assert floor == {"floor_minutes": 2.0, "unmeasured": []}
     assert note.startswith("1 of the outputs in ") and "(data/demos/guide_pick among them)" in note
     (tmp_path / "data/demos/guide_pick").mkdir(parents=True)
     assert pipeline.lock_outputs_missing(lock) == []
     # the repro ran here: its stage times stand, summed, where no timed make repro left this lock
-    stage_sum, note = pipeline.pipeline_entry(whole, lock, runs=[])
+    stage_sum, note = pipeline.pipeline_entry(whole, lock, "amx", runs=[])
     assert stage_sum == whole | {"paper_repro_source": "the stages' own seconds summed"}
-    assert note.startswith("no `make repro` that started from nothing left this")
+    assert note.startswith("no `make repro` on this machine class that started from nothing left this")
     lock.write_text("stages: [")
     with pytest.raises(DataError, match="dvc.lock is not valid YAML"):
         pipeline.lock_outputs_missing(lock)
@@ -359,23 +359,30 @@ def test_stage_times_stand_only_where_every_dvc_lock_output_is_here(tmp_path, mo
         pipeline.lock_outputs_missing(lock)
 
 
-def _call(seconds, lock, returncode=0, empty=False, profile="paper", machine_class="amx"):
-    """A make repro call's record as tools/repro.py writes it."""
-    return {"start": f"start of a {seconds} s call", "seconds": seconds, "returncode": returncode, "args": [],
-            "class": machine_class, "profile": profile, "data_empty": empty, "dvc_cache_empty": empty,
-            "trunk_cache_empty": empty, "lock": lock}
+def _call(seconds, before, after, returncode=0, empty=False, args=(), profile="paper", machine_class="amx"):
+    """A make repro call's record as tools/repro.py writes it: the dvc.lock it found and left."""
+    return {"id": f"{seconds}", "start": f"start of a {seconds} s call", "seconds": seconds, "returncode": returncode,
+            "args": list(args), "class": machine_class, "profile": profile, "data_empty": empty,
+            "dvc_cache_empty": empty, "trunk_cache_empty": empty, "lock_before": before, "lock": after}
 
 
-def test_a_timed_repro_is_the_calls_from_the_last_start_from_nothing_to_the_one_that_left_the_lock():
-    killed = _call(600.0, None, returncode=None)  # a session ended it: counted up to its last heartbeat
-    runs = [_call(50.0, "old", empty=True), _call(900.0, None, empty=True), killed, _call(300.0, "new")]
+def test_a_timed_repro_is_the_calls_from_the_last_start_from_nothing_to_the_whole_pipeline_s_end():
+    # an older repro, then one from nothing again: a first call with targets, a second that a session's end
+    # killed (counted up to its last heartbeat), a third, a fourth of the whole pipeline; then one with nothing
+    # left to run
+    runs = [_call(50.0, None, "old", empty=True), _call(900.0, "old", "a", empty=True, args=["features@*"]),
+            _call(600.0, "a", "b", returncode=None), _call(240.0, "c", "d", args=["evaluate@*"]),
+            _call(60.0, "d", "new", args=["-f"]), _call(5.0, "new", "new")]
     timed = repro.timed_repro(runs, "new")
-    assert timed == {"minutes": 30.0, "calls": 3, "start": "start of a 900.0 s call", "profile": "paper",
+    assert timed == {"minutes": 30.0, "calls": 4, "start": "start of a 900.0 s call", "profile": "paper",
                      "class": "amx", "trunk_cache_empty": True}
-    assert repro.timed_repro(runs, "old") is None  # dvc.lock is no longer the one the last call left
-    assert repro.timed_repro(runs[:-1] + [_call(300.0, "new", returncode=1)], "new") is None  # it failed
-    assert repro.timed_repro(runs[:-1] + [_call(300.0, "new", profile="tiny")], "new") is None  # another profile
-    assert repro.timed_repro([_call(300.0, "new")], "new") is None  # no call started from nothing
+    assert repro.timed_repro(runs, "old") is None  # dvc.lock is no longer the one the repro left
+    assert repro.timed_repro(runs + [_call(30.0, "new", "newer")], "newer") is None  # a rerun after the repro
+    assert repro.timed_repro(runs[:3] + [_call(240.0, "x", "d")] + runs[4:], "new") is None  # dvc repro between
+    assert repro.timed_repro(runs[:4] + [_call(60.0, "d", "new", returncode=1)], "new") is None  # it failed
+    assert repro.timed_repro(runs[:4] + [_call(60.0, "d", "new", args=["report"])], "new") is None  # a target
+    assert repro.timed_repro(runs[:4] + [_call(60.0, "d", "new", profile="tiny")], "new") is None  # two profiles
+    assert repro.timed_repro(runs[2:], "new") is None  # no call started from nothing
     assert repro.timed_repro([], None) is None
 
 
@@ -386,12 +393,14 @@ def test_a_timed_repro_sets_paper_repro_minutes_to_its_wall_time(tmp_path, monke
     lock = tmp_path / "dvc.lock"
     lock.write_text(yaml.safe_dump({"schema": "2.0", "stages": {"report": {"cmd": "python -m stages.report"}}}))
     whole = {"floor_minutes": 2.0, "paper_repro_minutes": 9.0, "stage_minutes_total": 9.0, "missing": []}
-    runs = [_call(360.0, repro.lock_md5(lock), empty=True), _call(240.0, repro.lock_md5(lock))]
-    entry, note = pipeline.pipeline_entry(whole, lock, runs)
+    runs = [_call(360.0, None, "a", empty=True, args=["demos@*"]), _call(240.0, "a", repro.lock_md5(lock))]
+    entry, note = pipeline.pipeline_entry(whole, lock, "amx", runs)
     assert note is None and entry["paper_repro_minutes"] == 10.0 and entry["wall_over_stage_sum"] == 10.0 / 9.0
-    assert entry["paper_repro_source"] == "make repro's wall time (2 calls from start of a 360.0 s call)"
+    assert entry["paper_repro_source"] == "make repro's wall time (2 calls from start of a 360.0 s call, paper profile)"
     row = tables.goal_cells(_run("amx", 3.0) | {"pipeline": entry})
     assert "met: 10.0 min, make repro's wall time, 2 calls; wall not met: 1.11x the stage sum" in row
+    other, note = pipeline.pipeline_entry(whole, lock, "avx2", runs)  # timed on another machine class
+    assert other["paper_repro_minutes"] == 9.0 and note.startswith("no `make repro` on this machine class")
 
 
 def test_table_prints_the_floor_alone_where_the_stage_times_are_another_machines():

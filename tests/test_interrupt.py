@@ -11,6 +11,7 @@ import json
 import os
 import signal
 import subprocess
+import sys
 import time
 
 import numpy as np
@@ -19,6 +20,7 @@ import pytest
 from pickbench.core import store
 from pickbench.core.pool import WORKERS_ENV
 from pickbench.core.progress import HOLD_ENV
+from tools import repro
 
 from conftest import run, stage_result, untimed
 
@@ -43,13 +45,29 @@ def _interrupt(repo, env, stage: str, bar: str, sig: int, share: float, log) -> 
         proc = subprocess.Popen(["dvc", "repro", "-f", "-s", stage], cwd=repo, env={**env, HOLD_ENV: f"{bar}@{share}"},
                                 stdout=sink, stderr=subprocess.STDOUT, start_new_session=True,
                                 preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    _wait_until_held(proc, log, stage, bar)
+    os.killpg(proc.pid, sig)
+    assert proc.wait(timeout=120) != 0
+
+
+def _wait_until_held(proc, log, stage: str, bar: str) -> None:
     deadline = time.monotonic() + 300
     while f"pickbench: held at {bar} " not in log.read_text(errors="replace"):
         assert proc.poll() is None, f"{stage} ended before it held at {bar!r}:\n{log.read_text()[-2000:]}"
         assert time.monotonic() < deadline, f"{stage} never held at {bar!r}:\n{log.read_text()[-2000:]}"
         time.sleep(0.05)
-    os.killpg(proc.pid, sig)
-    assert proc.wait(timeout=120) != 0
+
+
+def _processes_in(folder) -> list[int]:
+    """The processes whose working folder is folder (Linux's /proc)."""
+    found = []
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            if os.readlink(f"/proc/{pid}/cwd") == str(folder):
+                found.append(int(pid))
+        except OSError:  # gone, or not ours to read
+            pass
+    return found
 
 
 @pytest.mark.parametrize("stage,bar,sig", STAGES, ids=[f"{sig.name}-{stage}" for stage, _, sig in STAGES])
@@ -74,3 +92,22 @@ def test_an_interrupted_stage_is_rerun_and_gives_the_same_result(reproduced_copy
     run(["dvc", "repro"], reproduced, env)
     assert stage_result(reproduced, stage) == before
     assert "up to date" in run(["dvc", "status"], reproduced, env)
+
+
+def test_make_repro_passes_a_sigterm_on_to_the_stage_and_records_how_the_call_ended(reproduced_copy, env, tmp_path):
+    """SIGTERM sent to make repro's process alone (tools/repro.py) stops dvc and its stage, leaving nothing
+    running, and the call's record says it ended so."""
+    stage, bar, log = "demos@guide_pick", "demos guide_pick", tmp_path / "log"
+    with open(log, "w") as sink:
+        proc = subprocess.Popen([sys.executable, "-m", "tools.repro", "-f", "-s", stage], cwd=reproduced_copy,
+                                env={**env, HOLD_ENV: f"{bar}@0.5"}, stdout=sink, stderr=subprocess.STDOUT,
+                                start_new_session=True)
+    _wait_until_held(proc, log, stage, bar)
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=120) != 0
+    deadline = time.monotonic() + 60
+    while _processes_in(reproduced_copy) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert _processes_in(reproduced_copy) == [], f"make repro left processes running:\n{log.read_text()[-2000:]}"
+    last = repro.read_runs(reproduced_copy / repro.RUNS)[-1]
+    assert last["args"] == ["-f", "-s", stage] and last["returncode"] not in (None, 0) and last["seconds"] > 0

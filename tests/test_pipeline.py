@@ -189,7 +189,7 @@ def test_evaluate_keeps_what_the_policy_saw_in_a_success_and_a_failure(reproduce
 
 def test_make_repro_records_its_wall_time_and_a_later_call_adds_to_it(reproduced_copy, env):
     """The tiny run is make repro's command (tools/repro.py): one call from nothing, timed past the stages' own
-    seconds; a second call, with nothing left to run, adds its time to the same repro."""
+    seconds; a second call, with nothing left to run, leaves the repro as it was timed."""
     runs = repro.read_runs(reproduced_copy / repro.RUNS)
     stages = sum(json.loads(path.read_text()).get("seconds", 0.0)
                  for path in (reproduced_copy / "reports" / "metrics").glob("*/*.json"))
@@ -198,9 +198,10 @@ def test_make_repro_records_its_wall_time_and_a_later_call_adds_to_it(reproduced
     assert runs[0]["lock"] == repro.lock_md5(reproduced_copy / "dvc.lock") and runs[0]["seconds"] > stages
     run([sys.executable, "-m", "tools.repro"], reproduced_copy, env)
     runs = repro.read_runs(reproduced_copy / repro.RUNS)
-    assert len(runs) == 2 and not runs[1]["data_empty"] and runs[1]["lock"] == runs[0]["lock"]
+    assert len(runs) == 2 and not runs[1]["data_empty"] and runs[1]["lock"] == runs[1]["lock_before"] == \
+        runs[0]["lock"]
     timed = repro.timed_repro(runs, repro.lock_md5(reproduced_copy / "dvc.lock"))
-    assert timed["calls"] == 2 and timed["minutes"] == pytest.approx(sum(r["seconds"] for r in runs) / 60)
+    assert (timed["calls"], timed["minutes"], timed["profile"]) == (1, runs[0]["seconds"] / 60, "tiny")
 
 
 def test_the_summary_holds_each_pair_s_headline_results(reproduced):

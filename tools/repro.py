@@ -5,11 +5,14 @@ Each call keeps a record in RUNS, rewritten every HEARTBEAT seconds while it run
 (a session that ends) still counts up to its last beat: a repro longer than one sitting goes on in the next call,
 and its calls add up (timed_repro). A record says what the call started from (outputs under data/, the DVC
 cache, the trunk cache: empty or not; `dvc status` leaves listings of the code folders, *.dir, in a cache that
-holds no data), how it ended, and the dvc.lock it left.
+holds no data; the dvc.lock it found), how it ended, and the dvc.lock it left (at its last beat, if killed).
 """
 from __future__ import annotations
 
+import fcntl
 import hashlib
+import os
+import signal
 import subprocess
 import sys
 import threading
@@ -26,6 +29,8 @@ from pickbench.vision import trunk_cache
 RUNS = Path(".dvc/tmp/pickbench_repro_runs.json")
 HEARTBEAT = 30.0  # seconds between a running call's updates of its record
 LOCK = Path("dvc.lock")
+KEYS = ("id", "start", "seconds", "returncode", "args", "class", "profile", "data_empty", "dvc_cache_empty",
+        "trunk_cache_empty", "lock_before", "lock")
 
 
 def _empty(folder: Path, but: str = "") -> bool:
@@ -39,60 +44,99 @@ def lock_md5(lock: Path = LOCK) -> str | None:
 
 
 def read_runs(path: Path = RUNS) -> list[dict]:
+    """The records main wrote, oldest first; a file that is not such a list stops with what to do."""
     if not path.exists():
         return []
     runs = store.read_json(path, "make repro's timing records")
-    if not isinstance(runs, list):
-        raise DataError(f"{path} is not a list of make repro's timing records; delete it (it only times repros)")
+    if not isinstance(runs, list) or not all(isinstance(r, dict) and set(KEYS) <= set(r) for r in runs):
+        raise DataError(f"{path} is not a list of make repro's timing records (each with {', '.join(KEYS)}); "
+                        f"delete it: it only times repros")
     return runs
 
 
+def _dvc_cache() -> Path:
+    """Where this checkout's DVC cache is (`dvc cache dir`: cache.dir may point elsewhere)."""
+    done = subprocess.run(["dvc", "cache", "dir"], capture_output=True, text=True)
+    return Path(done.stdout.strip()) if done.returncode == 0 and done.stdout.strip() else Path(".dvc/cache")
+
+
+def _save(record: dict) -> None:
+    """Put record into RUNS in place of its earlier state, under a file lock: two calls may run at once (DVC
+    refuses the second, whose record says so)."""
+    RUNS.parent.mkdir(parents=True, exist_ok=True)
+    with open(RUNS.with_name(RUNS.name + ".lock"), "w") as held:
+        fcntl.flock(held, fcntl.LOCK_EX)
+        runs = [r for r in read_runs() if r["id"] != record["id"]]
+        store.write_json(RUNS, runs + [record])
+
+
 def main(argv: list[str]) -> int:
-    """`dvc repro ARGS`, recorded in RUNS; its exit status."""
+    """`dvc repro ARGS`, recorded in RUNS; its exit status. Ctrl-C, SIGTERM and SIGHUP go to dvc and its stage,
+    which stop as when they get them from a terminal; the record is then finished as for any other end."""
     params = yaml.safe_load(Path("params.yaml").read_text()) if Path("params.yaml").exists() else {}
-    record = {"start": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "seconds": 0.0, "returncode": None,
-              "args": argv, "class": machine_class(cpu()[1]), "profile": (params or {}).get("profile"),
-              "data_empty": _empty(Path("data")), "dvc_cache_empty": _empty(Path(".dvc/cache"), but=".dir"),
-              "trunk_cache_empty": _empty(trunk_cache.cache_dir()), "lock": None}
-    runs = read_runs() + [record]
-    began, guard, done = time.monotonic(), threading.Lock(), threading.Event()
+    record = {"id": f"{time.time_ns()}-{os.getpid()}", "start": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+              "seconds": 0.0, "returncode": None, "args": argv, "class": machine_class(cpu()[1]),
+              "profile": (params or {}).get("profile"), "data_empty": _empty(Path("data")),
+              "dvc_cache_empty": _empty(_dvc_cache(), but=".dir"), "trunk_cache_empty": _empty(trunk_cache.cache_dir()),
+              "lock_before": lock_md5(), "lock": lock_md5()}
+    began, done = time.monotonic(), threading.Event()
 
     def save() -> None:
-        with guard:
-            record["seconds"] = round(time.monotonic() - began, 1)
-            store.write_json(RUNS, runs)
+        record["seconds"], record["lock"] = round(time.monotonic() - began, 1), lock_md5()
+        _save(record)
 
     def beat() -> None:
         while not done.wait(HEARTBEAT):
             save()
 
     save()
-    threading.Thread(target=beat, daemon=True).start()
-    child = subprocess.Popen(["dvc", "repro", *argv])
-    while True:
+    # dvc and its stage in a process group of their own, to which this process passes Ctrl-C, SIGTERM and
+    # SIGHUP: dvc alone, stopped by SIGTERM, would leave its stage running.
+    child = subprocess.Popen(["dvc", "repro", *argv], process_group=0)
+
+    def pass_on(number, _frame) -> None:
         try:
-            returncode = child.wait()
-            break
-        except KeyboardInterrupt:  # dvc had the same Ctrl-C (one process group): it stops cleanly, then we record
-            continue
+            os.killpg(child.pid, number)
+        except ProcessLookupError:  # it has ended
+            pass
+
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, pass_on)
+    beating = threading.Thread(target=beat, daemon=True)
+    beating.start()
+    returncode = child.wait()
     done.set()
-    record["returncode"], record["lock"] = returncode, lock_md5()
+    beating.join()
+    record["returncode"] = returncode
     save()
     return returncode
 
 
+def _full(call: dict) -> bool:
+    """A call of the whole pipeline (no targets: its arguments are flags only) that ended well."""
+    return call["returncode"] == 0 and all(arg.startswith("-") for arg in call["args"])
+
+
 def timed_repro(runs: list[dict], lock: str | None) -> dict | None:
     """The timed repro that left dvc.lock (md5 `lock`): the calls from the last one that started from nothing
-    (no output under data/, an empty DVC cache) to the last call, which must have ended well and left this lock,
-    all on one profile and machine class; {minutes (their wall times summed), calls, start, profile, class,
-    trunk_cache_empty (of the first call)}, or None where the calls do not make one (the lock is another's, the
-    last call failed or is still running, no call started from nothing, or the calls mix profiles or classes)."""
-    if not runs or lock is None or runs[-1]["returncode"] != 0 or runs[-1]["lock"] != lock:
-        return None
+    (no output under data/, a DVC cache without data) to the first after it of the whole pipeline that ended
+    well (_full), each finished call starting from the lock the one before left (no rerun outside make repro in
+    between), all on one profile and machine class, and any call after it leaving the lock as it was;
+    {minutes (their wall times summed), calls, start, profile, class, trunk_cache_empty (of the first call)}, or
+    None where the calls do not make one."""
     starts = [i for i, call in enumerate(runs) if call["data_empty"] and call["dvc_cache_empty"]]
-    if not starts:
+    if lock is None or not starts:
         return None
-    calls = runs[starts[-1]:]
+    chain = runs[starts[-1]:]
+    ends = [i for i, call in enumerate(chain) if _full(call)]
+    if not ends:
+        return None
+    calls, after = chain[:ends[0] + 1], chain[ends[0] + 1:]
+    if calls[-1]["lock"] != lock or any(call["lock"] != lock or call["lock_before"] != lock for call in after):
+        return None
+    if any(later["lock_before"] != earlier["lock"] for earlier, later in zip(calls, calls[1:])
+           if earlier["returncode"] is not None):
+        return None
     if len({(call["profile"], call["class"]) for call in calls}) > 1:
         return None
     return {"minutes": sum(call["seconds"] for call in calls) / 60, "calls": len(calls), "start": calls[0]["start"],

@@ -142,13 +142,14 @@ def lock_outputs_missing(lock) -> list[str]:
             if not Path(out["path"]).exists()]
 
 
-def pipeline_entry(pipeline: dict, lock, runs: list[dict] | None = None) -> tuple[dict, str | None]:
+def pipeline_entry(pipeline: dict, lock, machine_class: str, runs: list[dict] | None = None
+                   ) -> tuple[dict, str | None]:
     """`pipeline` (pipeline_floor's) as this run can stand by it, and a note where it cannot: whole where this
     checkout holds every output `lock` records, else the floor alone, as the stage times may be another
-    machine's. paper_repro_minutes is the wall time of the `make repro` calls that left this lock
-    (tools/repro.py's records, `runs`: RUNS where not given), with `paper_repro_timed` saying how it was timed
-    and `wall_over_stage_sum` its ratio to the stages' own time; without such calls it stays the stages' own
-    seconds summed (`paper_repro_source` says which)."""
+    machine's. paper_repro_minutes is the wall time of the `make repro` calls that left this lock on this
+    machine class (tools/repro.py's records, `runs`: RUNS where not given), with `paper_repro_timed` saying how
+    it was timed and `wall_over_stage_sum` its ratio to the stages' own time; without such calls it stays the
+    stages' own seconds summed (`paper_repro_source` says which)."""
     missing = lock_outputs_missing(lock)
     if missing:
         return ({k: v for k, v in pipeline.items() if k not in REPRO_KEYS},
@@ -156,12 +157,14 @@ def pipeline_entry(pipeline: dict, lock, runs: list[dict] | None = None) -> tupl
                 f"stage times in {METRICS} come from whichever machine ran the last repro, so only the floor is "
                 f"given, that repro's image counts at this run's rates")
     timed = repro.timed_repro(repro.read_runs() if runs is None else runs, repro.lock_md5(Path(lock)))
-    if timed is None:
+    if timed is None or timed["class"] != machine_class or not pipeline["stage_minutes_total"]:
         return (pipeline | {"paper_repro_source": "the stages' own seconds summed"},
-                f"no `make repro` that started from nothing left this {lock} (tools/repro.py times one), so "
+                f"no `make repro` on this machine class that started from nothing left this {lock} "
+                f"(tools/repro.py times one), so "
                 f"paper_repro_minutes is the stages' own seconds summed, not a wall time")
     return (pipeline | {"paper_repro_minutes": timed["minutes"], "paper_repro_timed": timed,
-                        "paper_repro_source": f"make repro's wall time ({timed['calls']} calls from {timed['start']})",
+                        "paper_repro_source": f"make repro's wall time ({timed['calls']} calls from "
+                                              f"{timed['start']}, {timed['profile']} profile)",
                         "wall_over_stage_sum": timed["minutes"] / pipeline["stage_minutes_total"]}, None)
 
 

@@ -167,7 +167,7 @@ def _run(names: list[str], repeats: int) -> dict:
     if pipeline is None:
         out["pipeline_note"] = f"no {METRICS}: run dvc repro first for the pipeline's figures"
     else:
-        out["pipeline"], note = pipeline_entry(pipeline, LOCK)
+        out["pipeline"], note = pipeline_entry(pipeline, LOCK, out["machine"]["class"])
         if note:
             out["pipeline_note"] = note
     tests = last_make_test(out["machine"]["class"])
