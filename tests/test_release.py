@@ -39,10 +39,11 @@ def test_the_report_s_words_and_tables_need_no_strips(reproduced, tmp_path):
 
 
 
-def test_strips_of_other_trials_than_the_per_trial_rows_pick_stop_the_report(reproduced, tmp_path):
+@pytest.mark.parametrize("task", ["guide_pick", "cobot_grasp"])
+def test_strips_of_other_trials_than_the_per_trial_rows_pick_stop_the_report(reproduced, tmp_path, task):
     copy_paths(reproduced, tmp_path, INPUTS + ["data/strips"])
-    for path in (tmp_path / "data/strips/guide_pick").glob("*.npz"):
+    for path in (tmp_path / "data/strips" / task).glob("*.npz"):
         arrays = store.load_arrays(path)  # each stored trial moved on by one
         store.save_arrays(path, arrays | {k: v + 1 for k, v in arrays.items() if k.endswith("_trial")})
-    with pytest.raises(DataError, match=r"data/strips/guide_pick/\w+\.npz holds trials .*rerun evaluate@guide_pick-"):
+    with pytest.raises(DataError, match=rf"data/strips/{task}/\w+\.npz holds trials .*rerun evaluate@{task}-"):
         report.write(tmp_path)
