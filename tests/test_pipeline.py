@@ -187,7 +187,7 @@ def test_evaluate_keeps_what_the_policy_saw_in_a_success_and_a_failure(reproduce
             assert ((0 <= strip.marks) & (strip.marks < side)).all()
 
 
-def test_make_repro_records_its_wall_time_and_a_later_call_adds_to_it(reproduced_copy, env):
+def test_make_repro_records_its_wall_time_and_a_later_call_with_nothing_to_run_keeps_it(reproduced_copy, env):
     """The tiny run is make repro's command (tools/repro.py): one call from nothing, timed past the stages' own
     seconds; a second call, with nothing left to run, leaves the repro as it was timed."""
     runs = repro.read_runs(reproduced_copy / repro.RUNS)

@@ -19,10 +19,8 @@ import threading
 import time
 from pathlib import Path
 
-import yaml
-
-from pickbench.core import store
-from pickbench.core.errors import DataError
+from pickbench.core import config, store
+from pickbench.core.errors import DataError, ParamsError
 from pickbench.core.machine import cpu, machine_class
 from pickbench.vision import trunk_cache
 
@@ -73,12 +71,12 @@ def _save(record: dict) -> None:
 def main(argv: list[str]) -> int:
     """`dvc repro ARGS`, recorded in RUNS; its exit status. Ctrl-C, SIGTERM and SIGHUP go to dvc and its stage,
     which stop as when they get them from a terminal; the record is then finished as for any other end."""
-    params = yaml.safe_load(Path("params.yaml").read_text()) if Path("params.yaml").exists() else {}
+    lock = lock_md5()
     record = {"id": f"{time.time_ns()}-{os.getpid()}", "start": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
               "seconds": 0.0, "returncode": None, "args": argv, "class": machine_class(cpu()[1]),
-              "profile": (params or {}).get("profile"), "data_empty": _empty(Path("data")),
+              "profile": config.read().get("profile"), "data_empty": _empty(Path("data")),
               "dvc_cache_empty": _empty(_dvc_cache(), but=".dir"), "trunk_cache_empty": _empty(trunk_cache.cache_dir()),
-              "lock_before": lock_md5(), "lock": lock_md5()}
+              "lock_before": lock, "lock": lock}
     began, done = time.monotonic(), threading.Event()
 
     def save() -> None:
@@ -145,4 +143,7 @@ def timed_repro(runs: list[dict], lock: str | None) -> dict | None:
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    try:
+        sys.exit(main(sys.argv[1:]))
+    except (DataError, ParamsError) as error:  # a message, not a traceback, as the stages give
+        sys.exit(f"error: {error}")

@@ -104,8 +104,7 @@ LOCK = "dvc.lock"
 TESTS_RUN = ".pytest_cache/d/pickbench/make_test.json"
 # The pipeline figures that come from the last repro's own stage times, not from this run's rates.
 REPRO_KEYS = ("paper_repro_minutes", "stage_minutes", "stage_minutes_total", "head_change_minutes",
-              "cobot_train_seconds", "seeds", "issue_pairs_repro_minutes", "missing", "paper_repro_source",
-              "paper_repro_timed", "wall_over_stage_sum")
+              "cobot_train_seconds", "seeds", "issue_pairs_repro_minutes", "missing")
 # Issue 6's "all 14 pairs", whose full repro its 30-minute and floor goals are about: the metrics files of the
 # seven CNN trunks on the two papers' tasks and of those tasks' demos, by stage.
 ISSUE_TASKS = ("guide_pick", "cobot_grasp")
