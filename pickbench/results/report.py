@@ -269,7 +269,11 @@ def comparison_section(tasks: dict[str, dict], decimals: int) -> tuple[list[str]
               "How much each backbone's success changes with the training seed: each seed's heads on their own "
               f"trials (points) beside the pooled rate and its {INTERVAL} (bars). Where one backbone's seeds "
               "spread wider than the gaps between backbones, the ranking cannot be read from one training run.", "",
-              "![success by training seed](figures/seeds_by_backbone.png)", ""]
+              "![success by training seed](figures/seeds_by_backbone.png)", "",
+              "On another machine the demos come out bit for bit the same; the features do not where the trunks "
+              "run in bf16 (the precision column), whose rounding differs between CPUs, nor then the heads "
+              "trained on them and their trials. A rerun there, or on fresh evaluation seeds, should land within "
+              "the intervals, which hold the variation between training seeds as well as between trials.", ""]
     return lines, rows
 
 
