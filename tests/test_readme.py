@@ -18,3 +18,17 @@ def test_the_readme_names_the_committed_metrics_largest_stage(root):
     assert claim.groups()[1:] == (task, STAGE_WORDS[largest.parent.name], backbone, f"{peaks[largest]:.0f}"), \
         f"README.md's largest stage differs from the committed metrics: {largest} at {peaks[largest]} MiB"
     assert peaks[largest] < int(claim.group(1)) * 1024
+
+
+def test_the_readme_names_each_task_s_best_backbone_as_the_committed_summary_does(root):
+    summary = json.loads((root / "reports/metrics/summary.json").read_text())
+    text = " ".join((root / "README.md").read_text().split())
+    for task, pairs in summary.items():
+        claim = re.search(rf"{task} (\w+) ([\d.]+) % \[([\d.]+), ([\d.]+)\]", text)
+        assert claim, f"README.md's Results no longer name {task}'s best backbone in the words this test reads"
+        best = max(pair["success_rate"] for pair in pairs.values())
+        backbone, *figures = claim.groups()
+        assert pairs.get(backbone, {}).get("success_rate") == best, \
+            f"README.md names {backbone} as {task}'s best; the committed summary's best rate is {best:.3f}"
+        wanted = [f"{100 * x:.1f}" for x in [best, *pairs[backbone]["ci95"]]]
+        assert figures == wanted, f"README.md gives {task}'s best as {figures}; the committed summary says {wanted}"

@@ -1,10 +1,15 @@
-"""The committed results are what the committed code produces: reports/ is what the report stage writes from
-the metrics and per-trial rows git holds, so that a clean clone can check it."""
+"""The committed results are what the committed code produces: reports/ as the report stage writes it from the
+committed metrics and per-trial rows, and a dvc.lock that records the committed code and params, so that a
+change to pipeline code cannot land while claiming the old results."""
 from __future__ import annotations
+
+import json
+import subprocess
+import sys
 
 import pytest
 
-from conftest import copy_paths
+from conftest import copy_paths, run
 from pickbench.core import store
 from pickbench.core.errors import DataError
 from stages import report
@@ -47,3 +52,36 @@ def test_strips_of_other_trials_than_the_per_trial_rows_pick_stop_the_report(rep
         store.save_arrays(path, arrays | {k: v + 1 for k, v in arrays.items() if k.endswith("_trial")})
     with pytest.raises(DataError, match=rf"data/strips/{task}/\w+\.npz holds trials .*rerun evaluate@{task}-"):
         report.write(tmp_path)
+
+
+def test_the_committed_report_is_what_the_report_stage_writes_from_the_committed_results(root, tmp_path):
+    differ = rewritten_report(root, tmp_path)
+    assert differ == [], (f"the committed report is not what `dvc repro report` writes from the committed metrics "
+                          f"(these differ: {', '.join(differ)}); run the report stage and commit what it wrote")
+
+
+def test_the_committed_lock_records_the_committed_code_and_params(root, tmp_path):
+    """`dvc status` on the committed files alone (a clean clone: no DVC cache, no data/): every stage's code and
+    params are as dvc.lock records them, and only data git does not hold is missing."""
+    tracked = run(["git", "ls-files", "--cached", "--others", "--exclude-standard"], root).splitlines()
+    copy_paths(root, tmp_path, [name for name in tracked if (root / name).is_file()])
+    git = ["git", "-c", "user.email=test@pickbench", "-c", "user.name=test"]
+    for cmd in (["init", "-q"], ["add", "-A"], ["commit", "-q", "-m", "copy"]):
+        run(git + cmd, tmp_path)
+    done = subprocess.run([sys.executable, "-m", "dvc", "status", "--json"], cwd=tmp_path, capture_output=True,
+                          text=True)
+    assert done.returncode == 0, done.stderr[-3000:]
+    held = set(tracked)
+    stale = []
+    for stage, changes in json.loads(done.stdout).items():
+        for change in changes:
+            if isinstance(change, str):  # "changed command", "always changed", ...
+                stale.append(f"{stage}: {change}")
+                continue
+            for kind, paths in change.items():
+                for path, status in paths.items():
+                    in_git = path in held or any(name.startswith(path + "/") for name in held)
+                    if isinstance(status, dict) or in_git or status not in ("deleted", "not in cache"):
+                        stale.append(f"{stage}: {kind} {path} {status}")
+    assert stale == [], (f"dvc.lock does not record the committed code and params for {len(stale)} entries, e.g. "
+                         f"{stale[:5]}: rerun what changed (`make repro`) and commit dvc.lock and reports/")
