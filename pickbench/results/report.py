@@ -274,6 +274,10 @@ def comparison_section(tasks: dict[str, dict], decimals: int) -> tuple[list[str]
               "run in bf16 (the precision column), whose rounding differs between CPUs, nor then the heads "
               "trained on them and their trials. A rerun there, or on fresh evaluation seeds, should land within "
               "the intervals, which hold the variation between training seeds as well as between trials.", ""]
+    if any("random" in row["weights"] for row in rows):
+        lines += ["A trunk with random weights also rests on its draw (`backbones.<name>.trunk_seed`), which the "
+                  "training seeds do not vary: `make trunk-seeds` measures that spread on two backbones "
+                  "([docs/reproducibility.md](../docs/reproducibility.md#backbone-weights)).", ""]
     return lines, rows
 
 
