@@ -224,7 +224,7 @@ def strips_figure(task: str, backbone: str, observed: dict, labels: dict[str, st
     save_figure(fig, path)
 
 
-def comparison_section(tasks: dict[str, dict], decimals: int) -> tuple[list[str], list[dict]]:
+def comparison_section(tasks: dict[str, dict], decimals: int, random_weights: bool) -> tuple[list[str], list[dict]]:
     """All backbones on every task in one table, ranked by their mean rank over the tasks."""
     ranks = {}
     for task, metrics in tasks.items():
@@ -274,7 +274,7 @@ def comparison_section(tasks: dict[str, dict], decimals: int) -> tuple[list[str]
               "run in bf16 (the precision column), whose rounding differs between CPUs, nor then the heads "
               "trained on them and their trials. A rerun there, or on fresh evaluation seeds, should land within "
               "the intervals, which hold the variation between training seeds as well as between trials.", ""]
-    if any("random" in row["weights"] for row in rows):
+    if random_weights:
         lines += ["A trunk with random weights also rests on its draw (`backbones.<name>.trunk_seed`), which the "
                   "training seeds do not vary: `make trunk-seeds` measures that spread on two backbones "
                   "([docs/reproducibility.md](../docs/reproducibility.md#backbone-weights)).", ""]
@@ -351,7 +351,7 @@ def write(root: Path, settings, profile: str, look, physics, draw_strips: bool =
 
     tasks = {"guide_pick": guide, "cobot_grasp": cobot, "cobot_grasp_hard": hard}
     store.write_json(root / "reports" / "metrics" / "summary.json", summary(tasks))
-    overview, rows = comparison_section(tasks, settings.decimals)
+    overview, rows = comparison_section(tasks, settings.decimals, random_weights)
     cost_figure(tasks, figures / "comparison_success_vs_cost.png")
     store.write_csv(plots / "comparison.csv", rows)
     store.write_csv(plots / "seeds_by_backbone.csv", seeds_figure(tasks, figures / "seeds_by_backbone.png"))
