@@ -63,24 +63,26 @@ def run(cmd, cwd, env=None):
     return done.stdout
 
 
-def fresh_copy(root: Path, dest: Path, *overrides: str) -> Path:
-    """A copy of the working tree (tracked and untracked-but-not-ignored files) as a fresh git repo, without
-    dvc.lock or reports, with params.yaml composed on the tiny profile (and the overrides)."""
+def git_copy(root: Path, dest: Path, leave_out=()) -> list[str]:
+    """A copy of root's working tree (tracked and untracked-but-not-ignored files), but for the paths under
+    leave_out, as a fresh git repo of one commit; the names git listed."""
     listed = run(["git", "ls-files", "--cached", "--others", "--exclude-standard"], root).splitlines()
     for name in listed:
         src = root / name
-        if src.is_file():
+        if src.is_file() and not any(name == out or name.startswith(out + "/") for out in leave_out):
             (dest / name).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(src, dest / name)
-    for generated in ("dvc.lock", "reports"):
-        if (dest / generated).is_dir():
-            shutil.rmtree(dest / generated)
-        elif (dest / generated).exists():
-            (dest / generated).unlink()
     git = ["git", "-c", "user.email=test@pickbench", "-c", "user.name=test"]
     run(["git", "init", "-q"], dest)
     run(git + ["add", "-A"], dest)
     run(git + ["commit", "-q", "-m", "copy"], dest)
+    return listed
+
+
+def fresh_copy(root: Path, dest: Path, *overrides: str) -> Path:
+    """A copy of the working tree as a fresh git repo (git_copy), without dvc.lock or reports, with params.yaml
+    composed on the tiny profile (and the overrides)."""
+    git_copy(root, dest, leave_out=("dvc.lock", "reports"))
     run([sys.executable, "-m", "pickbench.core.params", "profile=tiny", *overrides], dest)
     return dest
 

@@ -4,12 +4,11 @@ change to pipeline code cannot land while claiming the old results."""
 from __future__ import annotations
 
 import json
-import subprocess
 import sys
 
 import pytest
 
-from conftest import copy_paths, run
+from conftest import copy_paths, git_copy, run
 from pickbench.core import store
 from pickbench.core.errors import DataError
 from stages import report
@@ -63,17 +62,10 @@ def test_the_committed_report_is_what_the_report_stage_writes_from_the_committed
 def test_the_committed_lock_records_the_committed_code_and_params(root, tmp_path):
     """`dvc status` on the committed files alone (a clean clone: no DVC cache, no data/): every stage's code and
     params are as dvc.lock records them, and only data git does not hold is missing."""
-    tracked = run(["git", "ls-files", "--cached", "--others", "--exclude-standard"], root).splitlines()
-    copy_paths(root, tmp_path, [name for name in tracked if (root / name).is_file()])
-    git = ["git", "-c", "user.email=test@pickbench", "-c", "user.name=test"]
-    for cmd in (["init", "-q"], ["add", "-A"], ["commit", "-q", "-m", "copy"]):
-        run(git + cmd, tmp_path)
-    done = subprocess.run([sys.executable, "-m", "dvc", "status", "--json"], cwd=tmp_path, capture_output=True,
-                          text=True)
-    assert done.returncode == 0, done.stderr[-3000:]
-    held = set(tracked)
+    held = set(git_copy(root, tmp_path))
+    changed = json.loads(run([sys.executable, "-m", "dvc", "status", "--json"], tmp_path))
     stale = []
-    for stage, changes in json.loads(done.stdout).items():
+    for stage, changes in changed.items():
         for change in changes:
             if isinstance(change, str):  # "changed command", "always changed", ...
                 stale.append(f"{stage}: {change}")
