@@ -25,6 +25,16 @@ def trunk_cache_folder(tmp_path_factory) -> Path:
         yield folder
 
 
+@pytest.fixture(scope="session", autouse=True)
+def one_torch_thread():
+    """Torch on one thread in the test processes: they share the cores with each other and with the tiny run,
+    and a thread pool wider than its share of them spins (the small toy trainings took 15 times as long). The
+    pipeline's own processes keep torch's default."""
+    import torch
+
+    torch.set_num_threads(1)
+
+
 @pytest.fixture(scope="session")
 def root() -> Path:
     return ROOT
@@ -37,6 +47,16 @@ def paper_params(tmp_path_factory) -> Path:
 
     out = tmp_path_factory.mktemp("params") / "params.yaml"
     compose(ROOT, [], out)
+    return out
+
+
+@pytest.fixture(scope="session")
+def tiny_params(tmp_path_factory) -> Path:
+    """params.yaml composed on the tiny profile, as the tiny pipeline's copy has it (fresh_copy)."""
+    from pickbench.core.params import compose
+
+    out = tmp_path_factory.mktemp("params") / "params.yaml"
+    compose(ROOT, ["profile=tiny"], out)
     return out
 
 
@@ -134,7 +154,7 @@ def stage_result(repo: Path, stage: str, stages: dict | None = None) -> dict:
 def env():
     """The pipeline's environment: this venv first on PATH, and one worker, so that a pool's jobs run in the
     stage's own process (pickbench/core/pool.py) while the other test processes use the other cores. The
-    second fresh copy (test_determinism) and the interruption tests run pools of two worker processes."""
+    second run and the interruption tests run pools of two worker processes."""
     from pickbench.core.pool import WORKERS_ENV
 
     return {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}", WORKERS_ENV: "1"}
@@ -155,48 +175,83 @@ def _shared_folder(tmp_path_factory) -> Path:
 
 
 USES_THE_TINY_RUN = "tiny_run"
-TINY_RUN_MINUTES = 60  # how long a test waits for it at most (it takes minutes; a stuck run fails, not hangs)
+USES_THE_SECOND_RUN = "second_run"
+RUN_MINUTES = 60  # how long a test waits for a background run at most (it takes minutes; a stuck run fails)
+# How much lower the test processes' CPU priority is than the tiny run's, once it has started: it is one chain of
+# stages that the tests after it wait for, so it gets a core of its own when there are more processes than cores.
+TESTS_NICENESS = 5
+# The second run: one branch of each task again, in another fresh copy, with pools of two worker processes where
+# the tiny run runs each pool's jobs in the stage's own process (tests/test_determinism.py compares the two).
+SECOND_RUN_TARGETS = ["evaluate@guide_pick-mobilenet_v2", "evaluate@cobot_grasp-mnasnet1_0"]
+
+
+def _uses(request, fixture: str) -> bool:
+    return any(fixture in getattr(item, "fixturenames", ()) for item in request.session.items)
+
+
+def _start(repo: Path, command: str, env: dict, niceness: int = 0) -> subprocess.Popen:
+    """`command` in repo, in the background, its output in ../log.txt; ../done or ../failed when it ends."""
+    with open(repo.parent / "log.txt", "w") as log:
+        return subprocess.Popen(["sh", "-c", f"{command} && touch ../done || touch ../failed"], cwd=repo, env=env,
+                                stdout=log, stderr=subprocess.STDOUT, preexec_fn=lambda: os.nice(niceness))
+
+
+def _finished(folder: Path, what: str) -> Path:
+    """folder's repo once its background run has finished; a failure is reported to each test that needs it."""
+    deadline = time.monotonic() + RUN_MINUTES * 60
+    while not (folder / "done").exists():
+        if (folder / "failed").exists():
+            pytest.fail(f"{what} failed: `dvc repro` said\n{(folder / 'log.txt').read_text()[-4000:]}")
+        if time.monotonic() > deadline:
+            pytest.fail(f"{what} did not finish in {RUN_MINUTES} minutes: {folder / 'log.txt'}")
+        time.sleep(0.5)
+    return folder / "pickbench"
 
 
 @pytest.fixture(scope="session", autouse=True)
 def tiny_run_started(request, root, env, tmp_path_factory):
     """The tiny pipeline, started in the background as the test session starts if a test of the session needs
-    it, by the one test process that creates its folder. Tests that need it wait for it (tiny_run); meanwhile
-    every test process runs the tests that do not. The process that started it waits for it at the end of its
-    session, or stops it if the session is stopping early."""
-    if not any(USES_THE_TINY_RUN in getattr(item, "fixturenames", ()) for item in request.session.items):
+    it, by the one test process that creates its folder; and the second run likewise, at the tests' priority.
+    Tests that need them wait for them (tiny_run, second_run); meanwhile every test process runs the tests that do
+    not. The process that started them waits for them at the end of its session, or stops them if the session is
+    stopping early."""
+    if not _uses(request, USES_THE_TINY_RUN):
         yield
         return
     folder = _shared_folder(tmp_path_factory) / "tiny"
     try:
         folder.mkdir()
     except FileExistsError:  # another process started it
+        os.nice(TESTS_NICENESS)
         yield
         return
-    repo = fresh_copy(root, folder / "pickbench")
-    with open(folder / "log.txt", "w") as log:
-        # make repro's command: dvc repro, its wall time recorded (tools/repro.py)
-        build = subprocess.Popen(["sh", "-c", "python -m tools.repro && touch ../done || touch ../failed"], cwd=repo,
-                                 env=env, stdout=log, stderr=subprocess.STDOUT)
+    runs = [_start(fresh_copy(root, folder / "pickbench"), "python -m tools.repro", env)]  # make repro's command
+    if _uses(request, USES_THE_SECOND_RUN):
+        from pickbench.core.pool import WORKERS_ENV
+
+        second = _shared_folder(tmp_path_factory) / "second"
+        second.mkdir()
+        runs.append(_start(fresh_copy(root, second / "pickbench"), f"dvc repro {' '.join(SECOND_RUN_TARGETS)}",
+                           {**env, WORKERS_ENV: "2"}, TESTS_NICENESS))
+    os.nice(TESTS_NICENESS)  # after the tiny run's start: it keeps this process's priority of before
     yield
-    if request.session.shouldfail or request.session.shouldstop:
-        build.terminate()
-    build.wait()
+    for build in runs:
+        if request.session.shouldfail or request.session.shouldstop:
+            build.terminate()
+        build.wait()
 
 
 @pytest.fixture(scope="session")
 def tiny_run(tmp_path_factory) -> Path:
-    """The reproduced tiny pipeline (tiny_run_started), once it has finished; a failure is reported to each
-    test that needs it. Tests never use it in place: `reproduced` and `reproduced_copy` are copies of it."""
-    folder = _shared_folder(tmp_path_factory) / "tiny"
-    deadline = time.monotonic() + TINY_RUN_MINUTES * 60
-    while not (folder / "done").exists():
-        if (folder / "failed").exists():
-            pytest.fail(f"the tiny pipeline failed: `dvc repro` said\n{(folder / 'log.txt').read_text()[-4000:]}")
-        if time.monotonic() > deadline:
-            pytest.fail(f"the tiny pipeline did not finish in {TINY_RUN_MINUTES} minutes: {folder / 'log.txt'}")
-        time.sleep(0.5)
-    return folder / "pickbench"
+    """The reproduced tiny pipeline (tiny_run_started), once it has finished. Tests never use it in place:
+    `reproduced` and `reproduced_copy` are copies of it."""
+    return _finished(_shared_folder(tmp_path_factory) / "tiny", "the tiny pipeline")
+
+
+@pytest.fixture(scope="session")
+def second_run(tiny_run, tmp_path_factory) -> Path:
+    """The second run (SECOND_RUN_TARGETS), once it has finished; read in place, never changed."""
+    return _finished(_shared_folder(tmp_path_factory) / "second", "the second run")
 
 
 @pytest.fixture(scope="session")
@@ -213,9 +268,13 @@ def reproduced_copy(tiny_run, tmp_path) -> Path:
 
 
 def pytest_collection_modifyitems(items):
-    """The tests that need the tiny pipeline after the others, which run while it is reproduced (pytest-xdist
-    hands the tests out in this order)."""
-    items.sort(key=lambda item: USES_THE_TINY_RUN in getattr(item, "fixturenames", ()))  # stable: order kept
+    """The tests that need the tiny pipeline after the others, which run while it is reproduced, and of those
+    the experiment tests' group first: one chain in one process, the longest (pytest-xdist hands the tests out
+    in this order)."""
+    def waits(item) -> tuple[bool, bool]:
+        return USES_THE_TINY_RUN in getattr(item, "fixturenames", ()), item.get_closest_marker("xdist_group") is None
+
+    items.sort(key=waits)  # stable: order kept
 
 
 STARTED = pytest.StashKey[float]()

@@ -22,7 +22,7 @@ from pickbench.tasks.cobot_grasp import world as cobot_grasp
 from pickbench.tasks.guide_pick import demos
 from pickbench.tasks.guide_pick import evaluate as rollout
 
-from conftest import copy_paths, fresh_copy, lock_stages, run, stage_result, untimed
+from conftest import copy_paths, lock_stages, run, stage_result, untimed
 
 
 def test_demos_do_not_depend_on_the_number_of_workers(paper_params, world, tmp_path, monkeypatch):
@@ -200,17 +200,14 @@ BRANCHES = ["demos@guide_pick", "features@guide_pick-mobilenet_v2", "train@guide
             "train@cobot_grasp-mnasnet1_0", "evaluate@cobot_grasp-mnasnet1_0"]
 
 
-def test_a_second_fresh_copy_with_two_workers_gives_the_same_results(request, root, env, tmp_path):
-    """The tiny pipeline again, in another fresh copy, with pools of two worker processes where the first ran
-    each pool's jobs in the stage's own process: every output byte-identical and every metric equal, timings
-    aside. It runs while the first is reproduced, and waits for it only to compare."""
-    second = fresh_copy(root, tmp_path / "pickbench")
-    run(["dvc", "repro", "evaluate@guide_pick-mobilenet_v2", "evaluate@cobot_grasp-mnasnet1_0"], second,
-        {**env, WORKERS_ENV: "2"})
-    reproduced = request.getfixturevalue("reproduced")
-    ours, theirs = lock_stages(second), lock_stages(reproduced)
+def test_a_second_fresh_copy_with_two_workers_gives_the_same_results(second_run, reproduced):
+    """One branch of each task again, in another fresh copy, with pools of two worker processes where the tiny
+    run ran each pool's jobs in the stage's own process (conftest's second run, reproduced beside the tiny run):
+    every output byte-identical and every metric equal, timings aside."""
+    ours, theirs = lock_stages(second_run), lock_stages(reproduced)
     for stage in BRANCHES:
-        assert stage_result(second, stage, ours) == stage_result(reproduced, stage, theirs), f"{stage} differs"
+        assert stage_result(second_run, stage, ours) == stage_result(reproduced, stage, theirs), f"{stage} differs"
+    assert set(ours) == {"check_params", *BRANCHES}  # the branches the second run's targets need, and no more
 
 
 def _by_seed(repo: Path, task: str, backbone: str) -> dict[int, dict]:

@@ -3,7 +3,8 @@ wrong and what would be valid, no traceback, and nothing in the working folder c
 troubleshooting table shows every one of these messages (checked here).
 
 Each case runs in its own folder holding the tiny profile's params.yaml (with the case's edit) and only the
-data the command reads, copied from the tiny pipeline's reproduced copy.
+data the command reads, copied from the tiny pipeline's reproduced copy; a case that reads no data does not wait
+for that pipeline.
 """
 from __future__ import annotations
 
@@ -148,17 +149,17 @@ def _set(data: dict, dotted: str, value) -> None:
     data[last] = value
 
 
-@pytest.mark.parametrize("name", list(CASES))
-def test_bad_input_stops_with_a_clear_message_and_changes_nothing(name, reproduced, root, tmp_path):
+def _stops_with_its_message_and_changes_nothing(name: str, params_file: Path, data_source: Path | None, root: Path,
+                                                work: Path) -> None:
     case = CASES[name]
-    work = tmp_path / "work"
     work.mkdir()
-    params = yaml.safe_load((reproduced / "params.yaml").read_text())
+    params = yaml.safe_load(params_file.read_text())
     for key, value in case.params.items():
         _set(params, key, value)
     (work / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
     copy_paths(root, work, ["conf"])
-    copy_paths(reproduced, work, case.data)
+    if case.data:
+        copy_paths(data_source, work, case.data)
     if case.damage:
         case.damage(work)
     before = _snapshot(work)
@@ -170,6 +171,17 @@ def test_bad_input_stops_with_a_clear_message_and_changes_nothing(name, reproduc
     assert "Traceback" not in done.stderr, f"{name}: a traceback instead of a message:\n{done.stderr[-3000:]}"
     assert case.message in done.stderr, f"{name}: expected {case.message!r} in:\n{done.stderr[-2000:]}"
     assert _snapshot(work) == before, f"{name}: the failed command changed files"
+
+
+# The cases that read no data run while the tiny pipeline is reproduced; the others on its outputs.
+@pytest.mark.parametrize("name", [name for name, case in CASES.items() if not case.data])
+def test_bad_params_or_names_stop_with_a_clear_message_and_change_nothing(name, tiny_params, root, tmp_path):
+    _stops_with_its_message_and_changes_nothing(name, tiny_params, None, root, tmp_path / "work")
+
+
+@pytest.mark.parametrize("name", [name for name, case in CASES.items() if case.data])
+def test_bad_data_stops_with_a_clear_message_and_changes_nothing(name, reproduced, root, tmp_path):
+    _stops_with_its_message_and_changes_nothing(name, reproduced / "params.yaml", reproduced, root, tmp_path / "work")
 
 
 def test_the_readme_troubleshooting_table_shows_every_message(root):
