@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup repro test params bench sweeps trunk-seeds clean-venv
+.PHONY: setup repro test params bench sweeps trunk-seeds record-lock clean-venv
 
 setup: $(STAMP)
 
@@ -39,6 +39,11 @@ sweeps: setup
 # (tools/trunk_seeds.py), then reports/sweeps/trunk_seeds.md.
 trunk-seeds: setup
 	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/python -m tools.trunk_seeds run $(TRUNK_SEEDS)
+
+# A change to pipeline code that changes no output: the tiny pipeline at BASE (main unless given) and in the
+# working tree, side by side; if every stage's outputs agree, dvc.lock records the new code (tools/lock.py).
+record-lock: setup
+	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/python -m tools.lock prove $(or $(BASE),main)
 
 clean-venv:
 	rm -rf $(VENV)

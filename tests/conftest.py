@@ -10,6 +10,8 @@ from pathlib import Path
 
 import pytest
 
+from tools.lock import fresh_copy
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -83,71 +85,12 @@ def run(cmd, cwd, env=None):
     return done.stdout
 
 
-def git_copy(root: Path, dest: Path, leave_out=()) -> list[str]:
-    """A copy of root's working tree (tracked and untracked-but-not-ignored files), but for the paths under
-    leave_out, as a fresh git repo of one commit; the names git listed."""
-    listed = run(["git", "ls-files", "--cached", "--others", "--exclude-standard"], root).splitlines()
-    for name in listed:
-        src = root / name
-        if src.is_file() and not any(name == out or name.startswith(out + "/") for out in leave_out):
-            (dest / name).parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(src, dest / name)
-    git = ["git", "-c", "user.email=test@pickbench", "-c", "user.name=test"]
-    run(["git", "init", "-q"], dest)
-    run(git + ["add", "-A"], dest)
-    run(git + ["commit", "-q", "-m", "copy"], dest)
-    return listed
-
-
-def fresh_copy(root: Path, dest: Path, *overrides: str) -> Path:
-    """A copy of the working tree as a fresh git repo (git_copy), without dvc.lock or reports, with params.yaml
-    composed on the tiny profile (and the overrides)."""
-    git_copy(root, dest, leave_out=("dvc.lock", "reports"))
-    run([sys.executable, "-m", "pickbench.core.params", "profile=tiny", *overrides], dest)
-    return dest
-
-
 def copy_paths(source: Path, dest: Path, paths) -> None:
     """Copy files and folders, each to the same relative path under dest."""
     for path in paths:
         (dest / path).parent.mkdir(parents=True, exist_ok=True)
         copy = shutil.copytree if (source / path).is_dir() else shutil.copy2
         copy(source / path, dest / path)
-
-
-def is_measurement(key: str) -> bool:
-    """Keys that measure the machine, not the results: timings (names ending in per_second, or holding
-    'seconds', as policy_seconds_per_scene does) and the peak memory every stage records."""
-    return "seconds" in key or key.endswith("per_second") or key == "peak_rss_mib"
-
-
-def untimed(value):
-    """A metrics value without its machine measurements (is_measurement), in dicts and in lists of them (a train
-    stage's by_seed)."""
-    if isinstance(value, dict):
-        return {k: untimed(v) for k, v in value.items() if not is_measurement(k)}
-    if isinstance(value, list):
-        return [untimed(v) for v in value]
-    return value
-
-
-def lock_stages(repo: Path) -> dict:
-    """dvc.lock's stages. CSafeLoader where PyYAML has it: the tiny lock took half a second a read without."""
-    import yaml
-
-    return yaml.load((repo / "dvc.lock").read_text(), Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))["stages"]
-
-
-def stage_result(repo: Path, stage: str, stages: dict | None = None) -> dict:
-    """What a stage produced, from dvc.lock (or its `stages`, read once by lock_stages): data outputs by hash,
-    metrics JSON without timings."""
-    import json
-
-    out = {}
-    for entry in (stages or lock_stages(repo))[stage]["outs"]:
-        path = entry["path"]
-        out[path] = untimed(json.loads((repo / path).read_text())) if path.endswith(".json") else entry["md5"]
-    return out
 
 
 @pytest.fixture(scope="session")

@@ -21,8 +21,9 @@ from pickbench.tasks.cobot_grasp import demos as cobot_scenes
 from pickbench.tasks.cobot_grasp import world as cobot_grasp
 from pickbench.tasks.guide_pick import demos
 from pickbench.tasks.guide_pick import evaluate as rollout
+from tools.lock import differences, lock_stages, stage_result, untimed
 
-from conftest import copy_paths, lock_stages, run, stage_result, untimed
+from conftest import copy_paths, run
 
 
 def test_demos_do_not_depend_on_the_number_of_workers(paper_params, world, tmp_path, monkeypatch):
@@ -204,10 +205,8 @@ def test_a_second_fresh_copy_with_two_workers_gives_the_same_results(second_run,
     """One branch of each task again, in another fresh copy, with pools of two worker processes where the tiny
     run ran each pool's jobs in the stage's own process (conftest's second run, reproduced beside the tiny run):
     every output byte-identical and every metric equal, timings aside."""
-    ours, theirs = lock_stages(second_run), lock_stages(reproduced)
-    for stage in BRANCHES:
-        assert stage_result(second_run, stage, ours) == stage_result(reproduced, stage, theirs), f"{stage} differs"
-    assert set(ours) == {"check_params", *BRANCHES}  # the branches the second run's targets need, and no more
+    assert differences(second_run, reproduced, BRANCHES) == []
+    assert set(lock_stages(second_run)) == {"check_params", *BRANCHES}  # what the second run's targets need
 
 
 def _by_seed(repo: Path, task: str, backbone: str) -> dict[int, dict]:

@@ -21,8 +21,9 @@ from pickbench.core import store
 from pickbench.core.pool import WORKERS_ENV
 from pickbench.core.progress import HOLD_ENV
 from tools import repro
+from tools.lock import stage_result, untimed
 
-from conftest import run, stage_result, untimed
+from conftest import run
 
 # (stage, the progress bar it holds at, the signal): every kind of stage of both task families, with worker pools
 # (demos, evaluate, cobot_grasp's train) and without (features, guide_pick's train); each family gets Ctrl-C on

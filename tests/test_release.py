@@ -3,15 +3,13 @@ committed metrics and per-trial rows, and a dvc.lock that records the committed 
 change to pipeline code cannot land while claiming the old results."""
 from __future__ import annotations
 
-import json
-import sys
-
 import pytest
 
-from conftest import copy_paths, git_copy, run
+from conftest import copy_paths, run
 from pickbench.core import store
 from pickbench.core.errors import DataError
 from stages import report
+from tools.lock import git_copy, unrecorded
 
 # What the report stage reads (all held by git), and what it writes that git holds byte for byte. Its figures
 # are compared by name only: a PNG's bytes follow the matplotlib and FreeType builds.
@@ -62,18 +60,8 @@ def test_the_committed_report_is_what_the_report_stage_writes_from_the_committed
 def test_the_committed_lock_records_the_committed_code_and_params(root, tmp_path):
     """`dvc status` on the committed files alone (a clean clone: no DVC cache, no data/): every stage's code and
     params are as dvc.lock records them, and only data git does not hold is missing."""
-    held = set(git_copy(root, tmp_path))
-    changed = json.loads(run([sys.executable, "-m", "dvc", "status", "--json"], tmp_path))
-    stale = []
-    for stage, changes in changed.items():
-        for change in changes:
-            if isinstance(change, str):  # "changed command", "always changed", ...
-                stale.append(f"{stage}: {change}")
-                continue
-            for kind, paths in change.items():
-                for path, status in paths.items():
-                    in_git = path in held or any(name.startswith(path + "/") for name in held)
-                    if isinstance(status, dict) or in_git or status not in ("deleted", "not in cache"):
-                        stale.append(f"{stage}: {kind} {path} {status}")
+    git_copy(root, tmp_path)
+    stale = unrecorded(tmp_path)
     assert stale == [], (f"dvc.lock does not record the committed code and params for {len(stale)} entries, e.g. "
-                         f"{stale[:5]}: rerun what changed (`make repro`) and commit dvc.lock and reports/")
+                         f"{stale[:5]}: rerun what changed (`make repro`), or prove on the tiny profile that no "
+                         f"output changed (`make record-lock BASE=main`), and commit dvc.lock and reports/")
