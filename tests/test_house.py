@@ -3,11 +3,13 @@ file, a pipeline file that fits a read, library modules short enough to hold in 
 in library code (they belong in commit messages and in the docs generated from bench.json)."""
 from __future__ import annotations
 
+import ast
 import re
 
 README_BYTES = 12 * 1024
 DVC_YAML_LINES = 150
 MODULE_LINES = 400
+FUNCTION_LINES = 80
 LIBRARY = ("pickbench", "stages")
 
 
@@ -28,6 +30,15 @@ def test_the_pipeline_file_and_library_modules_stay_short(root):
     long = {str(path.relative_to(root)): n for folder in LIBRARY for path in (root / folder).rglob("*.py")
             if (n := len(path.read_text().splitlines())) > MODULE_LINES}
     assert not long, f"library modules over {MODULE_LINES} lines: {long}; split them by what each part does"
+
+
+def test_no_function_of_the_library_or_its_tools_is_over_80_lines(root):
+    long = {f"{path.relative_to(root)}:{node.name}": node.end_lineno - node.lineno + 1
+            for folder in (*LIBRARY, "tools") for path in sorted((root / folder).rglob("*.py"))
+            for node in ast.walk(ast.parse(path.read_text()))
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef))
+            and node.end_lineno - node.lineno + 1 > FUNCTION_LINES}
+    assert not long, f"functions over {FUNCTION_LINES} lines: {long}; split them by what each part does"
 
 
 def test_library_code_carries_no_dates(root):

@@ -135,7 +135,25 @@ def cobot_scenes(look, objects: tuple[int, int]) -> dict[str, str]:
 
 
 def cobot_section(task: str, metrics: dict, scenes: str, held: float, decimals: int) -> tuple[list[str], list[dict]]:
-    demos, feats, train, ev = metrics["demos"], metrics["features"], metrics["train"], metrics["evaluate"]
+    """A cobot_grasp variant's section of the report: success by object set, every head, failures, success by
+    object, training, data and features; and its rows for the per-object-set table."""
+    feats, ev = metrics["features"], metrics["evaluate"]
+    first = next(iter(ev.values()))
+    ranked = ranked_by_success(ev)
+    lines, rows = _success_lines(task, ev, feats, ranked, scenes, held, decimals)
+    lines += _heads_lines(ev, ranked, decimals) + _objects_lines(ev, ranked, first["head"], decimals)
+    lines += _training_lines(task, metrics["train"], feats, ranked, decimals)
+    lines += ["### Data and features", "",
+              f"Demonstrations: {metrics['demos']['episodes']} scenes of the seen objects, each rendered once (RGB "
+              f"and depth) and grasped once by an oracle at the true centre of an object, turned across its narrowest "
+              f"width: {percent(metrics['demos']['expert_success_rate'], decimals)} lifted and held."
+              + _distractors_sentence(metrics["demos"]), ""] + features_table(feats, ranked, "RGB + depth")
+    return lines, rows
+
+
+def _success_lines(task: str, ev: dict, feats: dict, ranked: list[str], scenes: str, held: float,
+                   decimals: int) -> tuple[list[str], list[dict]]:
+    """How the variant was evaluated, and each backbone's success by object set beside paper 2's."""
     first = next(iter(ev.values()))
     primary = first["head"]
     sets, seeds = first["by_object_set"], len(first["by_seed"])
@@ -149,7 +167,6 @@ def cobot_section(task: str, metrics: dict, scenes: str, held: float, decimals: 
               f"and depth images; every grasp is executed in physics and counts only when an object is lifted "
               f"and still held {hold} later. Evaluated head: {COBOT_HEADS[primary]}. Success is pooled over the seeds' "
               f"scenes; brackets: {INTERVAL}; per seed: each training seed's success.", ""]
-    ranked = ranked_by_success(ev)
     lines += [f"| backbone | weights | seen | unseen | wide | total | per seed ({seeds_text(first)}) | paper 2, real "
               "robot: seen / unseen |", "|---|---|---|---|---|---|---|---|"]
     rows = []
@@ -164,31 +181,36 @@ def cobot_section(task: str, metrics: dict, scenes: str, held: float, decimals: 
                   "success_rate": by[name]["success_rate"], "trials": by[name]["trials"],
                   "ci_low": by[name]["ci95"][0], "ci_high": by[name]["ci95"][1]} for name in by]
     lines += ["", f"![success by object set](figures/{task}_object_sets.png)", ""]
+    return lines, rows
 
-    heads = list(first["by_head"])
-    lines += [f"### Every head on the same scenes ({SETS_HEADER})", "",
-              "Each scene is rebuilt from its seed for every head's grasp, so every head grasps the same trial. "
-              "The paper's action space is a fixed wrist; the rotation variant chooses among "
-              "wrist angles as well (one Q-map per angle).", "",
-              "| backbone | " + " | ".join(COBOT_HEADS[h] for h in heads) + " |", "|---|" + "---|" * len(heads)]
+
+def _heads_lines(ev: dict, ranked: list[str], decimals: int) -> list[str]:
+    """Every head's success on the same scenes, and why each head's grasps failed."""
+    heads = list(next(iter(ev.values()))["by_head"])
+    lines = [f"### Every head on the same scenes ({SETS_HEADER})", "",
+             "Each scene is rebuilt from its seed for every head's grasp, so every head grasps the same trial. "
+             "The paper's action space is a fixed wrist; the rotation variant chooses among "
+             "wrist angles as well (one Q-map per angle).", "",
+             "| backbone | " + " | ".join(COBOT_HEADS[h] for h in heads) + " |", "|---|" + "---|" * len(heads)]
     for b in ranked:
-        cells = []
-        for h in heads:
-            cells.append(sets_text(ev[b]["by_head"][h]["by_object_set"], decimals))
+        cells = [sets_text(ev[b]["by_head"][h]["by_object_set"], decimals) for h in heads]
         lines.append(f"| {b} | " + " | ".join(cells) + " |")
-
     lines += ["", "### Why grasps failed", "", "| backbone | " + " | ".join(COBOT_HEADS[h] for h in heads) + " |",
               "|---|" + "---|" * len(heads)]
     for b in ranked:
         cells = [", ".join(f"{k} {v}" for k, v in ev[b]["by_head"][h]["failures"].items()) or "none" for h in heads]
         lines.append(f"| {b} | " + " | ".join(cells) + " |")
+    return lines
 
-    lines += ["", f"### Success by object ({primary}; the object nearest the chosen grasp)", "",
-              "Objects in the order of their sets; a blank cell: no grasp of that backbone went for the object. The "
-              "last column counts the failures of every backbone's evaluated head on that object, by reason.", "",
-              "| object | set | " + " | ".join(ranked) + " | why it failed (every backbone) |",
-              "|---|---|" + "---|" * (len(ranked) + 1)]
-    for name, members in first["object_sets"].items():
+
+def _objects_lines(ev: dict, ranked: list[str], primary: str, decimals: int) -> list[str]:
+    """The evaluated head's success on each object of the sets, and every backbone's failures on it."""
+    lines = ["", f"### Success by object ({primary}; the object nearest the chosen grasp)", "",
+             "Objects in the order of their sets; a blank cell: no grasp of that backbone went for the object. The "
+             "last column counts the failures of every backbone's evaluated head on that object, by reason.", "",
+             "| object | set | " + " | ".join(ranked) + " | why it failed (every backbone) |",
+             "|---|---|" + "---|" * (len(ranked) + 1)]
+    for name, members in next(iter(ev.values()))["object_sets"].items():
         for o in members:
             failures = Counter()
             for b in ranked:
@@ -197,21 +219,25 @@ def cobot_section(task: str, metrics: dict, scenes: str, held: float, decimals: 
             lines.append(f"| {o} | {name} | " + " | ".join(cell(ev[b]["by_object"][o], decimals)
                                                           if o in ev[b]["by_object"] else "" for b in ranked)
                          + f" | {why} |")
+    return lines
 
+
+def _training_lines(task: str, train: dict, feats: dict, ranked: list[str], decimals: int) -> list[str]:
+    """Each backbone's training: held-out hit rate per head, loss, seconds per step beside paper 2's Table 2."""
     trained = next(iter(train.values()))
     variants = list(trained["by_head"])
-    lines += ["", "### Training (cached features, eq. 3 from the stored object positions)", "",
-              f"Session 1 from scratch, then session 2 with demonstration through reward shaping; "
-              f"{trained['episodes']} episodes per head in all (paper 2: 1000 and 250). Held-out "
-              "hit rate: the greedy action on held-out demo scenes earns eq. 3's reward (no physics). Seconds per "
-              "step: the head's on cached features, and the trunk's per RGB-D pair at the features stage's rate; "
-              f"the paper's include its trunks. Every number of ours is the mean over the {len(trained['seeds'])} "
-              "training seeds' trainings.", "",
-              "| backbone | " + " | ".join(f"{h}: hit rate" for h in variants)
-              + " | final loss | forward / backward s per step "
-              f"(head; trunk per RGB-D pair) | training s per seed ({len(variants)} heads), of the stage | paper 2 Table 2: "
-              "forward / backward s |",
-              "|---|" + "---|" * (len(variants) + 4)]
+    lines = ["", "### Training (cached features, eq. 3 from the stored object positions)", "",
+             f"Session 1 from scratch, then session 2 with demonstration through reward shaping; "
+             f"{trained['episodes']} episodes per head in all (paper 2: 1000 and 250). Held-out "
+             "hit rate: the greedy action on held-out demo scenes earns eq. 3's reward (no physics). Seconds per "
+             "step: the head's on cached features, and the trunk's per RGB-D pair at the features stage's rate; "
+             f"the paper's include its trunks. Every number of ours is the mean over the {len(trained['seeds'])} "
+             "training seeds' trainings.", "",
+             "| backbone | " + " | ".join(f"{h}: hit rate" for h in variants)
+             + " | final loss | forward / backward s per step "
+             f"(head; trunk per RGB-D pair) | training s per seed ({len(variants)} heads), of the stage | paper 2 Table 2: "
+             "forward / backward s |",
+             "|---|" + "---|" * (len(variants) + 4)]
     for b in ranked:
         t = train[b]
         trunk = 2.0 / feats[b]["images_per_second"]
@@ -222,14 +248,7 @@ def cobot_section(task: str, metrics: dict, scenes: str, held: float, decimals: 
                      f"{trunk:.3f} | {sum(m['seconds'] for m in t['by_seed']) / len(t['by_seed']):.0f}, "
                      f"{t['seconds']:.0f} | "
                      + (f"{ref['forward_s']:.3f} / {ref['backward_s']:.3f}" if ref else "not tested") + " |")
-    lines += ["", f"![learning curves](figures/{task}_learning_curves.png)", ""]
-
-    lines += ["### Data and features", "",
-              f"Demonstrations: {demos['episodes']} scenes of the seen objects, each rendered once (RGB and depth) "
-              f"and grasped once by an oracle at the true centre of an object, turned across its narrowest width: "
-              f"{percent(demos['expert_success_rate'], decimals)} lifted and held."
-              + _distractors_sentence(demos), ""] + features_table(feats, ranked, "RGB + depth")
-    return lines, rows
+    return lines + ["", f"![learning curves](figures/{task}_learning_curves.png)", ""]
 
 
 def variants_lines(root: Path, plain: dict, hard: dict, decimals: int) -> tuple[list[str], list[dict]]:
