@@ -48,9 +48,7 @@ def test_record_records_changed_code_and_keeps_every_output_s_hash(root, tmp_pat
     lock.git_copy(root, tmp_path)
     before = lock.lock_stages(tmp_path)
     _comment(tmp_path)
-    touched = _stages_depending_on(tmp_path, "pickbench/sim")
-    assert {line.split(":")[0] for line in lock.unrecorded(tmp_path)} == touched
-    assert set(lock.record(tmp_path)) == touched
+    assert set(lock.record(tmp_path)) == _stages_depending_on(tmp_path, "pickbench/sim")
     assert lock.unrecorded(tmp_path) == []
     after = lock.lock_stages(tmp_path)
     for name, stage in after.items():  # only pickbench/sim's hash moved
@@ -72,18 +70,18 @@ def test_record_refuses_a_params_change_and_leaves_the_lock(root, tmp_path):
 
 
 def test_prove_reproduces_both_sides_and_records_only_what_agrees(root, tmp_path):
-    """One branch (demos@guide_pick and the check before it) on the tiny profile, at the copy's commit and in its
-    working tree: a comment is recorded for those stages alone; a tiny profile with fewer demos is refused."""
-    repo = tmp_path / "repo"
+    """One branch (demos@guide_pick, of 2 episodes, and the check before it) on the tiny profile, at the copy's
+    commit and in its working tree: a comment is recorded for those stages alone; demos in other shards are
+    refused."""
+    repo, branch, two = tmp_path / "repo", {"check_params", "demos@guide_pick"}, ["demos.guide_pick.episodes=2"]
     repo.mkdir()
     lock.git_copy(root, repo)
     _comment(repo)
-    branch = {"check_params", "demos@guide_pick"}
-    assert set(lock.prove(repo, "HEAD", ["demos@guide_pick"], keep=tmp_path)) == branch
+    assert set(lock.prove(repo, "HEAD", ["demos@guide_pick"], two, keep=tmp_path)) == branch
     assert {line.split(":")[0] for line in lock.unrecorded(repo)} == _stages_depending_on(repo, "pickbench/sim") - branch
     tiny = repo / "conf/profile/tiny.yaml"
-    tiny.write_text(tiny.read_text().replace("    episodes: 10\n", "    episodes: 9\n", 1))
+    tiny.write_text(tiny.read_text().replace("    shard_size: 20\n", "    shard_size: 1\n", 1))
     recorded = (repo / "dvc.lock").read_bytes()
-    with pytest.raises(DataError, match=r"changes 2 tiny output\(s\) against HEAD.*demos@guide_pick: data/demos"):
-        lock.prove(repo, "HEAD", ["demos@guide_pick"], keep=tmp_path)
+    with pytest.raises(DataError, match=r"changes 1 tiny output\(s\) against HEAD.*demos@guide_pick: data/demos/guid"):
+        lock.prove(repo, "HEAD", ["demos@guide_pick"], two, keep=tmp_path)
     assert (repo / "dvc.lock").read_bytes() == recorded

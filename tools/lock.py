@@ -21,11 +21,13 @@ bf16) needs that path's own bit-identity test beside it.
 from __future__ import annotations
 
 import argparse
+import io
 import json
 import os
 import shutil
 import subprocess
 import sys
+import tarfile
 import tempfile
 from pathlib import Path
 
@@ -56,22 +58,21 @@ def _commit_all(dest: Path) -> None:
 def git_copy(root: Path, dest: Path, leave_out=(), rev: str | None = None) -> list[str]:
     """A copy of root's working tree (tracked and untracked-but-not-ignored files), or of commit `rev`'s files,
     but for the paths under leave_out, as a fresh git repo of one commit; the names git listed."""
+    left_out = lambda name: any(name == out or name.startswith(out + "/") for out in leave_out)  # noqa: E731
     if rev is None:
         listed = _git(["ls-files", "--cached", "--others", "--exclude-standard"], root).splitlines()
-        read = lambda name: (root / name).read_bytes() if (root / name).is_file() else None  # noqa: E731
+        for name in listed:
+            if (root / name).is_file() and not left_out(name):  # a tracked file deleted here is left out
+                (dest / name).parent.mkdir(parents=True, exist_ok=True)
+                shutil.copy2(root / name, dest / name)
     else:
-        listed = _git(["ls-tree", "-r", "--name-only", rev], root).splitlines()
-        read = lambda name: subprocess.run(["git", "show", f"{rev}:{name}"], cwd=root,  # noqa: E731
-                                           capture_output=True, check=True).stdout
-    for name in listed:
-        if any(name == out or name.startswith(out + "/") for out in leave_out):
-            continue
-        data = read(name)
-        if data is not None:  # a tracked file deleted in the working tree is left out
-            (dest / name).parent.mkdir(parents=True, exist_ok=True)
-            (dest / name).write_bytes(data)
-            if rev is None:
-                shutil.copymode(root / name, dest / name)
+        archive = subprocess.run(["git", "archive", "--format=tar", rev], cwd=root, capture_output=True)
+        if archive.returncode != 0:
+            raise DataError(f"git archive {rev} failed in {root}: {archive.stderr.decode().strip()}")
+        with tarfile.open(fileobj=io.BytesIO(archive.stdout)) as tar:
+            members = [m for m in tar.getmembers() if m.isfile() and not left_out(m.name)]
+            tar.extractall(dest, members=members, filter="data")
+        listed = [m.name for m in members]
     _commit_all(dest)
     return listed
 
@@ -209,15 +210,16 @@ def reproduce(copies: dict[str, Path], targets=()) -> None:
                         f"{', '.join(str(copies[n].parent / f'{n}.log') for n in failed)}")
 
 
-def prove(root: Path, base: str, targets=(), keep: Path | None = None) -> list[str]:
-    """The tiny profile reproduced from `base` and from root's working tree (targets: only those stages and
-    what they need), compared; if every compared stage agrees, root's dvc.lock records them (and the report,
-    where the whole pipeline ran). Returns the stages recorded; raises DataError naming what differs."""
+def prove(root: Path, base: str, targets=(), overrides=(), keep: Path | None = None) -> list[str]:
+    """The tiny profile (with `overrides`) reproduced from `base` and from root's working tree (targets: only
+    those stages and what they need), compared; if every compared stage agrees, root's dvc.lock records them (and
+    the report, where the whole pipeline ran). Returns the stages recorded; raises DataError naming what
+    differs."""
     with tempfile.TemporaryDirectory(prefix="pickbench-prove-", dir=keep) as tmp:
         copies = {"base": Path(tmp) / "base" / "pickbench", "work": Path(tmp) / "work" / "pickbench"}
         for name, copy in copies.items():
             copy.mkdir(parents=True)
-            fresh_copy(root, copy, rev=_git(["rev-parse", base], root).strip() if name == "base" else None)
+            fresh_copy(root, copy, *overrides, rev=_git(["rev-parse", base], root).strip() if name == "base" else None)
         print(f"the tiny profile at {base} and in the working tree, side by side (about 10 minutes)", flush=True)
         reproduce(copies, targets)
         differ = differences(copies["base"], copies["work"])
