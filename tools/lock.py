@@ -11,9 +11,10 @@ shows it and records it:
 2. every stage's outputs are compared (differences): data by hash, metrics without their timings and memory
    (is_measurement). The report stage is left out: its text quotes the timings; tests/test_release.py checks that
    the committed report is what the report code writes from the committed results;
-3. only if none differs, dvc.lock records the working tree's code (record): every dependency git holds is hashed
-   again; outputs and data dependencies keep the hashes the lock has. A stage whose params or data dependencies
-   differ from the lock is refused: that changes what it computes, and it must rerun (`make repro`).
+3. only if none differs, dvc.lock records the working tree's code (record): every code dependency (neither params
+   nor another stage's output) is hashed again; outputs and data dependencies keep the hashes the lock has. A
+   stage whose command, params or data dependencies differ from the lock is refused: it computes something else,
+   and must rerun (`make repro`).
 
 What it proves is the tiny profile's outputs: a change to a path only the paper profile takes (compiled trunks,
 bf16) needs that path's own bit-identity test beside it.
