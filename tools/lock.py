@@ -30,11 +30,13 @@ import subprocess
 import sys
 import tarfile
 import tempfile
+import time
 from pathlib import Path
 
 from pickbench.core.errors import DataError
 from pickbench.core.params import compose
 from pickbench.core.pool import WORKERS_ENV
+from pickbench.core.progress import Progress
 
 TINY = ["profile=tiny"]
 LEFT_OUT_OF_A_FRESH_COPY = ("dvc.lock", "reports")  # a fresh copy's run writes its own
@@ -197,18 +199,29 @@ def record(repo: Path, stages=None) -> list[str]:
 
 
 def reproduce(copies: dict[str, Path], targets=()) -> None:
-    """`dvc repro [targets]` in each copy at once (they use a core each); its output in <copy>/../<name>.log."""
+    """`dvc repro [targets]` in each copy at once (they use a core each), with a progress bar of the stages
+    started on both sides; each one's output in <copy>/../<name>.log."""
     env = {**os.environ, WORKERS_ENV: "1",  # the stages' `python` is this one
            "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}"}
-    runs = {}
+    runs, logs = {}, {name: copy.parent / f"{name}.log" for name, copy in copies.items()}
     for name, copy in copies.items():
-        with open(copy.parent / f"{name}.log", "w") as log:
-            runs[name] = subprocess.Popen([sys.executable, "-m", "dvc", "repro", *targets], cwd=copy, env=env, stdout=log,
-                                          stderr=subprocess.STDOUT)
-    failed = [name for name, run in runs.items() if run.wait() != 0]
+        with open(logs[name], "w") as log:
+            runs[name] = subprocess.Popen([sys.executable, "-m", "dvc", "repro", *targets], cwd=copy, env=env,
+                                          stdout=log, stderr=subprocess.STDOUT)
+    total = None if targets else 2 * len(_stage_names(next(iter(copies.values()))))
+    with Progress(total=total, desc="tiny runs, both sides", unit="stage") as bar:
+        while any(run.poll() is None for run in runs.values()):
+            time.sleep(1)
+            bar.update(sum(log.read_text(errors="replace").count("Running stage") for log in logs.values()) - bar.n)
+    failed = [name for name, run in runs.items() if run.returncode != 0]
     if failed:
-        raise DataError(f"the tiny run of {' and '.join(failed)} failed: see "
-                        f"{', '.join(str(copies[n].parent / f'{n}.log') for n in failed)}")
+        raise DataError(f"the tiny run of {' and '.join(failed)} failed: see {', '.join(str(logs[n]) for n in failed)}")
+
+
+def _stage_names(repo: Path) -> list[str]:
+    from dvc.repo import Repo
+
+    return [stage.name for stage in Repo(str(repo)).index.stages]
 
 
 def prove(root: Path, base: str, targets=(), overrides=(), keep: Path | None = None) -> list[str]:
@@ -221,7 +234,6 @@ def prove(root: Path, base: str, targets=(), overrides=(), keep: Path | None = N
         for name, copy in copies.items():
             copy.mkdir(parents=True)
             fresh_copy(root, copy, *overrides, rev=_git(["rev-parse", base], root).strip() if name == "base" else None)
-        print(f"the tiny profile at {base} and in the working tree, side by side (about 10 minutes)", flush=True)
         reproduce(copies, targets)
         differ = differences(copies["base"], copies["work"])
         if differ:
