@@ -12,7 +12,8 @@ from pickbench.core import config
 from pickbench.core.errors import ParamsError
 from pickbench.tasks.cobot_grasp import graspable
 from pickbench.tasks.cobot_grasp import world as cobot_grasp
-from tools import wide_set
+from pickbench.core.pool import WORKERS_ENV
+from tools import oracle, wide_set
 
 
 @pytest.fixture(scope="module")
@@ -86,3 +87,21 @@ def test_the_wide_set_is_the_one_its_rule_chooses(paper_params, world):
     left_out = [name for name in tried if name not in wide and name < wide[-1]]
     assert left_out and all(tried[name].lifts < graspable.TRIES or tried[name].problem for name in left_out)
     assert all(tried[name].lifts == graspable.TRIES and tried[name].problem is None for name in wide)
+
+
+def test_the_oracle_s_table_counts_every_try_of_each_object_in_its_set(paper_params, monkeypatch, tmp_path):
+    """tools/oracle.py on two objects of two sets, three tries each, in one process: every try counted once, by
+    reason, in the sets' order; and the table names each object below the goal."""
+    monkeypatch.setenv(WORKERS_ENV, "1")
+    params = config.load(["cobot_grasp", "cobot_grasp_physics"], paper_params)
+    world = cobot_grasp.task_world(params, "cobot_grasp", params.cobot_grasp_physics)
+    rows = oracle.measure(world, {"seen": ["duck"], "unseen": ["screwdriver"]}, 3)
+    assert [(r["object"], r["set"], r["tries"]) for r in rows] == [("duck", "seen", 3), ("screwdriver", "unseen", 3)]
+    for row in rows:
+        assert sum(row["outcomes"].values()) == 3 and row["outcomes"].get("success", 0) == row["lifted"]
+    rows[1] |= {"lifted": 1, "outcomes": {"dropped": 2, "success": 1}}
+    text = oracle.table(rows, "python -m tools.oracle --tries 3")
+    below = "screwdriver" if rows[0]["lifted"] == 3 else "duck, screwdriver"
+    assert f"Below 98%: {below}." in text
+    assert "| screwdriver | unseen | 1/3 = 33.3 % | 6-79 % | dropped 2 |" in text
+

@@ -91,18 +91,30 @@ def trial_world(world) -> CobotWorld:
     return replace(world_settings(world), physics=TRIAL_PHYSICS)
 
 
-def _try(name: str, world: CobotWorld) -> Graspability:
-    alone = replace(world, seen=(name,), objects_min=1, objects_max=1, look=None)
-    scene = CobotScene(alone)
+def alone(name: str, world: CobotWorld) -> CobotWorld:
+    """`world` with `name` as its one object, one to a scene, on the plain table."""
+    return replace(world, seen=(name,), objects_min=1, objects_max=1, look=None)
+
+
+def oracle_outcomes(scene: CobotScene, name: str, tries: range, stream: str = STAGE) -> dict[str, int]:
+    """The oracle's grasp of `name` (the demos' own: at its centre, across its narrowest width) in `scene` (of
+    alone's world), once for each k of `tries`, each right after a scene drawn from (0, stream, name, k) has
+    settled: the outcomes' counts by reason."""
     outcomes: dict[str, int] = {}
+    for k in tries:
+        state = scene.reset(seeding.rng(0, stream, name, k), (name,), visuals=False)
+        x, y, _ = state["centres"][0]
+        yaw = oracle_yaw(float(state["narrow_yaws"][0]), float(state["symmetries"][0]))
+        reason = scene.grasp(float(x), float(y), yaw).reason
+        outcomes[reason] = outcomes.get(reason, 0) + 1
+    return outcomes
+
+
+def _try(name: str, world: CobotWorld) -> Graspability:
+    scene = CobotScene(alone(name, world))
     try:
-        for k in range(TRIES):  # as the demos' oracle grasps: right after the scene has settled
-            state = scene.reset(seeding.rng(0, STAGE, name, k), alone.seen, visuals=False)
-            x, y, _ = state["centres"][0]
-            yaw = oracle_yaw(float(state["narrow_yaws"][0]), float(state["symmetries"][0]))
-            reason = scene.grasp(float(x), float(y), yaw).reason
-            outcomes[reason] = outcomes.get(reason, 0) + 1
-        state = scene.reset(seeding.rng(0, STAGE, name, 0), alone.seen, visuals=False)
+        outcomes = oracle_outcomes(scene, name, range(TRIES))
+        state = scene.reset(seeding.rng(0, STAGE, name, 0), (name,), visuals=False)
         scene.arm.hold(STILL_SECONDS)
         moved = float(np.linalg.norm(objects.centre(scene.client, scene.bodies[0]) - state["centres"][0]))
     finally:
