@@ -78,7 +78,8 @@ def test_prove_reproduces_both_sides_and_records_only_what_agrees(root, tmp_path
     lock.git_copy(root, repo)
     _comment(repo)
     assert set(lock.prove(repo, "HEAD", ["demos@guide_pick"], two, keep=tmp_path)) == branch
-    assert {line.split(":")[0] for line in lock.unrecorded(repo)} == _stages_depending_on(repo, "pickbench/sim") - branch
+    stale = {line.split(":")[0] for line in lock.unrecorded(repo)}
+    assert stale == _stages_depending_on(repo, "pickbench/sim") - branch
     tiny = repo / "conf/profile/tiny.yaml"
     tiny.write_text(tiny.read_text().replace("    shard_size: 20\n", "    shard_size: 1\n", 1))
     recorded = (repo / "dvc.lock").read_bytes()

@@ -171,6 +171,8 @@ def record(repo: Path, stages=None) -> list[str]:
         is_data = lambda path: any(path == o or path.startswith(o + "/") or o.startswith(path + "/")  # noqa: E731
                                    for o in outs)
         chosen = [s for s in dvc.index.stages if stages is None or s.name in stages]
+        if not chosen:
+            return []
         before = lock_stages(repo)
         refused = []
         for stage in chosen:
@@ -191,8 +193,8 @@ def record(repo: Path, stages=None) -> list[str]:
                     dep.save()
         if refused:
             more = f"; and {len(refused) - 5} more" if len(refused) > 5 else ""
-            raise DataError(f"dvc.lock not recorded: {len(refused)} stage(s) compute something else than the lock "
-                            f"records, so they must rerun (`make repro`): " + "; ".join(refused[:5]) + more)
+            raise DataError(f"dvc.lock not recorded: {len(refused)} stage(s) compute something other than what the "
+                            f"lock records, so they must rerun (`make repro`): " + "; ".join(refused[:5]) + more)
         chosen[0].dvcfile.dump_stages(chosen, update_pipeline=False)
     after = lock_stages(repo)
     return [name for name in after if after[name] != before.get(name)]
