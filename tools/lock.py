@@ -165,8 +165,7 @@ def record(repo: Path, stages=None) -> list[str]:
     from dvc.dependency import ParamsDependency
     from dvc.repo import Repo
 
-    dvc = Repo(str(repo))
-    with dvc.lock:
+    with Repo(str(repo)) as dvc, dvc.lock:
         outs = [out.def_path for stage in dvc.index.stages for out in stage.outs]
         is_data = lambda path: any(path == o or path.startswith(o + "/") or o.startswith(path + "/")  # noqa: E731
                                    for o in outs)
@@ -223,7 +222,8 @@ def reproduce(copies: dict[str, Path], targets=()) -> None:
 def _stage_names(repo: Path) -> list[str]:
     from dvc.repo import Repo
 
-    return [stage.name for stage in Repo(str(repo)).index.stages]
+    with Repo(str(repo)) as dvc:
+        return [stage.name for stage in dvc.index.stages]
 
 
 def prove(root: Path, base: str, targets=(), overrides=(), keep: Path | None = None) -> list[str]:
@@ -233,9 +233,10 @@ def prove(root: Path, base: str, targets=(), overrides=(), keep: Path | None = N
     differs."""
     with tempfile.TemporaryDirectory(prefix="pickbench-prove-", dir=keep) as tmp:
         copies = {"base": Path(tmp) / "base" / "pickbench", "work": Path(tmp) / "work" / "pickbench"}
+        revs = {"base": _git(["rev-parse", base], root).strip(), "work": None}  # None: the working tree
         for name, copy in copies.items():
             copy.mkdir(parents=True)
-            fresh_copy(root, copy, *overrides, rev=_git(["rev-parse", base], root).strip() if name == "base" else None)
+            fresh_copy(root, copy, *overrides, rev=revs[name])
         reproduce(copies, targets)
         differ = differences(copies["base"], copies["work"])
         if differ:
